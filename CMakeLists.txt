@@ -1,0 +1,65 @@
+cmake_minimum_required(VERSION 3.16)
+project(cdpr_printer)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+add_compile_options(-Wall -Wextra)
+
+set(CDPR_ROS_DEPS
+  roscpp std_msgs geometry_msgs sensor_msgs nav_msgs visualization_msgs
+  diagnostic_msgs std_srvs diagnostic_updater tf2 tf2_ros message_generation)
+find_package(catkin REQUIRED COMPONENTS ${CDPR_ROS_DEPS})
+find_package(Eigen3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Boost REQUIRED COMPONENTS program_options)
+find_package(NLopt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+find_package(benchmark QUIET)
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+endif()
+
+# Messages and services: every file in msg/ and srv/.
+file(GLOB CDPR_MSG_FILES RELATIVE ${PROJECT_SOURCE_DIR}/msg ${PROJECT_SOURCE_DIR}/msg/*.msg)
+file(GLOB CDPR_SRV_FILES RELATIVE ${PROJECT_SOURCE_DIR}/srv ${PROJECT_SOURCE_DIR}/srv/*.srv)
+if(CDPR_MSG_FILES)
+  add_message_files(DIRECTORY msg FILES ${CDPR_MSG_FILES})
+endif()
+if(CDPR_SRV_FILES)
+  add_service_files(DIRECTORY srv FILES ${CDPR_SRV_FILES})
+endif()
+if(CDPR_MSG_FILES OR CDPR_SRV_FILES)
+  generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs diagnostic_msgs)
+endif()
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES cdpr_core cdpr_can cdpr_sim
+  CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs nav_msgs visualization_msgs
+                 diagnostic_msgs std_srvs diagnostic_updater tf2_ros message_runtime
+  DEPENDS EIGEN3)
+
+# Where the shipped configs and the shared reference data are, for tools and tests.
+set(CDPR_CONFIG_DIR ${PROJECT_SOURCE_DIR}/config)
+# The shared reference data sits beside the repository; a copy in test/data serves builds
+# from elsewhere (a catkin workspace that links the package).
+get_filename_component(CDPR_REFERENCE_DIR ${PROJECT_SOURCE_DIR}/../shared/reference REALPATH)
+if(NOT EXISTS ${CDPR_REFERENCE_DIR}/kinematics_vectors.jsonl)
+  set(CDPR_REFERENCE_DIR ${PROJECT_SOURCE_DIR}/test/data/reference)
+endif()
+
+include_directories(include ${EIGEN3_INCLUDE_DIR} ${catkin_INCLUDE_DIRS})
+
+# One fragment per area; each owns its targets and tests.
+include(cmake/core.cmake)
+include(cmake/can.cmake OPTIONAL)
+include(cmake/sim.cmake OPTIONAL)
+include(cmake/ros.cmake)
+include(cmake/tools.cmake OPTIONAL)
+include(cmake/tests.cmake OPTIONAL)
+
+install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

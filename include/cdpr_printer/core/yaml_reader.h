@@ -1,0 +1,82 @@
+// Checked access to YAML configuration files. Every loader of the project
+// (geometry, driver, simulator) reads through this, so every bad value is
+// reported the same way: file, key, value, reason (ConfigError).
+#ifndef CDPR_PRINTER_CORE_YAML_READER_H
+#define CDPR_PRINTER_CORE_YAML_READER_H
+
+#include "cdpr_printer/core/config.h"
+
+#include <Eigen/Core>
+#include <yaml-cpp/yaml.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace cdpr_printer
+{
+namespace core
+{
+/// A YAML node with the file it came from and its dotted key path.
+class YamlReader
+{
+public:
+  YamlReader(YAML::Node node, std::string file, std::string path = "");
+
+  /// Parses a file / a string (ConfigError on I/O or syntax errors).
+  static YamlReader fromFile(const std::string& path);
+  static YamlReader fromString(const std::string& text, const std::string& source_name);
+
+  bool has(const std::string& key) const;
+  /// Child map or sequence (ConfigError when missing).
+  YamlReader child(const std::string& key) const;
+  /// Elements of a sequence child.
+  std::vector<YamlReader> sequence(const std::string& key) const;
+  /// Keys of a map child, in file order.
+  std::vector<std::string> keys() const;
+
+  /// Finite double. Missing key, wrong type, NaN or inf: ConfigError.
+  double number(const std::string& key) const;
+  double number(const std::string& key, double default_value) const;
+  /// number() > 0, >= 0, in [lo, hi].
+  double positive(const std::string& key) const;
+  double nonNegative(const std::string& key) const;
+  double inRange(const std::string& key, double lo, double hi) const;
+  double inRange(const std::string& key, double lo, double hi, double default_value) const;
+  /// Integer (no fractional part), in [lo, hi].
+  long integer(const std::string& key, long lo, long hi) const;
+  long integer(const std::string& key, long lo, long hi, long default_value) const;
+  bool boolean(const std::string& key) const;
+  bool boolean(const std::string& key, bool default_value) const;
+  std::string text(const std::string& key) const;
+  std::string text(const std::string& key, const std::string& default_value) const;
+  /// Sequence of exactly n finite numbers.
+  Eigen::VectorXd vector(const std::string& key, int n) const;
+  Eigen::Vector3d vector3(const std::string& key) const;
+  /// [lo, hi] with lo < hi.
+  Eigen::Vector2d interval(const std::string& key) const;
+
+  /// ConfigError for `key` of this node with the value as written in the file.
+  [[noreturn]] void fail(const std::string& key, const std::string& reason) const;
+  /// Same, for a value computed from the file (no node to quote).
+  [[noreturn]] void fail(const std::string& key, double value, const std::string& reason) const;
+
+  const std::string& file() const { return file_; }
+  /// Dotted path of `key` below this node, e.g. "platform.lidar_north.position".
+  std::string keyPath(const std::string& key) const;
+  const YAML::Node& node() const { return node_; }
+
+private:
+  YAML::Node get(const std::string& key) const;
+  YAML::Node node_;
+  std::string file_;
+  std::string path_;
+};
+
+/// Shortest text that reads back as the same double (for messages).
+std::string formatNumber(double value);
+
+}  // namespace core
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_CORE_YAML_READER_H

@@ -1,0 +1,57 @@
+#!/usr/bin/env python3
+"""Counts gtest/rostest results (JUnit XML) under a directory and prints the closing line.
+
+Every test case counts once: a failure, an error, or a missing result (catkin writes a
+failing XML when a test binary crashed before writing its own) counts as failed.
+Exit status: 0 when something ran and nothing failed, 1 otherwise.
+"""
+import os
+import sys
+import xml.etree.ElementTree as ElementTree
+
+
+def count(directory):
+    passed, failed, skipped, failures = 0, 0, 0, []
+    for root, _, files in os.walk(directory):
+        for name in sorted(files):
+            if not name.endswith(".xml"):
+                continue
+            path = os.path.join(root, name)
+            try:
+                tree = ElementTree.parse(path)
+            except ElementTree.ParseError as error:
+                failed += 1
+                failures.append("%s: unreadable result (%s)" % (name, error))
+                continue
+            cases = list(tree.getroot().iter("testcase"))
+            if not cases:
+                # A suite with no case is a binary that ran nothing: that is a failure.
+                failed += 1
+                failures.append("%s: no test case" % name)
+                continue
+            for case in cases:
+                label = "%s.%s" % (case.get("classname", "?"), case.get("name", "?"))
+                if case.find("failure") is not None or case.find("error") is not None:
+                    failed += 1
+                    failures.append("%s (%s)" % (label, name))
+                elif case.find("skipped") is not None or case.get("status") == "notrun":
+                    skipped += 1
+                else:
+                    passed += 1
+    return passed, failed, skipped, failures
+
+
+def main():
+    directory = sys.argv[1] if len(sys.argv) > 1 else "build/test_results"
+    passed, failed, skipped, failures = count(directory)
+    for failure in failures:
+        print("FAILED: " + failure)
+    line = "%d passed, %d failed" % (passed, failed)
+    if skipped:
+        line += ", %d skipped" % skipped
+    print(line)
+    return 0 if passed > 0 and failed == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

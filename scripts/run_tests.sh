@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds the package and runs every test (gtest and rostest).
+# Prints one line per failure, then "N passed, N failed"; exits non-zero on any failure.
+set -euo pipefail
+top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build=${CDPR_BUILD_DIR:-$top/build}
+
+bash "$top/scripts/install_deps.sh"
+cmake -S "$top" -B "$build" -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo
+make -C "$build" -j"${CDPR_JOBS:-2}"
+make -C "$build" -j"${CDPR_JOBS:-2}" tests
+
+rm -rf "$build/test_results"
+export ROS_HOME="$build/ros_home"
+# Test targets run one at a time: rostests start their own master and simulated buses.
+make -C "$build" -j1 -k run_tests > "$build/run_tests.log" 2>&1 || true
+grep -E "^\[ *(RUN|OK|FAILED|PASSED) *\]|^\[ROSTEST\]|SUMMARY|\* RESULT" "$build/run_tests.log" | \
+  grep -vE "^\[ *(RUN|OK) *\]" | tail -n 60 || true
+/usr/bin/python3 "$top/scripts/count_test_results.py" "$build/test_results"

@@ -1,0 +1,188 @@
+// The geometry loader: the shipped file loads with its numbers, and every kind of
+// bad file fails with the file, the key, the value and the reason.
+#include "cdpr_printer/core/config.h"
+#include "cdpr_printer/core/yaml_reader.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace cdpr_printer
+{
+namespace core
+{
+namespace
+{
+std::string readFile(const std::string& path)
+{
+  std::ifstream in(path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+const std::string kReferencePath = std::string(CDPR_CONFIG_DIR) + "/geometry/reference.yaml";
+
+// Replaces the first occurrence of `from` in the reference file by `to`.
+std::string edited(const std::string& from, const std::string& to)
+{
+  std::string text = readFile(kReferencePath);
+  const std::size_t pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << "test edit target not found: " << from;
+  if (pos != std::string::npos)
+  {
+    text.replace(pos, from.size(), to);
+  }
+  return text;
+}
+
+// Loads `text` and returns the ConfigError it must raise.
+ConfigError expectRejected(const std::string& text)
+{
+  try
+  {
+    loadGeometryString(text, "broken.yaml");
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_EQ(e.file(), "broken.yaml");
+    EXPECT_NE(std::string(e.what()).find("broken.yaml"), std::string::npos);
+    return e;
+  }
+  ADD_FAILURE() << "file was accepted";
+  return ConfigError("", "", "", "");
+}
+
+TEST(GeometryConfig, ReferenceFileLoadsWithItsNumbers)
+{
+  const Geometry g = loadGeometryFile(kReferencePath);
+  EXPECT_DOUBLE_EQ(g.gravity_m_per_s2, 9.81);
+  EXPECT_NEAR(g.cable.axial_stiffness_n, 706858.3470577034, 1e-6);
+  EXPECT_NEAR(g.cable.weight_per_length_n_per_m, 0.066708, 1e-12);
+  EXPECT_DOUBLE_EQ(g.pulley_radius_m, 0.0375);
+  EXPECT_EQ(g.cables[0].name, "cable1");
+  EXPECT_EQ(g.cables[3].name, "cable4");
+  EXPECT_TRUE(g.cables[2].pulley_axis_point.isApprox(Eigen::Vector3d(2.40, -2.60, 4.20)));
+  EXPECT_TRUE(g.cables[1].winch_point.isApprox(Eigen::Vector3d(2.40, 2.90, 0.40)));
+  EXPECT_DOUBLE_EQ(g.winch.reduction, 0.0087145969);
+  EXPECT_EQ(g.winch.encoder_counts_per_motor_turn, 4096);
+  EXPECT_DOUBLE_EQ(g.motor.max_speed_rpm, 4000.0);
+  EXPECT_DOUBLE_EQ(g.platform.cable_sensor_distance_m, 0.20);
+  EXPECT_TRUE(g.platform.lidar_vertical.position_m.isApprox(Eigen::Vector3d(0.22, 0.0, -0.45)));
+  EXPECT_NEAR(g.walls.north.normal.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(g.walls.west.signedDistance(Eigen::Vector3d(-2.60, 0.0, 1.0)), 0.0, 1e-2);
+  EXPECT_DOUBLE_EQ(g.walls.east_window.depth_m, 0.05);
+  EXPECT_DOUBLE_EQ(g.workspace.nominal_height_m, 1.0);
+  EXPECT_TRUE(g.workspace.contains(Eigen::Vector3d(0.0, 0.0, 1.0)));
+  EXPECT_FALSE(g.workspace.contains(Eigen::Vector3d(0.0, 0.0, 2.5)));
+  EXPECT_EQ(defaultGeometryPath().substr(defaultGeometryPath().size() - 23),
+            "geometry/reference.yaml");
+}
+
+TEST(GeometryConfig, MissingKeyNamesTheKey)
+{
+  const ConfigError e = expectRejected(edited("  radius: 0.0375", "  rayon: 0.0375"));
+  EXPECT_EQ(e.key(), "pulley.radius");
+  EXPECT_EQ(e.value(), "(missing)");
+}
+
+TEST(GeometryConfig, NegativeRadiusIsRejected)
+{
+  const ConfigError e = expectRejected(edited("radius: 0.0375", "radius: -0.0375"));
+  EXPECT_EQ(e.key(), "pulley.radius");
+  EXPECT_EQ(e.value(), "-0.0375");
+  EXPECT_NE(e.reason().find("must be in"), std::string::npos);
+}
+
+TEST(GeometryConfig, WrongTypeIsRejected)
+{
+  const ConfigError e = expectRejected(edited("young_modulus: 1.0e+11", "young_modulus: stiff"));
+  EXPECT_EQ(e.key(), "cable.young_modulus");
+  EXPECT_EQ(e.value(), "stiff");
+}
+
+TEST(GeometryConfig, NonFiniteValueIsRejected)
+{
+  const ConfigError e = expectRejected(edited("gravity: 9.81", "gravity: .nan"));
+  EXPECT_EQ(e.key(), "gravity");
+  EXPECT_NE(e.reason().find("finite"), std::string::npos);
+}
+
+TEST(GeometryConfig, PulleyBelowWinchIsRejected)
+{
+  const ConfigError e = expectRejected(
+      edited("A: [ 2.40,  2.90, 4.20], A0: [ 2.40,  2.90, 0.40]",
+             "A: [ 2.40,  2.90, 0.20], A0: [ 2.40,  2.90, 0.40]"));
+  EXPECT_EQ(e.key(), "cables[1].A");
+  EXPECT_NE(e.reason().find("above its winch"), std::string::npos);
+}
+
+TEST(GeometryConfig, FewerThanFourCablesIsRejected)
+{
+  const ConfigError e = expectRejected(
+      edited("  - {name: cable4, A: [-2.40, -2.60, 4.20], A0: [-2.40, -2.60, 0.40]}   # south-west",
+             ""));
+  EXPECT_EQ(e.key(), "cables");
+  EXPECT_EQ(e.value(), "3 cables");
+}
+
+TEST(GeometryConfig, DuplicateCableNameIsRejected)
+{
+  const ConfigError e = expectRejected(edited("name: cable2", "name: cable1"));
+  EXPECT_EQ(e.key(), "cables[1].name");
+}
+
+TEST(GeometryConfig, WorkspaceOutsideTheWallsIsRejected)
+{
+  const ConfigError e = expectRejected(edited("x: [-1.80, 1.80]", "x: [-2.70, 1.80]"));
+  EXPECT_EQ(e.key(), "workspace");
+  EXPECT_NE(e.value().find("-2.7"), std::string::npos);
+  EXPECT_NE(e.reason().find("WEST"), std::string::npos);
+}
+
+TEST(GeometryConfig, WorkspaceAbovePulleysIsRejected)
+{
+  const ConfigError e = expectRejected(edited("z: [0.60, 1.80]", "z: [0.80, 4.50]"));
+  EXPECT_EQ(e.key(), "workspace");
+  EXPECT_NE(e.reason().find("below the pulley"), std::string::npos);
+}
+
+TEST(GeometryConfig, NonUnitWallNormalIsRejected)
+{
+  const ConfigError e =
+      expectRejected(edited("normal: [ 1.0,    0.0015, 0.0]", "normal: [ 2.0,    0.0015, 0.0]"));
+  EXPECT_EQ(e.key(), "walls.WEST.normal");
+}
+
+TEST(GeometryConfig, IntervalOrderIsChecked)
+{
+  const ConfigError e = expectRejected(edited("y: [-1.80, 2.20]", "y: [2.20, -1.80]"));
+  EXPECT_EQ(e.key(), "workspace.y");
+}
+
+TEST(GeometryConfig, MissingFileAndSyntaxErrorAreReported)
+{
+  EXPECT_THROW(loadGeometryFile("/nonexistent/geometry.yaml"), ConfigError);
+  const ConfigError e = expectRejected("cable: [unclosed");
+  EXPECT_EQ(e.key(), "(file)");
+  EXPECT_NE(e.reason().find("syntax"), std::string::npos);
+}
+
+TEST(YamlReader, IntegerAndDefaults)
+{
+  const YamlReader r = YamlReader::fromString("a: 3\nb: 2.5\nc: true\n", "t.yaml");
+  EXPECT_EQ(r.integer("a", 0, 10), 3);
+  EXPECT_THROW(r.integer("b", 0, 10), ConfigError);
+  EXPECT_THROW(r.integer("a", 4, 10), ConfigError);
+  EXPECT_EQ(r.integer("missing", 0, 10, 7), 7);
+  EXPECT_DOUBLE_EQ(r.number("missing", 1.5), 1.5);
+  EXPECT_TRUE(r.boolean("c"));
+  EXPECT_THROW(r.boolean("a"), ConfigError);
+  EXPECT_EQ(formatNumber(0.1), "0.1");
+}
+
+}  // namespace
+}  // namespace core
+}  // namespace cdpr_printer
