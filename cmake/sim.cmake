@@ -1,0 +1,42 @@
+# ROS-free simulated machine: plant (chain equilibrium, winches, drum), sensors, deposition.
+file(GLOB CDPR_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/sim/*.cpp)
+add_library(cdpr_sim ${CDPR_SIM_SOURCES})
+target_include_directories(cdpr_sim PUBLIC ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(cdpr_sim PUBLIC cdpr_core NLopt::nlopt)
+target_compile_definitions(cdpr_sim PRIVATE CDPR_PRINTER_CONFIG_DIR="${CDPR_CONFIG_DIR}")
+
+cdpr_add_unit_tests(sim cdpr_sim cdpr_core)
+if(CATKIN_ENABLE_TESTING)
+  # Tests reading the reference vectors parse JSON.
+  file(GLOB CDPR_SIM_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/test_sim_*.cpp)
+  foreach(test_source ${CDPR_SIM_TESTS})
+    get_filename_component(test_name ${test_source} NAME_WE)
+    if(TARGET ${test_name})
+      target_link_libraries(${test_name} nlohmann_json::nlohmann_json)
+    endif()
+  endforeach()
+endif()
+
+# JSON-lines command line access to the plant's equilibrium (like cdpr_kinematics).
+add_executable(cdpr_plant ${PROJECT_SOURCE_DIR}/src/tools/cdpr_plant.cpp)
+target_link_libraries(cdpr_plant cdpr_sim cdpr_core nlohmann_json::nlohmann_json
+  Boost::program_options)
+set_target_properties(cdpr_plant PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS cdpr_plant RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+if(TARGET benchmark::benchmark)
+  add_executable(sim_benchmark ${PROJECT_SOURCE_DIR}/benchmark/sim_benchmark.cpp)
+  target_link_libraries(sim_benchmark cdpr_sim cdpr_core benchmark::benchmark Threads::Threads)
+  target_compile_definitions(sim_benchmark PRIVATE CDPR_CONFIG_DIR="${CDPR_CONFIG_DIR}")
+  set_target_properties(sim_benchmark PROPERTIES
+    RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()
+
+if(TARGET benchmark::benchmark AND EXISTS ${PROJECT_SOURCE_DIR}/benchmark/sensors_benchmark.cpp)
+  add_executable(sensors_benchmark ${PROJECT_SOURCE_DIR}/benchmark/sensors_benchmark.cpp)
+  target_link_libraries(sensors_benchmark cdpr_sim cdpr_core benchmark::benchmark Threads::Threads)
+  target_compile_definitions(sensors_benchmark PRIVATE CDPR_CONFIG_DIR="${CDPR_CONFIG_DIR}")
+  set_target_properties(sensors_benchmark PROPERTIES
+    RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()

@@ -1,0 +1,143 @@
+// Powder deposition: a height map of the floor (square cells), powder laid by the
+// valve, and relaxation of the heap to its angle of repose, conserving volume.
+#ifndef CDPR_PRINTER_SIM_DEPOSITION_H
+#define CDPR_PRINTER_SIM_DEPOSITION_H
+
+#include "cdpr_printer/sim/ray_cast.h"
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace cdpr_printer
+{
+namespace sim
+{
+struct DepositionConfig
+{
+  double cell_size_m = 0.01;
+  /// Map = workspace x-y range widened by this margin on every side.
+  double margin_m = 0.5;
+  double bulk_density_kg_per_m3 = 1500.0;
+  double repose_angle_deg = 22.0;
+  /// Flow of the fully open valve (opening 1).
+  double max_flow_kg_per_s = 0.0056;
+  /// Cell visits allowed per relax() call in step(); the rest carries over (bounded cost).
+  std::size_t relax_budget_per_step = 200000;
+  /// Height differences within this of the repose slope are left alone (m).
+  double relax_tolerance_m = 1e-7;
+};
+
+/// Height map on [x_min, x_max] x [y_min, y_max]; heights >= 0 above the floor z = 0.
+/// Cells are flat-topped columns (for the ray cast). Allocates only at construction.
+class HeightMap
+{
+public:
+  HeightMap(double x_min, double y_min, double x_max, double y_max, double cell_size_m,
+            double repose_angle_deg, double relax_tolerance_m = 1e-7);
+
+  int nx() const { return nx_; }
+  int ny() const { return ny_; }
+  double cellSize() const { return cell_; }
+  double xMin() const { return x0_; }
+  double yMin() const { return y0_; }
+  double xMax() const { return x0_ + nx_ * cell_; }
+  double yMax() const { return y0_ + ny_ * cell_; }
+  double tanRepose() const { return tan_repose_; }
+
+  /// Cell of a point; false outside the map.
+  bool cellOf(double x, double y, int* i, int* j) const;
+  double cellHeight(int i, int j) const { return h_[index(i, j)]; }
+  Eigen::Vector2d cellCentre(int i, int j) const;
+  /// Height of the column containing (x, y); 0 outside the map.
+  double heightAt(double x, double y) const;
+  /// Upper bound of all heights (never decreases; relaxation cannot raise the maximum).
+  double maxHeight() const { return max_h_; }
+
+  /// Adds a volume to the column containing (x, y). False (nothing added) outside the map
+  /// or for a non-finite / negative volume.
+  bool addVolume(double x, double y, double volume_m3);
+  /// Moves powder from cells steeper than the repose slope (8 neighbours, slope measured
+  /// over the centre distance) to their lower neighbours, until stable or `max_visits`
+  /// cells were processed. Returns the visits done. The work list persists between calls.
+  std::size_t relax(std::size_t max_visits);
+  bool relaxed() const { return queue_count_ == 0; }
+
+  /// Sum of column volumes (compensated sum).
+  double totalVolume() const;
+  /// Volume accepted by addVolume since construction.
+  double depositedVolume() const { return deposited_m3_; }
+  /// Largest slope |dh| / distance over all neighbour pairs (for tests and diagnostics).
+  double maxSlope() const;
+
+  /// First hit of the ray on a column with height > 0 (the floor itself is not part of the
+  /// map). Marches only the cells where the ray is below maxHeight().
+  RayHit castRay(const Ray& ray, double t_max) const;
+
+  const std::vector<double>& heights() const { return h_; }
+  void clear();
+
+private:
+  std::size_t index(int i, int j) const { return static_cast<std::size_t>(j) * nx_ + i; }
+  void push(std::size_t k);
+
+  double x0_, y0_, cell_;
+  int nx_, ny_;
+  double tan_repose_;
+  double tolerance_;
+  std::vector<double> h_;
+  double max_h_ = 0.0;
+  double deposited_m3_ = 0.0;
+  // Work list of cells to check: ring buffer of capacity nx*ny with membership flags.
+  std::vector<std::uint32_t> queue_;
+  std::vector<std::uint8_t> queued_;
+  std::size_t queue_head_ = 0, queue_count_ = 0;
+};
+
+/// The valve's powder on the floor: flow, height map, layers, point-cloud export.
+class Deposition
+{
+public:
+  /// Map over the workspace x-y range plus the margin.
+  Deposition(const DepositionConfig& config, const Eigen::Vector2d& workspace_min_xy,
+             const Eigen::Vector2d& workspace_max_xy);
+
+  /// Lays the powder of `dt_s` seconds of flow at the valve's x-y (opening clamped to
+  /// [0, 1], NaN -> 0) and relaxes within the step budget. `available_kg` caps the mass (the
+  /// drum's content). Returns the mass that left the drum (kg); powder falling outside the
+  /// map is counted in lostMass().
+  double step(double dt_s, const Eigen::Vector3d& valve_tip_world, double opening,
+              double available_kg = 1e300);
+  /// Relaxes until stable (no budget): for tests and before saving.
+  void settle();
+
+  const HeightMap& map() const { return map_; }
+  HeightMap& map() { return map_; }
+  const DepositionConfig& config() const { return config_; }
+  double totalMass() const { return map_.totalVolume() * config_.bulk_density_kg_per_m3; }
+  double totalVolume() const { return map_.totalVolume(); }
+  double lostMass() const { return lost_kg_; }
+  double heightAt(double x, double y) const { return map_.heightAt(x, y); }
+
+  /// Starts a new layer: remembers the current heights (allocates: not for the 10 ms loop).
+  void beginLayer();
+  /// One point (cell centre, z = height) per cell with height > min_height_m.
+  /// `layer_only`: only cells that grew by more than min_height_m since beginLayer().
+  /// ASCII PCD v0.7 (FIELDS x y z). Returns the number of points, -1 on I/O error.
+  long writePcd(const std::string& path, bool layer_only = false,
+                double min_height_m = 1e-4) const;
+
+private:
+  DepositionConfig config_;
+  HeightMap map_;
+  std::vector<double> layer_start_;
+  double lost_kg_ = 0.0;
+};
+
+}  // namespace sim
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_SIM_DEPOSITION_H

@@ -1,0 +1,148 @@
+// Static equilibrium of B with the four chain cables (cable_chain.h) and the point load M g:
+// the total potential energy  E(B) = sum_i E_i(B) + M g z_B  (E_i: minimum energy of chain i
+// with its ends at U_i and B) is minimised over B with NLopt's L-BFGS, with the analytic
+// gradient dE/dB = sum_i F_i + M g e_z (F_i: force applied to cable i at B), warm-started
+// from the previous solution. This code shares nothing with the controller's Irvine/Newton
+// kinematics; it only follows the conventions of DESIGN.md ("Kinematics conventions").
+//
+// Pulley: cable i arrives vertically up the swivel axis, wraps over the wheel (centre C at
+// horizontal distance r from A_i in the vertical plane through A_i and B) and leaves at
+// U = C + r (cos a, sin a); a = atan2(Fx, w L0 - Fz), the direction of the pulley reaction on
+// the chain. U depends on the solution, so the minimisation is repeated with U (and, for the
+// pay-out mode, the free span L0 = pay-out - wrap - vertical run) updated from the last
+// solution until U moves less than the tolerance (a fixed point; 2-4 rounds cold, 1-2 warm).
+#ifndef CDPR_PRINTER_SIM_EQUILIBRIUM_H
+#define CDPR_PRINTER_SIM_EQUILIBRIUM_H
+
+#include "cdpr_printer/core/config.h"
+#include "cdpr_printer/sim/cable_chain.h"
+#include "cdpr_printer/sim/plant_config.h"
+
+#include <Eigen/Core>
+
+#include <array>
+
+namespace cdpr_printer
+{
+namespace sim
+{
+constexpr int kNumCables = core::kNumCables;
+using CableArray = std::array<double, kNumCables>;
+
+enum class EquilibriumStatus
+{
+  kOk,
+  /// NLopt or the pulley iteration stopped before the tolerances; the result is the best
+  /// point found (see residual_force_n).
+  kNotConverged,
+  /// NaN / non-positive lengths / mass: nothing was changed.
+  kInvalidInput,
+};
+
+struct EquilibriumResult
+{
+  EquilibriumStatus status = EquilibriumStatus::kInvalidInput;
+  /// Static string, never null.
+  const char* message = "not solved";
+  Eigen::Vector3d pose = Eigen::Vector3d::Zero();
+  /// |sum_i F_i + M g e_z| at the solution (N).
+  double residual_force_n = 0.0;
+  int pulley_iterations = 0;
+  int evaluations = 0;
+  bool ok() const { return status == EquilibriumStatus::kOk; }
+};
+
+/// Everything known about one cable at the last equilibrium.
+struct CableState
+{
+  /// Unstrained free span U..B (m).
+  double free_length_m = 0.0;
+  /// Total unstrained cable from the winch point A0 to B: free span + wrap + vertical run.
+  double payout_m = 0.0;
+  /// (Fx, Fz) applied to the cable at B in its plane (kinematics conventions).
+  Eigen::Vector2d force_plane = Eigen::Vector2d::Zero();
+  /// Same force in the world frame.
+  Eigen::Vector3d force_world = Eigen::Vector3d::Zero();
+  double tension_at_b_n = 0.0;
+  double tension_at_u_n = 0.0;
+  /// Exit angle alpha, pulley exit point U, azimuth beta of B seen from the swivel axis.
+  double exit_angle_rad = 0.0;
+  Eigen::Vector3d exit_point = Eigen::Vector3d::Zero();
+  double azimuth_rad = 0.0;
+  /// Tension at B below ChainConfig::slack_tension_threshold_n.
+  bool slack = false;
+};
+
+class EquilibriumSolver
+{
+public:
+  EquilibriumSolver(const core::Geometry& geometry, const ChainConfig& config);
+  ~EquilibriumSolver();
+  EquilibriumSolver(const EquilibriumSolver&) = delete;
+  EquilibriumSolver& operator=(const EquilibriumSolver&) = delete;
+
+  /// Equilibrium for given unstrained free spans L0 (the quantity of the kinematics).
+  EquilibriumResult solveFreeSpans(const CableArray& free_length_m, double load_mass_kg,
+                                   const Eigen::Vector3d& guess);
+  /// Equilibrium for given pay-outs (unstrained cable from A0 to B, what the winches set).
+  EquilibriumResult solvePayouts(const CableArray& payout_m, double load_mass_kg,
+                                 const Eigen::Vector3d& guess);
+
+  /// Unstrained cable between A0 and U for an exit angle and the tension at U: the wrap
+  /// r (pi - alpha) and the vertical run |A - A0|, both stretched by the tension.
+  double nonFreeLength(int cable, double exit_angle_rad, double tension_at_u_n) const;
+
+  /// Pulley exit point of `cable` for B at `b` and exit angle alpha (kinematics conventions);
+  /// `azimuth` (optional) receives beta.
+  Eigen::Vector3d exitPoint(int cable, const Eigen::Vector3d& b, double alpha,
+                            double* azimuth) const;
+
+  /// Number of chain segments (drops the warm start).
+  void setSegments(int segments);
+  int segments() const { return config_.segments; }
+  /// Forget every warm start (the next solve starts from the guess and straight cables).
+  void resetWarmStart();
+
+  const CableState& cable(int i) const { return cables_[i]; }
+  const CableChain& chain(int i) const { return chains_[i]; }
+  const Eigen::Vector3d& pose() const { return pose_; }
+  const core::Geometry& geometry() const { return geometry_; }
+  const ChainConfig& config() const { return config_; }
+
+private:
+  enum class Mode
+  {
+    kFreeSpan,
+    kPayout
+  };
+  EquilibriumResult solve(Mode mode, const CableArray& lengths, double load_mass_kg,
+                          const Eigen::Vector3d& guess);
+  static double energyCallback(unsigned n, const double* x, double* grad, void* data);
+  double energy(const Eigen::Vector3d& b, Eigen::Vector3d* grad);
+  void updateCableStates(Mode mode);
+
+  core::Geometry geometry_;
+  ChainConfig config_;
+  std::array<CableChain, kNumCables> chains_;
+  std::array<CableState, kNumCables> cables_;
+  std::array<double, kNumCables> vertical_run_m_;
+  // Values held fixed during one NLopt minimisation.
+  std::array<Eigen::Vector3d, kNumCables> u_fixed_;
+  CableArray l0_fixed_;
+  double load_weight_n_ = 0.0;
+  double reference_height_m_ = 0.0;
+  int evaluations_ = 0;
+  bool chain_failed_ = false;
+  bool have_solution_ = false;
+  std::array<double, kNumCables> alpha_;
+  std::array<double, kNumCables> tension_u_;
+  Eigen::Vector3d pose_ = Eigen::Vector3d::Zero();
+  void* opt_ = nullptr;  // nlopt_opt, created once
+};
+
+const char* toString(EquilibriumStatus status);
+
+}  // namespace sim
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_SIM_EQUILIBRIUM_H

@@ -1,0 +1,116 @@
+#include "cdpr_printer/sim/noise.h"
+
+#include <limits>
+
+namespace cdpr_printer
+{
+namespace sim
+{
+std::uint64_t splitMix64(std::uint64_t& state)
+{
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+std::uint64_t deriveSeed(std::uint64_t master_seed, std::uint64_t stream_id)
+{
+  std::uint64_t state = master_seed ^ (0xD1B54A32D192ED03ULL * (stream_id + 1));
+  splitMix64(state);
+  return splitMix64(state);
+}
+
+NoiseRng::NoiseRng(std::uint64_t seed_value)
+{
+  seed(seed_value);
+}
+
+void NoiseRng::seed(std::uint64_t seed_value)
+{
+  std::uint64_t state = seed_value;
+  for (auto& s : s_)
+  {
+    s = splitMix64(state);
+  }
+  has_spare_ = false;
+}
+
+static inline std::uint64_t rotl(std::uint64_t x, int k)
+{
+  return (x << k) | (x >> (64 - k));
+}
+
+std::uint64_t NoiseRng::next()
+{
+  const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
+  const std::uint64_t t = s_[1] << 17;
+  s_[2] ^= s_[0];
+  s_[3] ^= s_[1];
+  s_[1] ^= s_[2];
+  s_[0] ^= s_[3];
+  s_[2] ^= t;
+  s_[3] = rotl(s_[3], 45);
+  return result;
+}
+
+double NoiseRng::uniform()
+{
+  // 53 random bits -> [0, 1).
+  return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0);
+}
+
+double NoiseRng::gaussian()
+{
+  if (has_spare_)
+  {
+    has_spare_ = false;
+    return spare_;
+  }
+  double u1 = uniform();
+  if (u1 < std::numeric_limits<double>::min())
+  {
+    u1 = std::numeric_limits<double>::min();
+  }
+  const double u2 = uniform();
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  const double phi = 2.0 * M_PI * u2;
+  spare_ = r * std::sin(phi);
+  has_spare_ = true;
+  return r * std::cos(phi);
+}
+
+GaussMarkov::GaussMarkov(double stationary_sigma, double tau_s, double initial)
+  : sigma_(stationary_sigma), tau_s_(tau_s), random_walk_(!std::isfinite(tau_s)), x_(initial)
+{
+}
+
+GaussMarkov GaussMarkov::randomWalk(double density_per_sqrt_s, double initial)
+{
+  GaussMarkov g;
+  g.sigma_ = density_per_sqrt_s;
+  g.random_walk_ = true;
+  g.x_ = initial;
+  return g;
+}
+
+double GaussMarkov::step(double dt_s, NoiseRng& rng)
+{
+  if (dt_s <= 0.0 || sigma_ <= 0.0)
+  {
+    return x_;
+  }
+  if (random_walk_)
+  {
+    x_ += sigma_ * std::sqrt(dt_s) * rng.gaussian();
+  }
+  else
+  {
+    const double phi = std::exp(-dt_s / tau_s_);
+    x_ = phi * x_ + sigma_ * std::sqrt(1.0 - phi * phi) * rng.gaussian();
+  }
+  return x_;
+}
+
+}  // namespace sim
+}  // namespace cdpr_printer
