@@ -30,7 +30,8 @@ plant:
     integrator_step_s: 0.002     # RK4 sub-step
 
   powder:
-    flow_rate: 0.010             # kg/s through the fully open valve
+    flow_rate: 0.0056            # kg/s through the fully open valve (2.56 t over 126 h); the
+                                 # deposition lays exactly what leaves the drum
     initial_mass: 50.0           # kg at start (<= platform.powder_capacity)
 
   equilibrium_every_n_steps: 1   # quasi-static equilibrium solved every n plant steps

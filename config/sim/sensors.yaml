@@ -81,6 +81,5 @@ sensors:
     margin: 0.5                 # m around the workspace
     bulk_density: 1500.0        # kg/m^3
     repose_angle_deg: 22.0
-    max_flow: 0.0056            # kg/s with the valve fully open (2.56 t over 126 h)
     relax_budget_per_step: 200000   # cell visits per 10 ms step (bounded cost)
     relax_tolerance: 1.0e-7     # m

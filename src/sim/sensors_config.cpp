@@ -271,13 +271,13 @@ void readEnvironment(const YamlReader& r, EnvironmentConfig* c)
 
 void readDeposition(const YamlReader& r, DepositionConfig* c)
 {
-  onlyKeys(r, {"cell_size", "margin", "bulk_density", "repose_angle_deg", "max_flow",
+  // The valve flow is the plant's (plant.yaml powder.flow_rate): one value, one place.
+  onlyKeys(r, {"cell_size", "margin", "bulk_density", "repose_angle_deg",
                "relax_budget_per_step", "relax_tolerance"});
   c->cell_size_m = r.inRange("cell_size", 0.002, 0.1, c->cell_size_m);
   c->margin_m = r.inRange("margin", 0.0, 5.0, c->margin_m);
   c->bulk_density_kg_per_m3 = r.inRange("bulk_density", 100.0, 20000.0, c->bulk_density_kg_per_m3);
   c->repose_angle_deg = r.inRange("repose_angle_deg", 1.0, 60.0, c->repose_angle_deg);
-  c->max_flow_kg_per_s = r.inRange("max_flow", 0.0, 1.0, c->max_flow_kg_per_s);
   c->relax_budget_per_step = static_cast<std::size_t>(r.integer(
       "relax_budget_per_step", 100, 100000000, static_cast<long>(c->relax_budget_per_step)));
   c->relax_tolerance_m = r.inRange("relax_tolerance", 0.0, 1e-3, c->relax_tolerance_m);

@@ -23,7 +23,8 @@ struct DepositionConfig
   double margin_m = 0.5;
   double bulk_density_kg_per_m3 = 1500.0;
   double repose_angle_deg = 22.0;
-  /// Flow of the fully open valve (opening 1).
+  /// Flow of the fully open valve (opening 1). The simulator sets it from the plant
+  /// (plant.yaml powder.flow_rate) so that the floor receives what leaves the drum.
   double max_flow_kg_per_s = 0.0056;
   /// Cell visits allowed per relax() call in step(); the rest carries over (bounded cost).
   std::size_t relax_budget_per_step = 200000;

@@ -1,0 +1,162 @@
+// CANopen master for the winch drives: boot-up, SDO configuration, NMT, CiA 402
+// profile velocity, SYNC producer, heartbeat monitoring and the safety latch.
+//
+// Threads: a SYNC thread (absolute deadlines, optional SCHED_FIFO) sends SYNC then
+// the RPDOs; a receive thread handles every frame, runs the per-drive boot and SDO
+// sequence, checks timeouts and calls the cycle callback. Commands also go out
+// immediately (event-driven RPDOs, transmission type 255) to cut latency.
+#ifndef CDPR_PRINTER_CAN_CANOPEN_WINCH_MASTER_H
+#define CDPR_PRINTER_CAN_CANOPEN_WINCH_MASTER_H
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "cdpr_printer/can/can_bus.h"
+#include "cdpr_printer/can/winch_driver_config.h"
+#include "cdpr_printer/can/winch_drives.h"
+
+namespace cdpr_printer
+{
+namespace can
+{
+/// One step of the SDO configuration of a drive.
+struct SdoStep
+{
+  bool write;
+  uint16_t index;
+  uint8_t subindex;
+  uint32_t value;  ///< written value, or the expected value of a read (under `mask`)
+  uint8_t size;
+  uint32_t mask;
+};
+/// The configuration sequence of a drive (see doc/can_protocol.md).
+std::vector<SdoStep> makeConfigurationSteps(uint8_t node_id, const WinchDriverConfig& config);
+
+class CanopenWinchMaster : public WinchDrives
+{
+public:
+  /// Takes the bus; validates the config (core::ConfigError).
+  CanopenWinchMaster(const WinchDriverConfig& config, std::unique_ptr<CanBus> bus);
+  ~CanopenWinchMaster() override;
+
+  void start() override;
+  void stop() override;
+  bool setCommand(const double* velocities_rad_s, int count, bool enable) override;
+  ServiceResult enable() override;
+  ServiceResult disable() override;
+  ServiceResult recover() override;
+  void setCycleCallback(CycleCallback callback) override;
+  CycleState latest() const override;
+  std::string realtimeStatus() const override;
+  const WinchDriverConfig& config() const { return config_; }
+
+private:
+  struct Drive
+  {
+    uint8_t node_id = 0;
+    DriveLink link = DriveLink::kWaitingBootUp;
+    int64_t link_since_ns = 0;
+    std::vector<SdoStep> steps;  // sized at construction
+    std::size_t step = 0;
+    bool sdo_pending = false;
+    int64_t sdo_sent_ns = 0;
+    int sdo_attempts = 0;
+    canopen::NmtState nmt = canopen::NmtState::kUnknown;
+    int64_t last_heartbeat_ns = 0;
+    bool heartbeat_seen = false;
+    uint16_t statusword = 0;
+    cia402::State state = cia402::State::kUnknown;
+    bool have_position = false;
+    int32_t last_count = 0;
+    int64_t last_count_ns = 0;
+    int64_t total_counts = 0;
+    double velocity_rad_s = 0.0;
+    double commanded_rad_s = 0.0;
+    bool got_tpdo1 = false, got_tpdo2 = false;
+    uint32_t missed_syncs = 0;
+    uint64_t rx_frames = 0;
+    uint64_t rejected = 0;
+    uint16_t emcy_code = 0;
+    int reset_phase = 0;          // fault reset: 1 = send 0, 2 = send 0x80, then normal
+    bool reset_on_start = false;  // restarted by recover(): fault-reset it once operational
+    int64_t reset_deadline_ns = 0;
+    std::array<char, 128> fault_text{};
+  };
+  struct OutFrames
+  {
+    std::array<Frame, 3 * kMaxDrives + 4> frames;
+    int count = 0;
+    void push(const Frame& f)
+    {
+      if (count < static_cast<int>(frames.size()))
+        frames[count++] = f;
+    }
+  };
+
+  void syncLoop();
+  void receiveLoop();
+  /// Machine time (ns): the monotonic clock, run time_scale times faster from construction.
+  int64_t nowNs() const;
+  /// Monotonic (wall) time at which the machine clock reads machine_ns.
+  int64_t wallNs(int64_t machine_ns) const;
+  void handleFrame(const Frame& frame, int64_t now_ns, OutFrames& out);
+  void handleSdoReply(Drive& d, const Frame& frame, int64_t now_ns, OutFrames& out);
+  void runTimers(int64_t now_ns, OutFrames& out);
+  void sendNextSdo(Drive& d, int64_t now_ns, OutFrames& out);
+  void restartBoot(Drive& d, int64_t now_ns, OutFrames& out);
+  void latch(const char* format, ...) __attribute__((format(printf, 2, 3)));
+  void setDriveFault(Drive& d, const char* format, ...) __attribute__((format(printf, 3, 4)));
+  void buildRpdos(int64_t now_ns, OutFrames& out, bool from_sync);
+  bool closeCycleIfDue(int64_t now_ns);
+  void fillState(CycleState& s, int64_t now_ns) const;
+  void sendAll(const OutFrames& out);
+  Drive* findDrive(uint8_t node_id);
+
+  WinchDriverConfig config_;
+  std::unique_ptr<CanBus> bus_;
+  mutable std::mutex mutex_;
+  std::vector<Drive> drives_;
+
+  // Command.
+  std::array<double, kMaxDrives> command_rad_s_{};
+  bool command_enable_ = false;
+  int64_t command_ns_ = 0;
+  bool have_command_ = false;
+  bool enable_requested_ = false;
+  int64_t recovered_ns_ = 0;
+
+  // Safety latch.
+  bool latched_ = false;
+  std::array<char, 192> stop_reason_{};
+  bool bus_off_ = false;
+  bool bus_error_passive_ = false;
+  std::array<char, 128> bus_text_{};
+  int64_t bus_closed_since_ns_ = 0;
+  bool reopen_requested_ = false;
+
+  // Cycle.
+  bool cycle_open_ = false;
+  uint64_t sync_sequence_ = 0;
+  int64_t sync_mono_ns_ = 0;
+  int64_t sync_real_ns_ = 0;
+  int64_t last_reply_ns_ = 0;
+  uint64_t cycle_overruns_ = 0;
+  PeriodStatsAccumulator jitter_;
+  CycleState latest_;
+  CycleState publish_;
+  CycleCallback callback_;
+  std::string realtime_status_;
+
+  std::atomic<bool> running_{false};
+  std::thread sync_thread_;
+  int64_t clock_epoch_ns_ = 0;
+  std::thread receive_thread_;
+};
+
+}  // namespace can
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_CAN_CANOPEN_WINCH_MASTER_H

@@ -1,0 +1,227 @@
+// Simulated CiA 402 drives (PBLCB60 controller + PBL60 motor + encoder), ROS-free.
+//
+// The model has no clock of its own: every call takes the current time `now_s`
+// (any monotonic time base: wall clock in cdpr_drive_sim, simulated time in the
+// plant simulator), so the same drives run in real time or stepped by sim time.
+// Frames the drives send go to a caller-supplied sink (the bus, or a test vector).
+#ifndef CDPR_PRINTER_CAN_DRIVE_SIMULATOR_H
+#define CDPR_PRINTER_CAN_DRIVE_SIMULATOR_H
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "cdpr_printer/can/can_bus.h"
+#include "cdpr_printer/can/canopen.h"
+#include "cdpr_printer/can/cia402.h"
+
+namespace cdpr_printer
+{
+namespace core
+{
+struct Geometry;
+}
+namespace can
+{
+struct DriveModelParams
+{
+  /// Motor speed limit (PBL60-118: 4000 rpm), from motor.max_speed_rpm.
+  double max_speed_rpm = 4000.0;
+  /// First-order velocity loop: d(omega)/dt = (omega_target - omega) / tau.
+  double velocity_time_constant_s = 0.02;
+  /// Deceleration time constant of quick stop, halt and fault reaction.
+  double stop_time_constant_s = 0.01;
+  /// Encoder resolution (winch.encoder_counts_per_motor_turn).
+  int encoder_counts_per_turn = 4096;
+  /// 0x1017 after reset (issue: 100 ms).
+  uint16_t default_heartbeat_ms = 100;
+  /// 0x6502 bit mask (bit 2 = profile velocity). Without bit 2, writing 0x6060 = 3 aborts.
+  uint32_t supported_modes = 1u << 2;
+};
+/// Speed limit and encoder resolution from the machine configuration.
+DriveModelParams driveModelFromGeometry(const core::Geometry& geometry);
+
+enum class InjectedFault : uint8_t
+{
+  kNone = 0,
+  kDriveFault = 1,     ///< over-current: EMCY 0x2310, fault reaction, Fault state
+  kSilence = 2,        ///< the drive neither sends nor receives (unplugged CAN cable)
+  kHeartbeatLoss = 3,  ///< everything works but the heartbeat is not produced
+};
+
+/// Manufacturer-specific objects of the simulated drive, so that any SDO client
+/// (a test, the plant simulator) can inject faults over the bus:
+/// 0x2000:00 (UNSIGNED8, rw) InjectedFault to inject now; 0x2001:00 (UNSIGNED32, rw)
+/// duration in ms of silence / heartbeat loss (0: until cleared or reset).
+constexpr uint16_t kSimFaultObject = 0x2000;
+constexpr uint16_t kSimFaultDurationObject = 0x2001;
+
+using FrameSink = std::function<void(const Frame&)>;
+
+class SimulatedDrive
+{
+public:
+  SimulatedDrive(uint8_t node_id, const DriveModelParams& params = DriveModelParams());
+
+  uint8_t nodeId() const { return node_id_; }
+  const DriveModelParams& params() const { return params_; }
+
+  /// Power-on at `now_s`: initialisation, boot-up message, NMT pre-operational,
+  /// CiA 402 switch on disabled.
+  void powerOn(double now_s, const FrameSink& sink);
+  /// One received frame (advances the model to now_s first).
+  void handleFrame(const Frame& frame, double now_s, const FrameSink& sink);
+  /// Integrates the motor to now_s and runs the timers (heartbeat, consumer heartbeat,
+  /// fault durations, fault reaction). Calling it with a time <= the last is a no-op.
+  void advanceTo(double now_s, const FrameSink& sink);
+  /// Same as advanceTo(timeS() + dt_s).
+  void step(double dt_s, const FrameSink& sink) { advanceTo(time_s_ + dt_s, sink); }
+  /// Time of the model state (the last now_s it was advanced to).
+  double timeS() const { return time_s_; }
+
+  // Motor and encoder (what the plant simulator couples to the winch drum).
+  double motorAngleRad() const { return angle_rad_; }
+  double motorVelocityRadS() const { return omega_rad_s_; }
+  /// The velocity the loop currently tracks (0 unless operation enabled), rad/s.
+  double loopTargetRadS() const;
+  /// 0x6064: counts, wraps as INTEGER32.
+  int32_t encoderCount() const;
+  /// 0x606C: 0.01 rpm.
+  int32_t velocityActualCentiRpm() const;
+  int32_t targetVelocityCentiRpm() const { return target_velocity_; }
+
+  cia402::State state() const { return machine_.state(); }
+  canopen::NmtState nmtState() const { return nmt_; }
+  uint16_t statusword() const;
+  uint16_t errorCode() const { return error_code_; }
+  int8_t modeOfOperation() const { return mode_; }
+  InjectedFault activeFault() const { return fault_; }
+  uint64_t framesSent() const { return frames_sent_; }
+
+  /// Fault injection. Silence and heartbeat loss last `duration_s` (<= 0: until cleared).
+  void injectFault(InjectedFault fault, double duration_s, double now_s, const FrameSink& sink);
+  /// Ends silence / heartbeat loss (a drive fault is cleared by a CiA 402 fault reset).
+  void clearInjectedFault();
+
+  /// Object dictionary access as an SDO server performs it. Return 0 or an SDO abort code.
+  uint32_t readObject(uint16_t index, uint8_t subindex, uint32_t& value, uint8_t& size) const;
+  uint32_t writeObject(uint16_t index, uint8_t subindex, uint32_t value, uint8_t size, double now_s,
+                       const FrameSink& sink);
+
+private:
+  struct Pdo
+  {
+    uint32_t cob_id = 0x80000000u;
+    uint8_t transmission_type = 1;
+    uint8_t count = 0;
+    std::array<uint32_t, 8> mapping{};
+    uint8_t sync_count = 0;
+    bool rx_pending = false;
+    Frame rx_frame;
+    bool valid() const { return (cob_id & 0x80000000u) == 0; }
+  };
+  void resetCommunication();
+  void resetApplication();
+  void handleSdo(const canopen::SdoMessage& request, double now_s, const FrameSink& sink);
+  void handleSync(const FrameSink& sink);
+  void applyRpdo(const Pdo& pdo, const Frame& frame, double now_s, const FrameSink& sink);
+  void applyControlword(uint16_t controlword);
+  void raiseFault(uint16_t error_code, uint8_t error_register, const FrameSink& sink);
+  void emit(const Frame& frame, const FrameSink& sink);
+  uint32_t writePdoParameter(bool receive, int number, uint8_t subindex, uint32_t value);
+  uint32_t writePdoMapping(bool receive, int number, uint8_t subindex, uint32_t value);
+  bool mappable(bool receive, uint32_t entry) const;
+  bool silenced() const { return fault_ == InjectedFault::kSilence; }
+
+  uint8_t node_id_;
+  DriveModelParams params_;
+  cia402::StateMachine machine_;
+  canopen::NmtState nmt_ = canopen::NmtState::kBootUp;
+  bool powered_ = false;
+  double time_s_ = 0.0;
+
+  // Objects.
+  uint16_t controlword_ = 0;
+  int32_t target_velocity_ = 0;  // 0.01 rpm
+  int8_t mode_ = 0;              // no mode until the master sets one
+  uint16_t error_code_ = 0;
+  uint8_t error_register_ = 0;
+  uint16_t heartbeat_ms_ = 0;
+  uint32_t consumer_heartbeat_ = 0;  // 0x1016:01
+  std::array<Pdo, 4> rpdo_{};
+  std::array<Pdo, 4> tpdo_{};
+
+  // Motor.
+  double angle_rad_ = 0.0;
+  double omega_rad_s_ = 0.0;
+  bool speed_limited_ = false;
+
+  // Timers.
+  double next_heartbeat_s_ = 0.0;
+  double consumer_last_s_ = -1.0;  // < 0: not monitoring yet
+  InjectedFault fault_ = InjectedFault::kNone;
+  double fault_until_s_ = 0.0;
+  uint32_t fault_duration_ms_ = 0;
+  uint64_t frames_sent_ = 0;
+  bool reset_emcy_pending_ = false;
+};
+
+/// N drives on one bus connection (what cdpr_drive_sim runs).
+class DriveSimulator
+{
+public:
+  DriveSimulator(const std::vector<uint8_t>& node_ids,
+                 const DriveModelParams& params = DriveModelParams());
+  void powerOn(double now_s, const FrameSink& sink);
+  void handleFrame(const Frame& frame, double now_s, const FrameSink& sink);
+  void advanceTo(double now_s, const FrameSink& sink);
+  void step(double dt_s, const FrameSink& sink);
+  std::size_t size() const { return drives_.size(); }
+  SimulatedDrive& at(std::size_t i) { return drives_.at(i); }
+  const SimulatedDrive& at(std::size_t i) const { return drives_.at(i); }
+  /// nullptr when no drive has this node ID.
+  SimulatedDrive* find(uint8_t node_id);
+
+private:
+  std::vector<SimulatedDrive> drives_;
+};
+
+/// Runner: a thread receiving from the bus and advancing the drives (at least every
+/// `max_step_s` of wall time when the bus is quiet) to the time given by `clock`
+/// (default: the monotonic clock since construction; a simulator may pass its sim time).
+class DriveSimRunner
+{
+public:
+  using Clock = std::function<double()>;
+  DriveSimRunner(std::unique_ptr<CanBus> bus, const std::vector<uint8_t>& node_ids,
+                 const DriveModelParams& params = DriveModelParams(), double max_step_s = 0.001,
+                 Clock clock = nullptr);
+  ~DriveSimRunner();
+  void start();
+  void stop();
+  /// Runs f(simulator, now_s, sink) under the runner's lock (inspection, fault injection).
+  void withSimulator(const std::function<void(DriveSimulator&, double, const FrameSink&)>& f);
+  double nowS() const;
+
+private:
+  void loop();
+  std::unique_ptr<CanBus> bus_;
+  DriveSimulator simulator_;
+  double max_step_s_;
+  int64_t epoch_ns_;
+  Clock clock_;
+  FrameSink sink_;
+  std::mutex mutex_;
+  std::atomic<bool> running_{false};
+  std::thread thread_;
+};
+
+}  // namespace can
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_CAN_DRIVE_SIMULATOR_H

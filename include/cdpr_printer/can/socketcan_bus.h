@@ -1,0 +1,51 @@
+// SocketCAN raw socket (PF_CAN/CAN_RAW) bound to an interface such as can0.
+#ifndef CDPR_PRINTER_CAN_SOCKETCAN_BUS_H
+#define CDPR_PRINTER_CAN_SOCKETCAN_BUS_H
+
+#include <linux/can.h>
+
+#include <cstdint>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "cdpr_printer/can/can_bus.h"
+
+namespace cdpr_printer
+{
+namespace can
+{
+/// CAN_RAW_FILTER entries that let through exactly what a CANopen master needs from the
+/// given drives: EMCY (0x80+id), TPDO1..4 (0x180/0x280/0x380/0x480+id), SDO response
+/// (0x580+id) and heartbeat (0x700+id), standard frames only, no RTR.
+std::vector<struct can_filter> makeMasterFilters(const std::vector<uint8_t>& node_ids);
+
+/// Same filter test as the kernel's (can_id & mask) == (filter.can_id & mask), for tests.
+bool filterAccepts(const std::vector<struct can_filter>& filters, const struct can_frame& raw);
+
+class SocketCanBus : public CanBus
+{
+public:
+  /// Opens and binds. `node_ids` empty: no receive filter (everything). Throws BusError,
+  /// e.g. when the kernel has no AF_CAN ("address family not supported").
+  explicit SocketCanBus(const std::string& interface, std::vector<uint8_t> node_ids = {});
+  ~SocketCanBus() override;
+
+  BusResult send(const Frame& frame) override;
+  BusResult receive(Frame& frame, int64_t timeout_ns) override;
+  void reopen() override;
+  std::string describe() const override { return "socketcan://" + interface_; }
+
+private:
+  void open();
+  void close();
+  std::string interface_;
+  std::vector<uint8_t> node_ids_;
+  std::mutex reopen_mutex_;
+  std::atomic<int> fd_{-1};
+};
+
+}  // namespace can
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_CAN_SOCKETCAN_BUS_H

@@ -1,0 +1,46 @@
+// winch_driver messages <-> the ROS-free winch drive types, and the driver's parameters.
+#ifndef CDPR_PRINTER_ROS_WINCH_CONVERSIONS_H
+#define CDPR_PRINTER_ROS_WINCH_CONVERSIONS_H
+
+#include <cdpr_printer/WinchCommand.h>
+#include <cdpr_printer/WinchState.h>
+#include <ros/node_handle.h>
+#include <ros/time.h>
+
+#include <array>
+#include <string>
+
+#include "cdpr_printer/can/winch_driver_config.h"
+#include "cdpr_printer/can/winch_drives.h"
+#include "cdpr_printer/core/config.h"
+
+namespace cdpr_printer
+{
+namespace ros_io
+{
+/// Fills `msg` (reusing its drive array: no allocation once sized) from a cycle.
+void toMessage(const can::CycleState& state, const ::ros::Time& stamp, WinchState& msg);
+
+/// Drive states of a message back into core types (for consumers of /winch/state).
+/// Returns false (with a reason) when the message has more drives than kMaxDrives.
+bool fromMessage(const WinchState& msg, can::CycleState& state, std::string* error = nullptr);
+
+struct CommandCheck
+{
+  bool valid = false;
+  std::array<double, core::kNumCables> velocities_rad_s{};
+  bool enable = false;
+  const char* reason = "";  ///< why not valid (static text)
+};
+/// Checks a command: finite velocities; when stamped, not older than `max_age_s` at `now`.
+CommandCheck checkCommand(const WinchCommand& msg, const ::ros::Time& now, double max_age_s);
+
+/// The driver's configuration: ~config (YAML, required) with the machine numbers of
+/// ~geometry (default: the shipped reference geometry), overridden by ~bus and
+/// ~enable_on_start when set. Validated; throws core::ConfigError.
+can::WinchDriverConfig loadWinchDriverParameters(const ::ros::NodeHandle& private_nh);
+
+}  // namespace ros_io
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_ROS_WINCH_CONVERSIONS_H

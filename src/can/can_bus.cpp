@@ -1,0 +1,220 @@
+#include "cdpr_printer/can/can_bus.h"
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <time.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "cdpr_printer/can/socketcan_bus.h"
+#include "cdpr_printer/can/unix_can_bus.h"
+
+namespace cdpr_printer
+{
+namespace can
+{
+const char* toString(BusStatus status)
+{
+  switch (status)
+  {
+    case BusStatus::kOk:
+      return "ok";
+    case BusStatus::kTimeout:
+      return "timeout";
+    case BusStatus::kBufferFull:
+      return "send buffer full";
+    case BusStatus::kClosed:
+      return "closed";
+    case BusStatus::kError:
+      return "error";
+  }
+  return "?";
+}
+
+BusUrl parseBusUrl(const std::string& url)
+{
+  const std::string socketcan = "socketcan://";
+  const std::string unix_scheme = "unix://";
+  BusUrl parsed;
+  if (url.compare(0, socketcan.size(), socketcan) == 0)
+  {
+    parsed.scheme = BusUrl::Scheme::kSocketCan;
+    parsed.target = url.substr(socketcan.size());
+    if (parsed.target.empty() || parsed.target.size() >= 16 ||
+        parsed.target.find('/') != std::string::npos)
+    {
+      throw BusError("bus URL '" + url +
+                     "': socketcan:// needs an interface name of 1 to 15 "
+                     "characters without '/', e.g. socketcan://can0");
+    }
+    return parsed;
+  }
+  if (url.compare(0, unix_scheme.size(), unix_scheme) == 0)
+  {
+    parsed.scheme = BusUrl::Scheme::kUnix;
+    parsed.target = url.substr(unix_scheme.size());
+    if (parsed.target.empty() || parsed.target[0] != '/')
+    {
+      throw BusError("bus URL '" + url +
+                     "': unix:// needs an absolute socket path, e.g. "
+                     "unix:///tmp/cdpr_can.sock");
+    }
+    // sun_path is 108 bytes, and the hub adds ".ctl" for its control socket.
+    if (parsed.target.size() + 5 > 107)
+    {
+      throw BusError("bus URL '" + url + "': socket path too long for a Unix socket");
+    }
+    return parsed;
+  }
+  throw BusError("bus URL '" + url + "': unknown scheme (use socketcan://IFACE or unix:///PATH)");
+}
+
+std::unique_ptr<CanBus> openBus(const std::string& url, const std::vector<uint8_t>& master_of_nodes)
+{
+  const BusUrl parsed = parseBusUrl(url);
+  if (parsed.scheme == BusUrl::Scheme::kSocketCan)
+  {
+    return std::make_unique<SocketCanBus>(parsed.target, master_of_nodes);
+  }
+  return std::make_unique<UnixCanBus>(parsed.target);
+}
+
+namespace detail
+{
+int64_t realtimeNowNs()
+{
+  timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+int64_t monotonicNowNs()
+{
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+BusResult sendRaw(int fd, const struct can_frame& raw, const SendOptions& options,
+                  BusCounters& counters)
+{
+  if (fd < 0)
+  {
+    counters.tx_failures++;
+    return {BusStatus::kClosed, EBADF};
+  }
+  for (int attempt = 0;; ++attempt)
+  {
+    const ssize_t n = ::send(fd, &raw, sizeof(raw), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n == static_cast<ssize_t>(sizeof(raw)))
+    {
+      counters.tx_frames++;
+      return {};
+    }
+    const int err = n < 0 ? errno : EMSGSIZE;
+    if (err == EINTR)
+    {
+      continue;
+    }
+    if ((err == ENOBUFS || err == EAGAIN) && attempt < options.max_retries)
+    {
+      // The controller's queue drains at bus speed (~130 us per frame at 1 Mbit/s).
+      counters.tx_retries++;
+      timespec ts{0, options.retry_sleep_ns};
+      nanosleep(&ts, nullptr);
+      continue;
+    }
+    counters.tx_failures++;
+    if (err == ENOBUFS || err == EAGAIN)
+    {
+      return {BusStatus::kBufferFull, err};
+    }
+    if (err == EPIPE || err == ECONNRESET || err == ENOTCONN)
+    {
+      return {BusStatus::kClosed, err};
+    }
+    return {BusStatus::kError, err};
+  }
+}
+
+BusResult receiveRaw(int fd, Frame& frame, int64_t timeout_ns, BusCounters& counters)
+{
+  if (fd < 0)
+  {
+    return {BusStatus::kClosed, EBADF};
+  }
+  pollfd pfd{fd, POLLIN, 0};
+  timespec ts{};
+  timespec* tsp = nullptr;
+  if (timeout_ns >= 0)
+  {
+    ts.tv_sec = timeout_ns / 1000000000LL;
+    ts.tv_nsec = timeout_ns % 1000000000LL;
+    tsp = &ts;
+  }
+  int rc = ppoll(&pfd, 1, tsp, nullptr);
+  if (rc < 0)
+  {
+    return errno == EINTR ? BusResult{BusStatus::kTimeout, EINTR}
+                          : BusResult{BusStatus::kError, errno};
+  }
+  if (rc == 0)
+  {
+    return {BusStatus::kTimeout, 0};
+  }
+  struct can_frame raw
+  {
+  };
+  iovec iov{&raw, sizeof(raw)};
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec)) * 2];
+  msghdr msg{};
+  msg.msg_iov = &iov;
+  msg.msg_iovlen = 1;
+  msg.msg_control = control;
+  msg.msg_controllen = sizeof(control);
+  const ssize_t n = ::recvmsg(fd, &msg, MSG_DONTWAIT);
+  if (n == 0)
+  {
+    return {BusStatus::kClosed, 0};
+  }
+  if (n < 0)
+  {
+    if (errno == EAGAIN || errno == EINTR)
+    {
+      return {BusStatus::kTimeout, errno};
+    }
+    return {(errno == ECONNRESET) ? BusStatus::kClosed : BusStatus::kError, errno};
+  }
+  if (n != static_cast<ssize_t>(sizeof(raw)))
+  {
+    // CAN FD frames (72 bytes) or garbage: not ours.
+    return {BusStatus::kError, EMSGSIZE};
+  }
+  frame = fromKernelFrame(raw);
+  frame.kernel_stamp = false;
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c))
+  {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS)
+    {
+      timespec stamp;
+      std::memcpy(&stamp, CMSG_DATA(c), sizeof(stamp));
+      frame.stamp_ns = static_cast<int64_t>(stamp.tv_sec) * 1000000000LL + stamp.tv_nsec;
+      frame.kernel_stamp = true;
+    }
+  }
+  if (!frame.kernel_stamp)
+  {
+    frame.stamp_ns = realtimeNowNs();
+  }
+  counters.rx_frames++;
+  if (frame.error)
+  {
+    counters.rx_error_frames++;
+  }
+  return {};
+}
+
+}  // namespace detail
+}  // namespace can
+}  // namespace cdpr_printer

@@ -1,0 +1,965 @@
+#include "cdpr_printer/can/drive_simulator.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "cdpr_printer/core/config.h"
+
+namespace cdpr_printer
+{
+namespace can
+{
+using namespace canopen;
+namespace cia = cia402;
+
+namespace
+{
+constexpr double kTwoPi = 2.0 * cia::kPi;
+constexpr double kRpmToRadS = kTwoPi / 60.0;
+// Below this speed the fault reaction counts as finished (0.5 rpm).
+constexpr double kStoppedRadS = 0.5 * kRpmToRadS;
+}  // namespace
+
+DriveModelParams driveModelFromGeometry(const core::Geometry& geometry)
+{
+  DriveModelParams p;
+  p.max_speed_rpm = geometry.motor.max_speed_rpm;
+  p.encoder_counts_per_turn = geometry.winch.encoder_counts_per_motor_turn;
+  return p;
+}
+
+SimulatedDrive::SimulatedDrive(uint8_t node_id, const DriveModelParams& params)
+  : node_id_(node_id), params_(params)
+{
+  resetCommunication();
+  resetApplication();
+}
+
+void SimulatedDrive::resetCommunication()
+{
+  heartbeat_ms_ = params_.default_heartbeat_ms;
+  consumer_heartbeat_ = 0;
+  consumer_last_s_ = -1.0;
+  for (int i = 0; i < 4; ++i)
+  {
+    rpdo_[i] = Pdo();
+    tpdo_[i] = Pdo();
+    rpdo_[i].cob_id = 0x80000000u | (kCobRpdoBase[i] + node_id_);
+    tpdo_[i].cob_id = 0x80000000u | (kCobTpdoBase[i] + node_id_);
+    rpdo_[i].transmission_type = 255;
+    tpdo_[i].transmission_type = 1;
+  }
+  // Factory mapping (CiA 402 style): RPDO1 = controlword, TPDO1 = statusword. The master
+  // has to configure the mapping it wants.
+  rpdo_[0].cob_id = kCobRpdoBase[0] + node_id_;
+  rpdo_[0].count = 1;
+  rpdo_[0].mapping[0] = PdoEntry{cia::kControlword, 0, 16}.encode();
+  tpdo_[0].cob_id = kCobTpdoBase[0] + node_id_;
+  tpdo_[0].count = 1;
+  tpdo_[0].mapping[0] = PdoEntry{cia::kStatusword, 0, 16}.encode();
+}
+
+void SimulatedDrive::resetApplication()
+{
+  controlword_ = 0;
+  target_velocity_ = 0;
+  mode_ = 0;
+  error_code_ = 0;
+  error_register_ = 0;
+  machine_.reset();
+}
+
+void SimulatedDrive::powerOn(double now_s, const FrameSink& sink)
+{
+  time_s_ = now_s;
+  powered_ = true;
+  resetCommunication();
+  resetApplication();
+  machine_.powerOn();
+  nmt_ = NmtState::kPreOperational;
+  emit(makeBootUp(node_id_), sink);
+  next_heartbeat_s_ = now_s + heartbeat_ms_ * 1e-3;
+}
+
+void SimulatedDrive::emit(const Frame& frame, const FrameSink& sink)
+{
+  if (silenced() || !powered_)
+  {
+    return;
+  }
+  frames_sent_++;
+  sink(frame);
+}
+
+double SimulatedDrive::loopTargetRadS() const
+{
+  if (machine_.state() != cia::State::kOperationEnabled || mode_ != cia::kModeProfileVelocity ||
+      (controlword_ & cia::kCwHalt))
+  {
+    return 0.0;
+  }
+  const double limit = params_.max_speed_rpm * kRpmToRadS;
+  return std::clamp(cia::centiRpmToRadPerSec(target_velocity_), -limit, limit);
+}
+
+int32_t SimulatedDrive::encoderCount() const
+{
+  const double counts = std::floor(angle_rad_ / kTwoPi * params_.encoder_counts_per_turn);
+  // INTEGER32 wraps like a hardware counter.
+  return static_cast<int32_t>(static_cast<uint32_t>(static_cast<int64_t>(counts)));
+}
+
+int32_t SimulatedDrive::velocityActualCentiRpm() const
+{
+  return cia::radPerSecToCentiRpm(omega_rad_s_);
+}
+
+uint16_t SimulatedDrive::statusword() const
+{
+  const cia::State s = machine_.state();
+  uint16_t sw = cia::statusBits(s) | cia::kSwRemote;
+  if (machine_.powerStageOn() || s == cia::State::kSwitchedOn || s == cia::State::kReadyToSwitchOn)
+  {
+    sw |= cia::kSwVoltageEnabled;
+  }
+  const double target = loopTargetRadS();
+  if (std::abs(omega_rad_s_ - target) < 0.01 * params_.max_speed_rpm * kRpmToRadS)
+  {
+    sw |= cia::kSwTargetReached;
+  }
+  if (std::abs(omega_rad_s_) < kStoppedRadS)
+  {
+    sw |= cia::kSwSpeedZero;
+  }
+  if (speed_limited_)
+  {
+    sw |= cia::kSwInternalLimit;
+  }
+  return sw;
+}
+
+void SimulatedDrive::advanceTo(double now_s, const FrameSink& sink)
+{
+  if (!powered_ || !(now_s > time_s_))
+  {
+    return;
+  }
+  const double dt = now_s - time_s_;
+  time_s_ = now_s;
+
+  // Motor: exact solution of the first-order loop for a target constant over dt.
+  const cia::State s = machine_.state();
+  const bool stopping = s == cia::State::kQuickStopActive ||
+                        s == cia::State::kFaultReactionActive ||
+                        (s == cia::State::kOperationEnabled && (controlword_ & cia::kCwHalt));
+  const double tau = stopping ? params_.stop_time_constant_s : params_.velocity_time_constant_s;
+  const double target = loopTargetRadS();
+  const double limit = params_.max_speed_rpm * kRpmToRadS;
+  speed_limited_ = s == cia::State::kOperationEnabled &&
+                   std::abs(cia::centiRpmToRadPerSec(target_velocity_)) > limit;
+  const double decay = std::exp(-dt / tau);
+  angle_rad_ += target * dt + (omega_rad_s_ - target) * tau * (1.0 - decay);
+  omega_rad_s_ = target + (omega_rad_s_ - target) * decay;
+  if (s == cia::State::kFaultReactionActive && std::abs(omega_rad_s_) < kStoppedRadS)
+  {
+    machine_.faultReactionDone();
+  }
+
+  // Injected fault durations.
+  if ((fault_ == InjectedFault::kSilence || fault_ == InjectedFault::kHeartbeatLoss) &&
+      fault_until_s_ > 0.0 && now_s >= fault_until_s_)
+  {
+    clearInjectedFault();
+  }
+
+  // Heartbeat producer.
+  if (heartbeat_ms_ > 0 && nmt_ != NmtState::kBootUp)
+  {
+    const double period = heartbeat_ms_ * 1e-3;
+    if (now_s >= next_heartbeat_s_)
+    {
+      if (fault_ != InjectedFault::kHeartbeatLoss)
+      {
+        emit(makeHeartbeat(node_id_, nmt_), sink);
+      }
+      next_heartbeat_s_ += period;
+      if (next_heartbeat_s_ <= now_s)
+      {
+        next_heartbeat_s_ = now_s + period;
+      }
+    }
+  }
+
+  // Heartbeat consumer (0x1016:01): monitoring starts with the first heartbeat received.
+  const uint16_t consumer_ms = consumer_heartbeat_ & 0xFFFF;
+  if (consumer_ms > 0 && consumer_last_s_ >= 0.0 && now_s - consumer_last_s_ > consumer_ms * 1e-3)
+  {
+    consumer_last_s_ = -1.0;  // re-armed by the next heartbeat
+    raiseFault(0x8130, 0x11, sink);
+  }
+}
+
+void SimulatedDrive::raiseFault(uint16_t error_code, uint8_t error_register, const FrameSink& sink)
+{
+  error_code_ = error_code;
+  error_register_ = error_register;
+  const cia::State s = machine_.state();
+  if (s != cia::State::kFault && s != cia::State::kFaultReactionActive)
+  {
+    machine_.fault();
+    if (std::abs(omega_rad_s_) < kStoppedRadS)
+    {
+      machine_.faultReactionDone();
+    }
+  }
+  emit(makeEmcy(node_id_, error_code, error_register), sink);
+}
+
+void SimulatedDrive::injectFault(InjectedFault fault, double duration_s, double now_s,
+                                 const FrameSink& sink)
+{
+  advanceTo(now_s, sink);
+  switch (fault)
+  {
+    case InjectedFault::kNone:
+      clearInjectedFault();
+      return;
+    case InjectedFault::kDriveFault:
+      raiseFault(0x2310, 0x03, sink);  // current + generic bits of the error register
+      return;
+    case InjectedFault::kSilence:
+    case InjectedFault::kHeartbeatLoss:
+      fault_ = fault;
+      fault_until_s_ = duration_s > 0.0 ? now_s + duration_s : 0.0;
+      return;
+  }
+}
+
+void SimulatedDrive::clearInjectedFault()
+{
+  fault_ = InjectedFault::kNone;
+  fault_until_s_ = 0.0;
+}
+
+void SimulatedDrive::applyControlword(uint16_t controlword)
+{
+  const cia::State before = machine_.state();
+  controlword_ = controlword;
+  machine_.applyControlword(controlword);
+  if (before == cia::State::kFault && machine_.state() == cia::State::kSwitchOnDisabled)
+  {
+    error_code_ = 0;
+    error_register_ = 0;
+    reset_emcy_pending_ = true;
+  }
+}
+
+void SimulatedDrive::handleFrame(const Frame& frame, double now_s, const FrameSink& sink)
+{
+  advanceTo(now_s, sink);
+  if (!powered_ || silenced() || frame.error || frame.rtr || frame.extended)
+  {
+    return;
+  }
+  NmtMessage nmt;
+  if (parseNmt(frame, nmt))
+  {
+    if (nmt.node_id != 0 && nmt.node_id != node_id_)
+    {
+      return;
+    }
+    switch (nmt.command)
+    {
+      case NmtCommand::kStart:
+        nmt_ = NmtState::kOperational;
+        break;
+      case NmtCommand::kStop:
+        nmt_ = NmtState::kStopped;
+        break;
+      case NmtCommand::kEnterPreOperational:
+        nmt_ = NmtState::kPreOperational;
+        break;
+      case NmtCommand::kResetNode:
+        resetApplication();
+        machine_.powerOn();
+        [[fallthrough]];
+      case NmtCommand::kResetCommunication:
+        resetCommunication();
+        nmt_ = NmtState::kPreOperational;
+        emit(makeBootUp(node_id_), sink);
+        next_heartbeat_s_ = now_s + heartbeat_ms_ * 1e-3;
+        break;
+    }
+    return;
+  }
+  if (frame.id == kCobSync)
+  {
+    if (nmt_ == NmtState::kOperational)
+    {
+      handleSync(sink);
+    }
+    return;
+  }
+  if (frame.id == kCobSdoRxBase + node_id_)
+  {
+    if (nmt_ == NmtState::kPreOperational || nmt_ == NmtState::kOperational)
+    {
+      SdoMessage request;
+      if (parseSdo(frame, request))
+      {
+        handleSdo(request, now_s, sink);
+      }
+    }
+    return;
+  }
+  uint8_t producer = 0;
+  NmtState producer_state;
+  if (parseHeartbeat(frame, producer, producer_state))
+  {
+    if ((consumer_heartbeat_ & 0xFFFF) != 0 && producer == ((consumer_heartbeat_ >> 16) & 0x7F))
+    {
+      consumer_last_s_ = now_s;
+    }
+    return;
+  }
+  if (nmt_ != NmtState::kOperational)
+  {
+    return;
+  }
+  for (auto& pdo : rpdo_)
+  {
+    if (pdo.valid() && frame.id == (pdo.cob_id & 0x7FF))
+    {
+      if (pdo.transmission_type <= 240)
+      {
+        pdo.rx_pending = true;  // synchronous: actuated at the next SYNC
+        pdo.rx_frame = frame;
+      }
+      else
+      {
+        applyRpdo(pdo, frame, now_s, sink);
+      }
+      return;
+    }
+  }
+}
+
+void SimulatedDrive::applyRpdo(const Pdo& pdo, const Frame& frame, double now_s,
+                               const FrameSink& sink)
+{
+  int bytes = 0;
+  for (int i = 0; i < pdo.count; ++i)
+  {
+    bytes += PdoEntry::decode(pdo.mapping[i]).bits / 8;
+  }
+  if (frame.dlc < bytes)
+  {
+    // CiA 301: a too short RPDO is not processed, and the device signals it.
+    emit(makeEmcy(node_id_, 0x8210, 0x11), sink);
+    return;
+  }
+  int offset = 0;
+  for (int i = 0; i < pdo.count; ++i)
+  {
+    const PdoEntry e = PdoEntry::decode(pdo.mapping[i]);
+    const int n = e.bits / 8;
+    writeObject(e.index, e.subindex, getLe(frame.data, offset, n), static_cast<uint8_t>(n), now_s,
+                sink);
+    offset += n;
+  }
+}
+
+void SimulatedDrive::handleSync(const FrameSink& sink)
+{
+  for (auto& pdo : rpdo_)
+  {
+    if (pdo.valid() && pdo.rx_pending)
+    {
+      pdo.rx_pending = false;
+      applyRpdo(pdo, pdo.rx_frame, time_s_, sink);
+    }
+  }
+  for (auto& pdo : tpdo_)
+  {
+    if (!pdo.valid() || pdo.transmission_type == 0 || pdo.transmission_type > 240)
+    {
+      continue;
+    }
+    if (++pdo.sync_count < pdo.transmission_type)
+    {
+      continue;
+    }
+    pdo.sync_count = 0;
+    Frame f;
+    f.id = pdo.cob_id & 0x7FF;
+    int offset = 0;
+    for (int i = 0; i < pdo.count; ++i)
+    {
+      const PdoEntry e = PdoEntry::decode(pdo.mapping[i]);
+      uint32_t value = 0;
+      uint8_t size = 0;
+      readObject(e.index, e.subindex, value, size);
+      putLe(f.data, offset, value, e.bits / 8);
+      offset += e.bits / 8;
+    }
+    f.dlc = static_cast<uint8_t>(offset);
+    emit(f, sink);
+  }
+}
+
+void SimulatedDrive::handleSdo(const SdoMessage& request, double now_s, const FrameSink& sink)
+{
+  switch (request.type)
+  {
+    case SdoMessage::Type::kUploadRequest:
+    {
+      uint32_t value = 0;
+      uint8_t size = 0;
+      const uint32_t abort = readObject(request.index, request.subindex, value, size);
+      emit(abort ? makeSdoAbort(node_id_, request.index, request.subindex, abort)
+                 : makeSdoUploadResponse(node_id_, request.index, request.subindex, value, size),
+           sink);
+      return;
+    }
+    case SdoMessage::Type::kDownloadRequest:
+    {
+      const uint32_t abort =
+          writeObject(request.index, request.subindex, request.value, request.size, now_s, sink);
+      emit(abort ? makeSdoAbort(node_id_, request.index, request.subindex, abort)
+                 : makeSdoDownloadResponse(node_id_, request.index, request.subindex),
+           sink);
+      return;
+    }
+    case SdoMessage::Type::kAbort:
+      return;  // the client gave up; nothing to answer
+    default:
+      // Segmented/block transfers: every object here fits an expedited transfer.
+      emit(makeSdoAbort(node_id_, request.index, request.subindex, kAbortCommandSpecifier), sink);
+      return;
+  }
+}
+
+bool SimulatedDrive::mappable(bool receive, uint32_t entry) const
+{
+  const PdoEntry e = PdoEntry::decode(entry);
+  if (e.subindex != 0)
+  {
+    return false;
+  }
+  if (receive)
+  {
+    return (e.index == cia::kControlword && e.bits == 16) ||
+           (e.index == cia::kTargetVelocity && e.bits == 32) ||
+           (e.index == cia::kModesOfOperation && e.bits == 8);
+  }
+  return (e.index == cia::kStatusword && e.bits == 16) ||
+         (e.index == cia::kPositionActual && e.bits == 32) ||
+         (e.index == cia::kVelocityActual && e.bits == 32) ||
+         (e.index == cia::kModesOfOperationDisplay && e.bits == 8) ||
+         (e.index == cia::kErrorCode && e.bits == 16) || (e.index == 0x1001 && e.bits == 8);
+}
+
+uint32_t SimulatedDrive::readObject(uint16_t index, uint8_t sub, uint32_t& value,
+                                    uint8_t& size) const
+{
+  auto one = [&](uint32_t v, uint8_t s) -> uint32_t
+  {
+    if (sub != 0)
+    {
+      return kAbortNoSubIndex;
+    }
+    value = v;
+    size = s;
+    return 0;
+  };
+  if (index >= 0x1400 && index <= 0x1403)
+  {
+    const Pdo& p = rpdo_[index - 0x1400];
+    if (sub == 0)
+    {
+      value = 2;
+      size = 1;
+      return 0;
+    }
+    if (sub == 1)
+    {
+      value = p.cob_id;
+      size = 4;
+      return 0;
+    }
+    if (sub == 2)
+    {
+      value = p.transmission_type;
+      size = 1;
+      return 0;
+    }
+    return kAbortNoSubIndex;
+  }
+  if (index >= 0x1800 && index <= 0x1803)
+  {
+    const Pdo& p = tpdo_[index - 0x1800];
+    if (sub == 0)
+    {
+      value = 2;
+      size = 1;
+      return 0;
+    }
+    if (sub == 1)
+    {
+      value = p.cob_id;
+      size = 4;
+      return 0;
+    }
+    if (sub == 2)
+    {
+      value = p.transmission_type;
+      size = 1;
+      return 0;
+    }
+    return kAbortNoSubIndex;
+  }
+  if ((index >= 0x1600 && index <= 0x1603) || (index >= 0x1A00 && index <= 0x1A03))
+  {
+    const Pdo& p = index < 0x1A00 ? rpdo_[index - 0x1600] : tpdo_[index - 0x1A00];
+    if (sub == 0)
+    {
+      value = p.count;
+      size = 1;
+      return 0;
+    }
+    if (sub <= 8)
+    {
+      value = p.mapping[sub - 1];
+      size = 4;
+      return 0;
+    }
+    return kAbortNoSubIndex;
+  }
+  switch (index)
+  {
+    case 0x1000:
+      return one(0x00020192, 4);  // CiA 402 device, servo drive
+    case 0x1001:
+      return one(error_register_, 1);
+    case 0x1016:
+      if (sub == 0)
+      {
+        value = 1;
+        size = 1;
+        return 0;
+      }
+      if (sub == 1)
+      {
+        value = consumer_heartbeat_;
+        size = 4;
+        return 0;
+      }
+      return kAbortNoSubIndex;
+    case 0x1017:
+      return one(heartbeat_ms_, 2);
+    case 0x1018:
+      if (sub == 0)
+      {
+        value = 4;
+        size = 1;
+        return 0;
+      }
+      if (sub == 1)
+      {
+        value = 0x00000CD9;
+        size = 4;
+        return 0;
+      }  // vendor: simulated
+      if (sub == 2)
+      {
+        value = 0x00060118;
+        size = 4;
+        return 0;
+      }  // product: PBLCB60-118 sim
+      if (sub == 3)
+      {
+        value = 0x00010000;
+        size = 4;
+        return 0;
+      }  // revision
+      if (sub == 4)
+      {
+        value = node_id_;
+        size = 4;
+        return 0;
+      }  // serial number
+      return kAbortNoSubIndex;
+    case cia::kErrorCode:
+      return one(error_code_, 2);
+    case cia::kControlword:
+      return one(controlword_, 2);
+    case cia::kStatusword:
+      return one(statusword(), 2);
+    case cia::kModesOfOperation:
+      return one(static_cast<uint8_t>(mode_), 1);
+    case cia::kModesOfOperationDisplay:
+      return one(static_cast<uint8_t>(mode_), 1);
+    case cia::kPositionActual:
+      return one(static_cast<uint32_t>(encoderCount()), 4);
+    case cia::kVelocityActual:
+      return one(static_cast<uint32_t>(velocityActualCentiRpm()), 4);
+    case cia::kTargetVelocity:
+      return one(static_cast<uint32_t>(target_velocity_), 4);
+    case cia::kSupportedDriveModes:
+      return one(params_.supported_modes, 4);
+    case kSimFaultObject:
+      return one(static_cast<uint8_t>(fault_), 1);
+    case kSimFaultDurationObject:
+      return one(fault_duration_ms_, 4);
+    default:
+      return kAbortNoObject;
+  }
+}
+
+uint32_t SimulatedDrive::writePdoParameter(bool receive, int number, uint8_t sub, uint32_t value)
+{
+  Pdo& p = receive ? rpdo_[number] : tpdo_[number];
+  if (sub == 0)
+  {
+    return kAbortReadOnly;
+  }
+  if (sub == 1)
+  {
+    const bool new_valid = (value & 0x80000000u) == 0;
+    if ((value & 0x20000000u) != 0)
+    {
+      return kAbortInvalidValue;  // 29-bit COB-IDs not supported
+    }
+    if (p.valid() && new_valid && (value & 0x7FF) != (p.cob_id & 0x7FF))
+    {
+      return kAbortInvalidValue;  // CiA 301: invalidate before changing the COB-ID
+    }
+    p.cob_id = value & 0xC00007FFu;
+    p.sync_count = 0;
+    p.rx_pending = false;
+    return 0;
+  }
+  if (sub == 2)
+  {
+    const bool ok =
+        receive ? (value <= 240 || value == 254 || value == 255) : (value >= 1 && value <= 240);
+    if (value > 0xFF || !ok)
+    {
+      return kAbortInvalidValue;
+    }
+    p.transmission_type = static_cast<uint8_t>(value);
+    return 0;
+  }
+  return kAbortNoSubIndex;
+}
+
+uint32_t SimulatedDrive::writePdoMapping(bool receive, int number, uint8_t sub, uint32_t value)
+{
+  Pdo& p = receive ? rpdo_[number] : tpdo_[number];
+  if (p.valid())
+  {
+    return kAbortDeviceState;  // mapping changes need an invalid PDO (CiA 301 7.5.2.36)
+  }
+  if (sub == 0)
+  {
+    if (value > 8)
+    {
+      return kAbortValueHigh;
+    }
+    int bits = 0;
+    for (uint32_t i = 0; i < value; ++i)
+    {
+      if (!mappable(receive, p.mapping[i]))
+      {
+        return kAbortNotMappable;
+      }
+      bits += PdoEntry::decode(p.mapping[i]).bits;
+    }
+    if (bits > 64)
+    {
+      return kAbortPdoLength;
+    }
+    p.count = static_cast<uint8_t>(value);
+    return 0;
+  }
+  if (sub > 8)
+  {
+    return kAbortNoSubIndex;
+  }
+  if (p.count != 0)
+  {
+    return kAbortDeviceState;  // sub 0 must be 0 while entries change
+  }
+  if (!mappable(receive, value))
+  {
+    return kAbortNotMappable;
+  }
+  p.mapping[sub - 1] = value;
+  return 0;
+}
+
+uint32_t SimulatedDrive::writeObject(uint16_t index, uint8_t sub, uint32_t value, uint8_t size,
+                                     double now_s, const FrameSink& sink)
+{
+  // Length check against the object's data type (size 0: not indicated, accept).
+  auto check = [&](uint8_t expected) -> uint32_t
+  {
+    if (size != 0 && size > expected)
+      return kAbortTypeLengthHigh;
+    if (size != 0 && size < expected)
+      return kAbortTypeLengthLow;
+    return 0;
+  };
+  uint32_t abort = 0;
+  if (index >= 0x1400 && index <= 0x1403)
+  {
+    if ((abort = check(sub == 1 ? 4 : 1)))
+      return abort;
+    return writePdoParameter(true, index - 0x1400, sub, value);
+  }
+  if (index >= 0x1800 && index <= 0x1803)
+  {
+    if ((abort = check(sub == 1 ? 4 : 1)))
+      return abort;
+    return writePdoParameter(false, index - 0x1800, sub, value);
+  }
+  if ((index >= 0x1600 && index <= 0x1603) || (index >= 0x1A00 && index <= 0x1A03))
+  {
+    if (sub > 8)
+      return kAbortNoSubIndex;
+    if ((abort = check(sub == 0 ? 1 : 4)))
+      return abort;
+    const bool receive = index < 0x1A00;
+    return writePdoMapping(receive, receive ? index - 0x1600 : index - 0x1A00, sub, value);
+  }
+  if (index == 0x1016)
+  {
+    if (sub == 0)
+      return kAbortReadOnly;
+    if (sub != 1)
+      return kAbortNoSubIndex;
+    if ((abort = check(4)))
+      return abort;
+    if ((value & 0xFF000000u) != 0)
+      return kAbortInvalidValue;
+    consumer_heartbeat_ = value;
+    consumer_last_s_ = -1.0;
+    return 0;
+  }
+  auto single = [&](uint8_t expected) -> uint32_t
+  {
+    if (sub != 0)
+      return kAbortNoSubIndex;
+    return check(expected);
+  };
+  switch (index)
+  {
+    case 0x1000:
+    case 0x1001:
+    case 0x1018:
+    case cia::kErrorCode:
+    case cia::kStatusword:
+    case cia::kModesOfOperationDisplay:
+    case cia::kPositionActual:
+    case cia::kVelocityActual:
+    case cia::kSupportedDriveModes:
+      if (index == 0x1018 && sub > 4)
+        return kAbortNoSubIndex;
+      if (index != 0x1018 && sub != 0)
+        return kAbortNoSubIndex;
+      return kAbortReadOnly;
+    case 0x1017:
+      if ((abort = single(2)))
+        return abort;
+      heartbeat_ms_ = static_cast<uint16_t>(value);
+      next_heartbeat_s_ = now_s + heartbeat_ms_ * 1e-3;
+      return 0;
+    case cia::kControlword:
+      if ((abort = single(2)))
+        return abort;
+      applyControlword(static_cast<uint16_t>(value));
+      if (reset_emcy_pending_)
+      {
+        reset_emcy_pending_ = false;
+        emit(makeEmcy(node_id_, 0x0000, 0x00), sink);  // CiA 301: EMCY "error reset"
+      }
+      return 0;
+    case cia::kModesOfOperation:
+    {
+      if ((abort = single(1)))
+        return abort;
+      const int8_t mode = static_cast<int8_t>(signExtend(value, 1));
+      if (mode != 0 && (mode < 1 || mode > 31 || !(params_.supported_modes & (1u << (mode - 1)))))
+      {
+        return kAbortInvalidValue;
+      }
+      mode_ = mode;
+      return 0;
+    }
+    case cia::kTargetVelocity:
+      if ((abort = single(4)))
+        return abort;
+      target_velocity_ = static_cast<int32_t>(value);
+      return 0;
+    case kSimFaultDurationObject:
+      if ((abort = single(4)))
+        return abort;
+      fault_duration_ms_ = value;
+      return 0;
+    case kSimFaultObject:
+      if ((abort = single(1)))
+        return abort;
+      if (value > 3)
+        return kAbortValueHigh;
+      injectFault(static_cast<InjectedFault>(value), fault_duration_ms_ * 1e-3, now_s, sink);
+      return 0;
+    default:
+      return kAbortNoObject;
+  }
+}
+
+// ---------------------------------------------------------------------------
+
+DriveSimulator::DriveSimulator(const std::vector<uint8_t>& node_ids, const DriveModelParams& params)
+{
+  drives_.reserve(node_ids.size());
+  for (uint8_t id : node_ids)
+  {
+    drives_.emplace_back(id, params);
+  }
+}
+
+void DriveSimulator::powerOn(double now_s, const FrameSink& sink)
+{
+  for (auto& d : drives_)
+  {
+    d.powerOn(now_s, sink);
+  }
+}
+
+void DriveSimulator::handleFrame(const Frame& frame, double now_s, const FrameSink& sink)
+{
+  for (auto& d : drives_)
+  {
+    d.handleFrame(frame, now_s, sink);
+  }
+}
+
+void DriveSimulator::advanceTo(double now_s, const FrameSink& sink)
+{
+  for (auto& d : drives_)
+  {
+    d.advanceTo(now_s, sink);
+  }
+}
+
+void DriveSimulator::step(double dt_s, const FrameSink& sink)
+{
+  for (auto& d : drives_)
+  {
+    d.step(dt_s, sink);
+  }
+}
+
+SimulatedDrive* DriveSimulator::find(uint8_t node_id)
+{
+  for (auto& d : drives_)
+  {
+    if (d.nodeId() == node_id)
+    {
+      return &d;
+    }
+  }
+  return nullptr;
+}
+
+// ---------------------------------------------------------------------------
+
+DriveSimRunner::DriveSimRunner(std::unique_ptr<CanBus> bus, const std::vector<uint8_t>& node_ids,
+                               const DriveModelParams& params, double max_step_s, Clock clock)
+  : bus_(std::move(bus))
+  , simulator_(node_ids, params)
+  , max_step_s_(max_step_s)
+  , epoch_ns_(detail::monotonicNowNs())
+  , clock_(std::move(clock))
+{
+  sink_ = [this](const Frame& f) { bus_->send(f); };
+}
+
+DriveSimRunner::~DriveSimRunner()
+{
+  stop();
+}
+
+double DriveSimRunner::nowS() const
+{
+  return clock_ ? clock_() : (detail::monotonicNowNs() - epoch_ns_) * 1e-9;
+}
+
+void DriveSimRunner::start()
+{
+  if (running_.exchange(true))
+  {
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    simulator_.powerOn(nowS(), sink_);
+  }
+  thread_ = std::thread([this] { loop(); });
+}
+
+void DriveSimRunner::stop()
+{
+  running_ = false;
+  if (thread_.joinable())
+  {
+    thread_.join();
+  }
+}
+
+void DriveSimRunner::withSimulator(
+    const std::function<void(DriveSimulator&, double, const FrameSink&)>& f)
+{
+  std::lock_guard<std::mutex> lock(mutex_);
+  f(simulator_, nowS(), sink_);
+}
+
+void DriveSimRunner::loop()
+{
+  const int64_t step_ns = static_cast<int64_t>(max_step_s_ * 1e9);
+  while (running_)
+  {
+    Frame frame;
+    const BusResult r = bus_->receive(frame, step_ns);
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double now = nowS();
+    if (r.ok())
+    {
+      simulator_.handleFrame(frame, now, sink_);
+    }
+    else
+    {
+      simulator_.advanceTo(now, sink_);
+      if (r.status == BusStatus::kClosed)
+      {
+        // The hub went away: try to rejoin, the drives keep running meanwhile.
+        try
+        {
+          bus_->reopen();
+        }
+        catch (const BusError&)
+        {
+          struct timespec ts
+          {
+            0, 100000000
+          };
+          nanosleep(&ts, nullptr);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace can
+}  // namespace cdpr_printer

@@ -1,0 +1,219 @@
+// winch_driver: the four winch drives over CAN (CANopen CiA 402 profile velocity).
+// Subscribes /winch/command, publishes /winch/state once per SYNC, diagnostics, and
+// the std_srvs/Trigger services /winch/enable, /winch/disable, /winch/recover.
+// All the work is in can::CanopenWinchMaster; this file only wires it to ROS.
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <ros/ros.h>
+#include <std_srvs/Trigger.h>
+
+#include <atomic>
+#include <memory>
+
+#include "cdpr_printer/can/can_bus.h"
+#include "cdpr_printer/can/canopen_winch_master.h"
+#include "cdpr_printer/core/config.h"
+#include "cdpr_printer/ros/winch_conversions.h"
+
+using namespace cdpr_printer;
+namespace cros = cdpr_printer::ros_io;
+
+namespace
+{
+using diagnostic_msgs::DiagnosticStatus;
+
+class WinchDriverNode
+{
+public:
+  WinchDriverNode(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh,
+                  const can::WinchDriverConfig& config)
+    : config_(config), master_(config, can::openBus(config.bus_url, config.node_ids))
+  {
+    state_pub_ = nh.advertise<cdpr_printer::WinchState>("winch/state", 20);
+    command_sub_ = nh.subscribe("winch/command", 10, &WinchDriverNode::onCommand, this,
+                                ::ros::TransportHints().tcpNoDelay());
+    enable_srv_ = nh.advertiseService("winch/enable", &WinchDriverNode::onEnable, this);
+    disable_srv_ = nh.advertiseService("winch/disable", &WinchDriverNode::onDisable, this);
+    recover_srv_ = nh.advertiseService("winch/recover", &WinchDriverNode::onRecover, this);
+    updater_.setHardwareID(config.bus_url);
+    updater_.add("bus", this, &WinchDriverNode::diagnoseBus);
+    updater_.add("sync", this, &WinchDriverNode::diagnoseSync);
+    for (std::size_t i = 0; i < config.node_ids.size(); ++i)
+    {
+      updater_.add("drive " + std::to_string(config.node_ids[i]),
+                   [this, i](diagnostic_updater::DiagnosticStatusWrapper& s)
+                   { diagnoseDrive(s, i); });
+    }
+    state_msg_.drives.reserve(config.node_ids.size());
+    master_.setCycleCallback([this](const can::CycleState& s) { publish(s); });
+    diag_timer_ = pnh.createTimer(::ros::Duration(1.0),
+                                  [this](const ::ros::TimerEvent&) { updater_.update(); });
+    master_.start();
+    ROS_INFO("winch_driver: %zu drives on %s, SYNC %.1f ms, command timeout %.0f ms",
+             config.node_ids.size(), config.bus_url.c_str(), config.sync_period_s * 1e3,
+             config.command_timeout_s * 1e3);
+  }
+
+  ~WinchDriverNode() { master_.stop(); }
+
+private:
+  void publish(const can::CycleState& s)
+  {
+    // Wall-clock SYNC time on the machine; simulated time when a simulator drives /clock.
+    const ::ros::Time stamp = ::ros::Time::isSimTime()
+                                  ? ::ros::Time::now()
+                                  : ::ros::Time().fromNSec(static_cast<uint64_t>(s.sync_stamp_ns));
+    cros::toMessage(s, stamp, state_msg_);
+    state_pub_.publish(state_msg_);
+    const auto previous = last_safety_.exchange(s.safety);
+    if (previous != s.safety)
+    {
+      if (s.safety == can::SafetyState::kStopped)
+        ROS_ERROR("winch_driver: all drives stopped: %s", s.stop_reason.data());
+      else
+        ROS_INFO("winch_driver: %s", can::toString(s.safety));
+    }
+  }
+
+  void onCommand(const cdpr_printer::WinchCommand::ConstPtr& msg)
+  {
+    const cros::CommandCheck c =
+        cros::checkCommand(*msg, ::ros::Time::now(), config_.command_timeout_s);
+    if (!c.valid)
+    {
+      rejected_commands_++;
+      ROS_WARN_THROTTLE(1.0, "winch_driver: command rejected: %s", c.reason);
+      return;
+    }
+    master_.setCommand(c.velocities_rad_s.data(), core::kNumCables, c.enable);
+  }
+
+  bool answer(const can::ServiceResult& r, std_srvs::Trigger::Response& res, const char* what)
+  {
+    res.success = r.success;
+    res.message = r.message;
+    if (r.success)
+      ROS_INFO("winch_driver: %s: %s", what, r.message.c_str());
+    else
+      ROS_WARN("winch_driver: %s refused: %s", what, r.message.c_str());
+    return true;
+  }
+  bool onEnable(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
+  {
+    return answer(master_.enable(), res, "enable");
+  }
+  bool onDisable(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
+  {
+    return answer(master_.disable(), res, "disable");
+  }
+  bool onRecover(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
+  {
+    return answer(master_.recover(), res, "recover");
+  }
+
+  void diagnoseBus(diagnostic_updater::DiagnosticStatusWrapper& d)
+  {
+    const can::CycleState s = master_.latest();
+    if (s.bus_off)
+      d.summary(DiagnosticStatus::ERROR, "bus-off");
+    else if (s.safety == can::SafetyState::kStopped)
+      d.summary(DiagnosticStatus::ERROR, std::string("stopped: ") + s.stop_reason.data());
+    else if (s.bus_error_passive || s.tx_failures > 0)
+      d.summary(DiagnosticStatus::WARN, s.bus_error_passive ? "error passive" : "send failures");
+    else
+      d.summary(DiagnosticStatus::OK, can::toString(s.safety));
+    d.add("safety", can::toString(s.safety));
+    d.add("stop reason", s.stop_reason.data());
+    d.add("last bus error", s.bus_text.data());
+    d.add("tx frames", s.tx_frames);
+    d.add("rx frames", s.rx_frames);
+    d.add("rx error frames", s.rx_error_frames);
+    d.add("tx failures", s.tx_failures);
+    d.add("command timeout", s.command_timeout);
+    d.add("rejected commands", rejected_commands_.load());
+  }
+
+  void diagnoseSync(diagnostic_updater::DiagnosticStatusWrapper& d)
+  {
+    const can::CycleState s = master_.latest();
+    const can::PeriodStatistics& j = s.sync_jitter;
+    // Warn when a period is off by more than a fifth of its length.
+    if (j.max_jitter_s > 0.2 * config_.sync_period_s)
+      d.summary(DiagnosticStatus::WARN, "SYNC jitter above 20 % of the period");
+    else
+      d.summary(DiagnosticStatus::OK, "SYNC on time");
+    d.add("scheduling", master_.realtimeStatus());
+    d.add("periods", j.samples);
+    d.addf("mean period (ms)", "%.4f", j.mean_period_s * 1e3);
+    d.addf("period std (us)", "%.1f", j.std_period_s * 1e6);
+    d.addf("max |period - nominal| (us)", "%.1f", j.max_jitter_s * 1e6);
+    d.addf("max wake-up lateness (us)", "%.1f", j.max_lateness_s * 1e6);
+    d.addf("last reply delay (us)", "%.1f", s.reply_delay_s * 1e6);
+    d.add("cycle overruns", s.cycle_overruns);
+  }
+
+  void diagnoseDrive(diagnostic_updater::DiagnosticStatusWrapper& d, std::size_t i)
+  {
+    const can::CycleState s = master_.latest();
+    const can::DriveStatus& v = s.drives[i];
+    if (v.fault)
+      d.summary(DiagnosticStatus::ERROR, v.fault_text[0] ? v.fault_text.data() : "fault");
+    else if (v.link != can::DriveLink::kOperational)
+      d.summary(DiagnosticStatus::WARN, can::toString(v.link));
+    else
+      d.summary(DiagnosticStatus::OK, can::cia402::toString(v.state));
+    d.add("link", can::toString(v.link));
+    d.add("NMT", can::canopen::toString(v.nmt));
+    d.add("CiA 402", can::cia402::toString(v.state));
+    d.addf("statusword", "0x%04X", v.statusword);
+    d.add("encoder count", v.encoder_count);
+    d.addf("motor angle (rad)", "%.4f", v.motor_angle_rad);
+    d.addf("velocity (rad/s)", "%.3f", v.velocity_rad_s);
+    d.addf("commanded (rad/s)", "%.3f", v.commanded_rad_s);
+    d.addf("EMCY", "0x%04X", v.emcy_code);
+    d.add("rx frames", v.rx_frames);
+    d.add("missed SYNCs", v.missed_syncs);
+    d.add("rejected samples", v.rejected_samples);
+  }
+
+  can::WinchDriverConfig config_;
+  can::CanopenWinchMaster master_;
+  ::ros::Publisher state_pub_;
+  ::ros::Subscriber command_sub_;
+  ::ros::ServiceServer enable_srv_, disable_srv_, recover_srv_;
+  ::ros::Timer diag_timer_;
+  diagnostic_updater::Updater updater_;
+  cdpr_printer::WinchState state_msg_;
+  std::atomic<can::SafetyState> last_safety_{can::SafetyState::kStarting};
+  std::atomic<uint64_t> rejected_commands_{0};
+};
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  ::ros::init(argc, argv, "winch_driver");
+  ::ros::NodeHandle nh;
+  ::ros::NodeHandle pnh("~");
+  can::WinchDriverConfig config;
+  try
+  {
+    config = cros::loadWinchDriverParameters(pnh);
+  }
+  catch (const std::exception& e)
+  {
+    ROS_FATAL("winch_driver: invalid parameters: %s", e.what());
+    return 1;
+  }
+  try
+  {
+    WinchDriverNode node(nh, pnh, config);
+    ::ros::AsyncSpinner spinner(2);  // services must not wait behind commands
+    spinner.start();
+    ::ros::waitForShutdown();
+  }
+  catch (const std::exception& e)
+  {
+    ROS_FATAL("winch_driver: %s", e.what());
+    return 1;
+  }
+  return 0;
+}

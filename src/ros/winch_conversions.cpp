@@ -1,0 +1,157 @@
+#include "cdpr_printer/ros/winch_conversions.h"
+
+#include <cmath>
+
+#include "cdpr_printer/core/config.h"
+
+namespace cdpr_printer
+{
+namespace ros_io
+{
+void toMessage(const can::CycleState& s, const ::ros::Time& stamp, WinchState& msg)
+{
+  msg.header.stamp = stamp;
+  msg.sync_sequence = s.sync_sequence;
+  msg.complete = s.complete;
+  msg.reply_delay_s = s.reply_delay_s;
+  msg.safety = static_cast<uint8_t>(s.safety);
+  msg.safety_text = can::toString(s.safety);
+  msg.stop_reason = s.stop_reason.data();
+  msg.enable_requested = s.enable_requested;
+  msg.command_timeout = s.command_timeout;
+  msg.bus_off = s.bus_off;
+  msg.bus_error_passive = s.bus_error_passive;
+  msg.drives.resize(s.drive_count);
+  for (int i = 0; i < s.drive_count; ++i)
+  {
+    const can::DriveStatus& d = s.drives[i];
+    WinchDriveState& m = msg.drives[i];
+    m.node_id = d.node_id;
+    m.link = static_cast<uint8_t>(d.link);
+    m.link_text = can::toString(d.link);
+    m.nmt_state = static_cast<uint8_t>(d.nmt);
+    m.cia402_state = static_cast<uint8_t>(d.state);
+    m.cia402_state_text = can::cia402::toString(d.state);
+    m.statusword = d.statusword;
+    m.encoder_count = d.encoder_count;
+    m.motor_angle_rad = d.motor_angle_rad;
+    m.motor_velocity_rad_s = d.velocity_rad_s;
+    m.commanded_velocity_rad_s = d.commanded_rad_s;
+    m.fresh = d.fresh;
+    m.fault = d.fault;
+    m.emcy_code = d.emcy_code;
+    m.fault_text = d.fault_text.data();
+    m.missed_syncs = d.missed_syncs;
+    m.rx_frames = d.rx_frames;
+    m.rejected_samples = d.rejected_samples;
+  }
+}
+
+bool fromMessage(const WinchState& msg, can::CycleState& s, std::string* error)
+{
+  if (msg.drives.size() > static_cast<std::size_t>(can::kMaxDrives) ||
+      msg.safety > static_cast<uint8_t>(can::SafetyState::kStopped))
+  {
+    if (error)
+    {
+      *error = "WinchState with " + std::to_string(msg.drives.size()) + " drives or safety " +
+               std::to_string(msg.safety) + " out of range";
+    }
+    return false;
+  }
+  s.sync_sequence = msg.sync_sequence;
+  s.sync_stamp_ns = static_cast<int64_t>(msg.header.stamp.toNSec());
+  s.complete = msg.complete;
+  s.reply_delay_s = msg.reply_delay_s;
+  s.safety = static_cast<can::SafetyState>(msg.safety);
+  s.enable_requested = msg.enable_requested;
+  s.command_timeout = msg.command_timeout;
+  s.bus_off = msg.bus_off;
+  s.bus_error_passive = msg.bus_error_passive;
+  std::snprintf(s.stop_reason.data(), s.stop_reason.size(), "%s", msg.stop_reason.c_str());
+  s.drive_count = static_cast<int>(msg.drives.size());
+  for (std::size_t i = 0; i < msg.drives.size(); ++i)
+  {
+    const WinchDriveState& m = msg.drives[i];
+    can::DriveStatus& d = s.drives[i];
+    d.node_id = m.node_id;
+    d.link = m.link <= static_cast<uint8_t>(can::DriveLink::kFailed)
+                 ? static_cast<can::DriveLink>(m.link)
+                 : can::DriveLink::kFailed;
+    d.nmt = static_cast<can::canopen::NmtState>(m.nmt_state);
+    d.state = m.cia402_state <= static_cast<uint8_t>(can::cia402::State::kFault)
+                  ? static_cast<can::cia402::State>(m.cia402_state)
+                  : can::cia402::State::kUnknown;
+    d.statusword = m.statusword;
+    d.encoder_count = m.encoder_count;
+    d.motor_angle_rad = m.motor_angle_rad;
+    d.velocity_rad_s = m.motor_velocity_rad_s;
+    d.commanded_rad_s = m.commanded_velocity_rad_s;
+    d.fresh = m.fresh;
+    d.fault = m.fault;
+    d.emcy_code = m.emcy_code;
+    std::snprintf(d.fault_text.data(), d.fault_text.size(), "%s", m.fault_text.c_str());
+    d.missed_syncs = m.missed_syncs;
+    d.rx_frames = m.rx_frames;
+    d.rejected_samples = m.rejected_samples;
+  }
+  return true;
+}
+
+CommandCheck checkCommand(const WinchCommand& msg, const ::ros::Time& now, double max_age_s)
+{
+  CommandCheck c;
+  for (int i = 0; i < core::kNumCables; ++i)
+  {
+    if (!std::isfinite(msg.motor_velocity_rad_s[i]))
+    {
+      c.reason = "non-finite motor velocity";
+      return c;
+    }
+    c.velocities_rad_s[i] = msg.motor_velocity_rad_s[i];
+  }
+  if (!msg.header.stamp.isZero() && (now - msg.header.stamp).toSec() > max_age_s)
+  {
+    c.reason = "command older than command_timeout";
+    return c;
+  }
+  c.enable = msg.enable;
+  c.valid = true;
+  return c;
+}
+
+can::WinchDriverConfig loadWinchDriverParameters(const ::ros::NodeHandle& nh)
+{
+  std::string config_path;
+  if (!nh.getParam("config", config_path) || config_path.empty())
+  {
+    throw core::ConfigError(nh.getNamespace(), "~config", "",
+                            "parameter required: path of "
+                            "winch_driver.yaml");
+  }
+  std::string geometry_path;
+  nh.param<std::string>("geometry", geometry_path, core::defaultGeometryPath());
+  const core::Geometry geometry = core::loadGeometryFile(geometry_path);
+  can::WinchDriverConfig config = can::loadWinchDriverConfig(config_path, geometry);
+  std::string bus;
+  if (nh.getParam("bus", bus))
+  {
+    config.bus_url = bus;
+    config.source = nh.getNamespace() + "/bus parameter";
+  }
+  bool enable_on_start = false;
+  if (nh.getParam("enable_on_start", enable_on_start))
+  {
+    config.enable_on_start = enable_on_start;
+  }
+  double time_scale = 1.0;
+  if (nh.getParam("time_scale", time_scale))
+  {
+    config.time_scale = time_scale;
+  }
+  can::validateWinchDriverConfig(config);
+  return config;
+}
+
+}  // namespace ros_io
+}  // namespace cdpr_printer

@@ -1,0 +1,155 @@
+// The virtual bus: relay semantics, kernel timestamps and fault injection.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <thread>
+
+#include "cdpr_printer/can/can_hub.h"
+#include "cdpr_printer/can/error_frame.h"
+#include "cdpr_printer/can/unix_can_bus.h"
+
+using namespace cdpr_printer::can;
+
+namespace
+{
+class HubTest : public ::testing::Test
+{
+protected:
+  void SetUp() override
+  {
+    path_ = "/tmp/cdpr_test_hub_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".sock";
+    hub_ = std::make_unique<CanHub>(path_);
+    thread_ = std::thread([this] { hub_->run(); });
+    a_ = std::make_unique<UnixCanBus>(path_);
+    b_ = std::make_unique<UnixCanBus>(path_);
+    c_ = std::make_unique<UnixCanBus>(path_);
+    // Wait until the hub has accepted all three.
+    for (int i = 0; i < 200 && hub_->stats().peers < 3; ++i)
+      usleep(1000);
+    ASSERT_EQ(hub_->stats().peers, 3u);
+  }
+  void TearDown() override
+  {
+    a_.reset();
+    b_.reset();
+    c_.reset();
+    hub_->stop();
+    thread_.join();
+    hub_.reset();
+    EXPECT_NE(access(path_.c_str(), F_OK), 0) << "socket file left behind";
+  }
+  bool get(CanBus& bus, Frame& f, int64_t timeout_ns = 200000000)
+  {
+    return bus.receive(f, timeout_ns).ok();
+  }
+  std::string path_;
+  std::unique_ptr<CanHub> hub_;
+  std::thread thread_;
+  std::unique_ptr<UnixCanBus> a_, b_, c_;
+};
+}  // namespace
+
+TEST_F(HubTest, RelaysToEveryOtherPeerOnly)
+{
+  const Frame f = Frame::make(0x181, {1, 2, 3, 4, 5, 6});
+  const int64_t before = detail::realtimeNowNs();
+  ASSERT_TRUE(a_->send(f).ok());
+  Frame rb, rc, ra;
+  ASSERT_TRUE(get(*b_, rb));
+  ASSERT_TRUE(get(*c_, rc));
+  EXPECT_EQ(rb, f);
+  EXPECT_EQ(rc, f);
+  EXPECT_FALSE(get(*a_, ra, 20000000));  // a real bus does not echo to the sender
+  // Receive time: after the send, within a second (kernel SO_TIMESTAMPNS on AF_UNIX).
+  EXPECT_GE(rb.stamp_ns, before);
+  EXPECT_LT(rb.stamp_ns - before, 1000000000);
+  EXPECT_EQ(a_->counters().tx_frames, 1u);
+  EXPECT_EQ(b_->counters().rx_frames, 1u);
+}
+
+TEST_F(HubTest, ExtendedAndErrorFramesKeepTheirFlags)
+{
+  Frame e;
+  e.id = 0x1ABCDE01;
+  e.extended = true;
+  e.dlc = 1;
+  e.data[0] = 9;
+  a_->send(e);
+  Frame r;
+  ASSERT_TRUE(get(*b_, r));
+  EXPECT_TRUE(r.extended);
+  EXPECT_EQ(r.id, 0x1ABCDE01u);
+}
+
+TEST_F(HubTest, DropAndCorruptOnRequest)
+{
+  EXPECT_EQ(hubControl(path_, "drop 2 0x181").substr(0, 2), "ok");
+  a_->send(Frame::make(0x181, {1}));
+  a_->send(Frame::make(0x281, {2}));  // other ID: passes
+  a_->send(Frame::make(0x181, {3}));
+  a_->send(Frame::make(0x181, {4}));  // the third 0x181: passes
+  Frame r;
+  ASSERT_TRUE(get(*b_, r));
+  EXPECT_EQ(r.id, 0x281u);
+  ASSERT_TRUE(get(*b_, r));
+  EXPECT_EQ(r.data[0], 4);
+  EXPECT_FALSE(get(*b_, r, 20000000));
+  EXPECT_EQ(hub_->stats().dropped, 2u);
+
+  EXPECT_EQ(hubControl(path_, "corrupt 1").substr(0, 2), "ok");
+  a_->send(Frame::make(0x181, {0x0F, 0xF0}));
+  ASSERT_TRUE(get(*b_, r));
+  EXPECT_EQ(r.data[0], 0xF0);
+  EXPECT_EQ(r.data[1], 0x0F);
+  EXPECT_EQ(hub_->stats().corrupted, 1u);
+  EXPECT_EQ(hubControl(path_, "frobnicate").substr(0, 5), "error");
+  EXPECT_EQ(hubControl(path_, "drop_rate 2").substr(0, 5), "error");
+}
+
+TEST_F(HubTest, DelayKeepsOrder)
+{
+  hubControl(path_, "delay 30");
+  const int64_t t0 = detail::monotonicNowNs();
+  a_->send(Frame::make(0x101, {1}));
+  a_->send(Frame::make(0x102, {2}));
+  Frame r;
+  ASSERT_TRUE(get(*b_, r));
+  const double waited_ms = (detail::monotonicNowNs() - t0) * 1e-6;
+  EXPECT_EQ(r.id, 0x101u);
+  EXPECT_GE(waited_ms, 29.0);  // the hub must not deliver early (1 ms clock margin)
+  ASSERT_TRUE(get(*b_, r));
+  EXPECT_EQ(r.id, 0x102u);
+  hubControl(path_, "clear");
+}
+
+TEST_F(HubTest, BusOffCycle)
+{
+  hubControl(path_, "busoff 50");
+  Frame r;
+  ASSERT_TRUE(get(*a_, r));
+  ASSERT_TRUE(r.error);
+  EXPECT_TRUE(decodeErrorFrame(r).bus_off);
+  ASSERT_TRUE(get(*b_, r));
+  EXPECT_TRUE(decodeErrorFrame(r).bus_off);
+  a_->send(Frame::make(0x181, {1}));  // lost: the bus is off
+  ASSERT_TRUE(get(*b_, r));
+  ASSERT_TRUE(r.error);
+  EXPECT_TRUE(decodeErrorFrame(r).restarted);
+  a_->send(Frame::make(0x181, {2}));
+  ASSERT_TRUE(get(*b_, r));
+  EXPECT_FALSE(r.error);
+  EXPECT_EQ(r.data[0], 2);
+}
+
+TEST_F(HubTest, PeerLeavingDoesNotDisturbOthers)
+{
+  c_.reset();
+  a_->send(Frame::make(0x181, {7}));
+  Frame r;
+  ASSERT_TRUE(get(*b_, r));
+  EXPECT_EQ(r.data[0], 7);
+  for (int i = 0; i < 200 && hub_->stats().peers != 2; ++i)
+    usleep(1000);
+  EXPECT_EQ(hub_->stats().peers, 2u);
+}
