@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds, and runs the kinematics demo
-# (IK and certified FK on the reference machine, with a summary).
+# The main job: installs what is missing, builds, and runs the full ROS graph on the
+# simulated machine, headless (can hub, winch_sim, winch_driver, sim_demo), 5x faster than
+# real time. sim_demo traces a circle at the printing speed, checks the certified FK against
+# the plant's ground truth and prints a summary; the exit status is 0 when it says PASS.
+# Extra arguments go to roslaunch (e.g. speedup:=10 laps:=2).
 set -euo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CDPR_BUILD_DIR:-$top/build}
@@ -12,4 +15,7 @@ set +u
 # shellcheck disable=SC1091
 source "$build/devel/setup.bash"
 set -u
-exec rosrun cdpr_printer cdpr_kinematics --demo --config "$top/config/geometry/reference.yaml"
+export ROS_HOME=${ROS_HOME:-$build/ros_home}
+log="$build/main_job.log"
+roslaunch cdpr_printer demo.launch "$@" 2>&1 | tee "$log"
+grep -q "^result  *PASS" "$log"

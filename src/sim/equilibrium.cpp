@@ -4,6 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+static bool dbgTrace(){static int v=std::getenv("EQ_TRACE")?1:0;return v;}
+static bool dbgNoAccel(){static int v=std::getenv("EQ_NOACCEL")?1:0;return v;}
 
 namespace cdpr_printer
 {
@@ -17,7 +21,7 @@ namespace
 double accelerate(int round, double in, double out, double* in_prev, double* out_prev)
 {
   double next = out;
-  if (round > 0 && std::abs(in - *in_prev) > 1e-15)
+  if (!dbgNoAccel() && round > 0 && std::abs(in - *in_prev) > 1e-15)
   {
     const double slope = std::min((out - *out_prev) / (in - *in_prev), 0.95);
     const double plain = out - in;
@@ -267,6 +271,7 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
       }
     }
     pulley_converged = max_du < config_.pulley_tolerance_m && max_dl < config_.pulley_tolerance_m;
+    if (dbgTrace()) { fprintf(stderr, "  round %d nlopt %d evals %d du %.3e dl %.3e B %.9f %.9f %.9f T %.2f %.2f %.2f %.2f L0 %.9f %.9f %.9f %.9f\n", round, (int)nlopt_status, evaluations_, max_du, max_dl, b.x(), b.y(), b.z(), chains_[0].tensionAtB(), chains_[1].tensionAtB(), chains_[2].tensionAtB(), chains_[3].tensionAtB(), l0_fixed_[0], l0_fixed_[1], l0_fixed_[2], l0_fixed_[3]); }
   }
 
   // Judge the final point only (a failed chain at a far trial point of L-BFGS is harmless).

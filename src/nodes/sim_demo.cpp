@@ -1,0 +1,298 @@
+// sim_demo: the main job's driver on the simulated machine. It enables the winches, makes B
+// trace a circle at the printing speed through /winch/command, runs the certified FK of the
+// kinematics core on every /winch/state against the plant's ground truth, and ends with a
+// summary. B and the drum radii come from /sim/truth: stand-ins for the lidar localisation
+// and the drum-radius estimator, which are separate parts of the controller.
+#include <cdpr_printer/SimTruth.h>
+#include <cdpr_printer/WinchCommand.h>
+#include <cdpr_printer/WinchState.h>
+#include <ros/ros.h>
+#include <std_srvs/Trigger.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <atomic>
+#include <mutex>
+#include <thread>
+
+#include "cdpr_printer/core/config.h"
+#include "cdpr_printer/core/fk.h"
+#include "cdpr_printer/core/kinematics.h"
+#include "cdpr_printer/ros/parameters.h"
+
+using namespace cdpr_printer;
+namespace cros = cdpr_printer::ros_io;
+
+namespace
+{
+class SimDemo
+{
+public:
+  SimDemo(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh)
+    : geometry_(cros::loadGeometryParam(pnh)), model_(core::KinematicsModel::fromGeometry(geometry_))
+  {
+    radius_m_ = cros::doubleParam(pnh, "circle_radius", 0.4, 0.05, 1.5);
+    speed_m_s_ = cros::doubleParam(pnh, "speed", 0.03, 0.001, 0.2);
+    laps_ = cros::doubleParam(pnh, "laps", 1.0, 0.05, 100.0);
+    gain_per_s_ = cros::doubleParam(pnh, "position_gain", 1.0, 0.0, 20.0);
+    ramp_s_ = cros::doubleParam(pnh, "ramp", 2.0, 0.0, 60.0);
+    max_motor_rad_s_ = geometry_.motor.max_speed_rpm * 2.0 * M_PI / 60.0;
+    command_pub_ = nh.advertise<cdpr_printer::WinchCommand>("winch/command", 10);
+    truth_sub_ = nh.subscribe("sim/truth", 10, &SimDemo::onTruth, this,
+                              ::ros::TransportHints().tcpNoDelay());
+    state_sub_ = nh.subscribe("winch/state", 10, &SimDemo::onState, this,
+                              ::ros::TransportHints().tcpNoDelay());
+  }
+
+  bool finished() const { return finished_; }
+
+  void printSummary() const
+  {
+    const double n = std::max<long>(1, cycles_);
+    const double tracked = std::max<long>(1, tracked_cycles_);
+    std::printf("\n=== cdpr_printer main job: simulated machine, circle r = %.2f m at %.1f cm/s ===\n",
+                radius_m_, speed_m_s_ * 100.0);
+    std::printf("simulated time            %8.1f s (%.1f s of wall clock, %.1fx)\n", sim_elapsed_s_,
+                wall_elapsed_s_, wall_elapsed_s_ > 0 ? sim_elapsed_s_ / wall_elapsed_s_ : 0.0);
+    std::printf("winch state cycles        %8ld (%.1f Hz in sim time)\n", cycles_,
+                sim_elapsed_s_ > 0 ? cycles_ / sim_elapsed_s_ : 0.0);
+    std::printf("path length               %8.2f m\n", path_length_m_);
+    std::printf("tracking error (truth)    %8.1f mm RMS, %.1f mm max\n",
+                1e3 * std::sqrt(sq_error_sum_ / tracked), 1e3 * max_error_m_);
+    std::printf("FK vs plant ground truth  %8.3f mm mean, %.3f mm max\n", 1e3 * fk_error_sum_ / n,
+                1e3 * fk_error_max_);
+    std::printf("FK certified              %8.1f %% (%ld of %ld), radius %.1e m max\n",
+                100.0 * fk_certified_ / n, fk_certified_, cycles_, fk_radius_max_);
+    std::printf("FK time                   %8.1f us mean, %.1f us max\n", fk_time_sum_us_ / n,
+                fk_time_max_us_);
+    std::printf("slack cable changes       %8d (plant), FK agreed on the slack cable %.1f %%\n",
+                slack_changes_, 100.0 * slack_agree_ / n);
+    std::printf("commands sent             %8ld, skipped (no certified FK) %ld\n", commands_,
+                skipped_);
+    std::printf("result                    %s\n", passed() ? "PASS" : "FAIL");
+  }
+
+  bool passed() const
+  {
+    // The controller's goal is an error below 5 cm; the kinematics must agree with the
+    // independent plant model well below a millimetre and certify every state.
+    return cycles_ > 0 && max_error_m_ < 0.05 && fk_error_max_ < 1e-3 &&
+           fk_certified_ == cycles_ && skipped_ == 0;
+  }
+
+  void stop()
+  {
+    cdpr_printer::WinchCommand command;
+    command.header.stamp = ::ros::Time::now();
+    command.enable = false;
+    command_pub_.publish(command);
+    std_srvs::Trigger disable;
+    ::ros::service::call("winch/disable", disable);
+  }
+
+private:
+  void onTruth(const cdpr_printer::SimTruth::ConstPtr& msg)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (have_truth_ && msg->slack_cable != truth_.slack_cable)
+    {
+      ++slack_changes_;
+    }
+    truth_ = *msg;
+    have_truth_ = true;
+  }
+
+  void onState(const cdpr_printer::WinchState::ConstPtr& msg)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!have_truth_ || finished_)
+    {
+      return;
+    }
+    if (msg->safety != cdpr_printer::WinchState::SAFETY_ENABLED)
+    {
+      if (!enable_requested_ && msg->safety == cdpr_printer::WinchState::SAFETY_READY)
+      {
+        enable_requested_ = true;
+        enable_thread_ = std::thread([] {
+          std_srvs::Trigger enable;
+          ::ros::service::call("winch/enable", enable);
+        });
+        enable_thread_.detach();
+      }
+      return;
+    }
+    const Eigen::Vector3d b_truth(truth_.b.x, truth_.b.y, truth_.b.z);
+    const double t = msg->header.stamp.toSec();
+    if (!started_)
+    {
+      started_ = true;
+      t0_ = t;
+      wall0_ = ::ros::WallTime::now();
+      centre_ = b_truth - Eigen::Vector3d(radius_m_, 0.0, 0.0);
+      previous_b_ = b_truth;
+      fk_state_.b_m = b_truth;
+      have_fk_state_ = false;
+    }
+    const double tau = t - t0_;
+    // Arc length with a linear speed ramp at both ends of the run.
+    const double total_s = laps_ * 2.0 * M_PI * radius_m_;
+    const double cruise_time = total_s / speed_m_s_ - ramp_s_;
+    const double end_time = cruise_time + 2.0 * ramp_s_;
+    if (tau >= end_time + 1.0)
+    {
+      finished_ = true;
+      sim_elapsed_s_ = tau;
+      wall_elapsed_s_ = (::ros::WallTime::now() - wall0_).toSec();
+      return;
+    }
+    double s = 0.0;
+    double v = 0.0;
+    if (tau < ramp_s_)
+    {
+      v = speed_m_s_ * tau / ramp_s_;
+      s = 0.5 * v * tau;
+    }
+    else if (tau < ramp_s_ + cruise_time)
+    {
+      v = speed_m_s_;
+      s = 0.5 * speed_m_s_ * ramp_s_ + speed_m_s_ * (tau - ramp_s_);
+    }
+    else if (tau < end_time)
+    {
+      const double left = end_time - tau;
+      v = speed_m_s_ * left / ramp_s_;
+      s = total_s - 0.5 * v * left;
+    }
+    else
+    {
+      s = total_s;
+    }
+    const double angle = s / radius_m_;
+    const Eigen::Vector3d p_ref = centre_ + radius_m_ * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.0);
+    const Eigen::Vector3d v_ref = v * Eigen::Vector3d(-std::sin(angle), std::cos(angle), 0.0);
+
+    // Certified FK from the plant's true free spans, warm-started from the last state.
+    core::CableArray l0{};
+    for (int i = 0; i < core::kNumCables; ++i)
+    {
+      l0[i] = truth_.free_length_m[i];
+    }
+    const auto fk_start = std::chrono::steady_clock::now();
+    const core::FkResult fk = have_fk_state_
+                                  ? core::solveFk(model_, l0, truth_.load_mass_kg, fk_state_)
+                                  : core::solveFkFromPose(model_, l0, truth_.load_mass_kg, b_truth);
+    const double fk_us =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - fk_start)
+            .count();
+    ++cycles_;
+    fk_time_sum_us_ += fk_us;
+    fk_time_max_us_ = std::max(fk_time_max_us_, fk_us);
+    const double fk_error = (fk.state.b_m - b_truth).norm();
+    fk_error_sum_ += fk_error;
+    fk_error_max_ = std::max(fk_error_max_, fk_error);
+    if (fk.certificate.certified)
+    {
+      ++fk_certified_;
+      fk_radius_max_ = std::max(fk_radius_max_, fk.certificate.radius_m);
+    }
+    slack_agree_ += fk.slack_cable == truth_.slack_cable ? 1 : 0;
+
+    const double error = (p_ref - b_truth).norm();
+    if (tau > ramp_s_)
+    {
+      sq_error_sum_ += error * error;
+      max_error_m_ = std::max(max_error_m_, error);
+      ++tracked_cycles_;
+    }
+    path_length_m_ += (b_truth - previous_b_).norm();
+    previous_b_ = b_truth;
+
+    cdpr_printer::WinchCommand command;
+    command.header.stamp = msg->header.stamp;
+    command.enable = true;
+    if (!fk.ok())
+    {
+      // No certified state: hold still rather than command from a doubtful Jacobian.
+      ++skipped_;
+      ROS_WARN_THROTTLE(1.0, "sim_demo: FK %s (%s): holding", core::toString(fk.status), fk.message);
+      command_pub_.publish(command);
+      return;
+    }
+    fk_state_ = fk.state;
+    have_fk_state_ = true;
+    Eigen::Vector3d velocity = v_ref + gain_per_s_ * (p_ref - b_truth);
+    if (velocity.norm() > 0.1)
+    {
+      velocity *= 0.1 / velocity.norm();
+    }
+    const Eigen::Matrix<double, core::kNumCables, 3> jinv = core::inverseJacobian(model_, fk.state);
+    const Eigen::Matrix<double, core::kNumCables, 1> l0_rate = jinv * velocity;
+    for (int i = 0; i < core::kNumCables; ++i)
+    {
+      // Positive motor speed pays cable out; drum radius from the plant (ground truth).
+      const double motor = l0_rate[i] / (truth_.drum_radius_m[i] * geometry_.winch.reduction);
+      command.motor_velocity_rad_s[i] = std::max(-max_motor_rad_s_, std::min(max_motor_rad_s_, motor));
+    }
+    command_pub_.publish(command);
+    ++commands_;
+  }
+
+  core::Geometry geometry_;
+  core::KinematicsModel model_;
+  double radius_m_, speed_m_s_, laps_, gain_per_s_, ramp_s_, max_motor_rad_s_;
+  ::ros::Publisher command_pub_;
+  ::ros::Subscriber truth_sub_, state_sub_;
+  std::mutex mutex_;
+  std::thread enable_thread_;
+  cdpr_printer::SimTruth truth_;
+  bool have_truth_ = false;
+  bool enable_requested_ = false;
+  bool started_ = false;
+  std::atomic<bool> finished_{ false };
+  double t0_ = 0.0;
+  ::ros::WallTime wall0_;
+  Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d previous_b_ = Eigen::Vector3d::Zero();
+  core::RobotState fk_state_;
+  bool have_fk_state_ = false;
+
+  long cycles_ = 0, tracked_cycles_ = 0, commands_ = 0, skipped_ = 0, fk_certified_ = 0;
+  double fk_time_sum_us_ = 0.0, fk_time_max_us_ = 0.0, fk_error_sum_ = 0.0, fk_error_max_ = 0.0;
+  double fk_radius_max_ = 0.0, sq_error_sum_ = 0.0, max_error_m_ = 0.0, path_length_m_ = 0.0;
+  double sim_elapsed_s_ = 0.0, wall_elapsed_s_ = 0.0;
+  int slack_changes_ = 0;
+  long slack_agree_ = 0;
+};
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  ::ros::init(argc, argv, "sim_demo");
+  ::ros::NodeHandle nh;
+  ::ros::NodeHandle pnh("~");
+  try
+  {
+    SimDemo demo(nh, pnh);
+    ::ros::AsyncSpinner spinner(2);
+    spinner.start();
+    const double timeout_s = cros::doubleParam(pnh, "wall_timeout", 600.0, 1.0, 1e5);
+    const ::ros::WallTime deadline = ::ros::WallTime::now() + ::ros::WallDuration(timeout_s);
+    while (::ros::ok() && !demo.finished() && ::ros::WallTime::now() < deadline)
+    {
+      ::ros::WallDuration(0.05).sleep();
+    }
+    demo.stop();
+    demo.printSummary();
+    std::fflush(stdout);
+    spinner.stop();
+    return demo.passed() ? 0 : 2;
+  }
+  catch (const std::exception& e)
+  {
+    ROS_FATAL("sim_demo: %s", e.what());
+    return 1;
+  }
+}
