@@ -41,3 +41,12 @@ if(TARGET benchmark::benchmark AND EXISTS ${PROJECT_SOURCE_DIR}/benchmark/sensor
   set_target_properties(sensors_benchmark PROPERTIES
     RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
+
+if(TARGET benchmark::benchmark AND EXISTS ${PROJECT_SOURCE_DIR}/benchmark/machine_benchmark.cpp)
+  add_executable(machine_benchmark ${PROJECT_SOURCE_DIR}/benchmark/machine_benchmark.cpp)
+  target_link_libraries(machine_benchmark cdpr_sim cdpr_can cdpr_core benchmark::benchmark
+    Threads::Threads)
+  target_compile_definitions(machine_benchmark PRIVATE CDPR_CONFIG_DIR="${CDPR_CONFIG_DIR}")
+  set_target_properties(machine_benchmark PROPERTIES
+    RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()

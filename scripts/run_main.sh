@@ -8,9 +8,7 @@ set -euo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CDPR_BUILD_DIR:-$top/build}
 
-bash "$top/scripts/install_deps.sh"
-cmake -S "$top" -B "$build" -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo
-make -C "$build" -j"${CDPR_JOBS:-2}"
+bash "$top/scripts/build.sh"
 set +u
 # shellcheck disable=SC1091
 source "$build/devel/setup.bash"

@@ -5,10 +5,7 @@ set -euo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CDPR_BUILD_DIR:-$top/build}
 
-bash "$top/scripts/install_deps.sh"
-cmake -S "$top" -B "$build" -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=RelWithDebInfo
-make -C "$build" -j"${CDPR_JOBS:-2}"
-make -C "$build" -j"${CDPR_JOBS:-2}" tests
+bash "$top/scripts/build.sh" all tests
 
 rm -rf "$build/test_results"
 export ROS_HOME="$build/ros_home"

@@ -246,12 +246,17 @@ Geometry loadGeometryFile(const std::string& path)
   return g;
 }
 
-std::string defaultGeometryPath()
+std::string configPath(const std::string& relative)
 {
   // The environment wins so that an installed package or a test can point elsewhere.
   const char* dir = std::getenv("CDPR_PRINTER_CONFIG_DIR");
-  return std::string(dir != nullptr && *dir != '\0' ? dir : CDPR_PRINTER_CONFIG_DIR) +
-         "/geometry/reference.yaml";
+  return std::string(dir != nullptr && *dir != '\0' ? dir : CDPR_PRINTER_CONFIG_DIR) + "/" +
+         relative;
+}
+
+std::string defaultGeometryPath()
+{
+  return configPath("geometry/reference.yaml");
 }
 
 }  // namespace core

@@ -8,9 +8,6 @@
 #include <set>
 #include <stdexcept>
 
-#ifndef CDPR_PRINTER_CONFIG_DIR
-#define CDPR_PRINTER_CONFIG_DIR "config"
-#endif
 
 namespace cdpr_printer
 {
@@ -71,9 +68,7 @@ MachineConfig loadMachineConfigString(const std::string& text, const std::string
 
 std::string defaultMachineConfigPath()
 {
-  const char* dir = std::getenv("CDPR_PRINTER_CONFIG_DIR");
-  return std::string(dir != nullptr && *dir != '\0' ? dir : CDPR_PRINTER_CONFIG_DIR) +
-         "/sim/machine.yaml";
+  return core::configPath("sim/machine.yaml");
 }
 
 const char* toString(FaultKind kind)

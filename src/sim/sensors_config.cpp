@@ -419,9 +419,7 @@ SensorsConfig loadSensorsConfigFile(const std::string& path, const core::Geometr
 
 std::string defaultSensorsConfigPath()
 {
-  const char* dir = std::getenv("CDPR_PRINTER_CONFIG_DIR");
-  return std::string(dir != nullptr && *dir != '\0' ? dir : CDPR_PRINTER_CONFIG_DIR) +
-         "/sim/sensors.yaml";
+  return core::configPath("sim/sensors.yaml");
 }
 
 }  // namespace sim

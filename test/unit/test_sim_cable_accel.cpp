@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 #include <complex>
 
@@ -16,7 +18,7 @@ namespace
 {
 core::Geometry geometry()
 {
-  return core::loadGeometryFile(std::string(CDPR_CONFIG_DIR) + "/geometry/reference.yaml");
+  return test::referenceGeometry();
 }
 
 CableAccelConfig quiet()

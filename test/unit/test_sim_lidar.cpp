@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 
 using namespace cdpr_printer;
@@ -19,15 +21,9 @@ namespace
 {
 core::Geometry geometry()
 {
-  return core::loadGeometryFile(std::string(CDPR_CONFIG_DIR) + "/geometry/reference.yaml");
+  return test::referenceGeometry();
 }
 
-RoomConfig emptyRoom()
-{
-  RoomConfig c;
-  c.people_count = 0;
-  return c;
-}
 
 LidarConfig exact(LidarConfig c)
 {
@@ -58,7 +54,7 @@ TEST(Lidar, RplidarLayout)
 {
   const core::Geometry g = geometry();
   LidarSim lidar(defaultSensorsConfig(g).lidar_north, 1);
-  const Room room(g, emptyRoom(), 1);
+  const Room room(g, test::emptyRoom(), 1);
   LaserScanData scan;
   lidar.generateScan(0.0, [](double) { return poseAt(Vector3d(0, 0, 1.2)); }, room, &scan);
   ASSERT_EQ(scan.ranges.size(), 720u);
@@ -80,7 +76,7 @@ TEST(Lidar, HorizontalScanSeesTheNorthWall)
 {
   const core::Geometry g = geometry();
   LidarSim lidar(exact(defaultSensorsConfig(g).lidar_north), 1);
-  const Room room(g, emptyRoom(), 1);
+  const Room room(g, test::emptyRoom(), 1);
   const Vector3d b(0.3, 0.5, 1.2);
   // NORTH lidar at (0, 0.12, -0.30) in the drum frame: world (0.3, 0.62, 0.9).
   const double x0 = 0.3, y0 = 0.62;
@@ -119,7 +115,7 @@ TEST(Lidar, PointsAreStampedAlongTheRevolution)
 {
   const core::Geometry g = geometry();
   LidarSim lidar(exact(defaultSensorsConfig(g).lidar_north), 1);
-  const Room room(g, emptyRoom(), 1);
+  const Room room(g, test::emptyRoom(), 1);
   const Vector3d b(0.0, 0.0, 1.2);
   const double w = 0.2;  // rad/s of yaw during the scan
   auto pose_at = [&](double t) { return poseAt(b, w * t); };
@@ -173,7 +169,7 @@ TEST(Lidar, PointsAreStampedAlongTheRevolution)
 TEST(Lidar, DropoutsAndRangeLimits)
 {
   const core::Geometry g = geometry();
-  const Room room(g, emptyRoom(), 1);
+  const Room room(g, test::emptyRoom(), 1);
   LidarConfig c = exact(defaultSensorsConfig(g).lidar_north);
   c.dropout_probability = 0.2;
   LidarSim lidar(c, 5);
@@ -211,7 +207,7 @@ TEST(Lidar, DropoutsAndRangeLimits)
 TEST(Lidar, DrumMasksTheView)
 {
   const core::Geometry g = geometry();
-  const Room room(g, emptyRoom(), 1);
+  const Room room(g, test::emptyRoom(), 1);
   const SensorsConfig sc = defaultSensorsConfig(g);
   LidarSim north(exact(sc.lidar_north), 1);
   const DrumPose pose = poseAt(Vector3d(0.0, 0.0, 1.2));
@@ -248,7 +244,7 @@ TEST(Lidar, DrumMasksTheView)
 TEST(Lidar, VerticalLidarSeesTheHeap)
 {
   const core::Geometry g = geometry();
-  Room room(g, emptyRoom(), 1);
+  Room room(g, test::emptyRoom(), 1);
   HeightMap map(-1.0, -1.0, 1.0, 1.0, 0.01, 22.0);
   // A 30 cm column under the vertical lidar (world x = 0.22).
   map.addVolume(0.225, 0.005, 0.3 * 1e-4);

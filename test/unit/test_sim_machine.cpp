@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 #include <vector>
 
@@ -19,11 +21,10 @@ class MachineTest : public ::testing::Test
 {
 protected:
   MachineTest()
-    : geometry_(core::loadGeometryFile(std::string(CDPR_CONFIG_DIR) + "/geometry/reference.yaml"))
-    , machine_(geometry_,
-               loadPlantConfigFile(std::string(CDPR_CONFIG_DIR) + "/sim/plant.yaml", geometry_),
-               loadSensorsConfigFile(std::string(CDPR_CONFIG_DIR) + "/sim/sensors.yaml", geometry_),
-               loadMachineConfigFile(std::string(CDPR_CONFIG_DIR) + "/sim/machine.yaml", geometry_))
+    : geometry_(test::referenceGeometry())
+    , machine_(geometry_, loadPlantConfigFile(test::shippedConfig("sim/plant.yaml"), geometry_),
+               loadSensorsConfigFile(test::shippedConfig("sim/sensors.yaml"), geometry_),
+               loadMachineConfigFile(test::shippedConfig("sim/machine.yaml"), geometry_))
   {
     sink_ = [this](const can::Frame& frame) { frames_.push_back(frame); };
     machine_.start(sink_);
@@ -177,8 +178,7 @@ TEST_F(MachineTest, ValvePowderGoesToTheFloor)
 
 TEST(MachineConfigTest, BadValuesAreRejected)
 {
-  const core::Geometry g =
-      core::loadGeometryFile(std::string(CDPR_CONFIG_DIR) + "/geometry/reference.yaml");
+  const core::Geometry g = test::referenceGeometry();
   const std::string good =
       "machine:\n  node_ids: [1, 2, 3, 4]\n  velocity_time_constant: 0.02\n"
       "  start: {pose: [0.0, 0.3, 1.0], slack_cable: 3, slack_extra: 0.02}\n"

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 
 using namespace cdpr_printer;
@@ -16,20 +18,14 @@ namespace
 {
 core::Geometry geometry()
 {
-  return core::loadGeometryFile(std::string(CDPR_CONFIG_DIR) + "/geometry/reference.yaml");
+  return test::referenceGeometry();
 }
 
-RoomConfig emptyRoom()
-{
-  RoomConfig c;
-  c.people_count = 0;
-  return c;
-}
 }  // namespace
 
 TEST(Room, NorthWallRangeAtAnAngle)
 {
-  const Room room(geometry(), emptyRoom(), 1);
+  const Room room(geometry(), test::emptyRoom(), 1);
   // NORTH: 0.0025 x - y = -3.15 (file values). From (x0, y0) at azimuth th from +x:
   // t = (3.15 + 0.0025 x0 - y0) / (sin th - 0.0025 cos th).
   const double x0 = 0.3, y0 = 0.62;
@@ -45,7 +41,7 @@ TEST(Room, NorthWallRangeAtAnAngle)
 
 TEST(Room, EastWindowRecessAndJamb)
 {
-  const Room room(geometry(), emptyRoom(), 1);
+  const Room room(geometry(), test::emptyRoom(), 1);
   // EAST: -x + 0.002 y = -2.62; the recess back is 5 cm (along the unit normal) behind.
   const double norm = std::sqrt(1.0 + 0.002 * 0.002);
   RayHit hit = room.castRay(Ray{Vector3d(0.0, 0.2, 1.5), Vector3d::UnitX()}, 12.0);
@@ -69,7 +65,7 @@ TEST(Room, EastWindowRecessAndJamb)
 TEST(Room, FloorCeilingOpenSouthAndHeap)
 {
   core::Geometry g = geometry();
-  Room room(g, emptyRoom(), 1);
+  Room room(g, test::emptyRoom(), 1);
   const Vector3d o(0.0, 0.0, 1.0);
   RayHit hit = room.castRay(Ray{o, Vector3d(1, 0, -1).normalized()}, 12.0);
   EXPECT_EQ(hit.surface, Surface::kFloor);
@@ -91,7 +87,7 @@ TEST(Room, FloorCeilingOpenSouthAndHeap)
 
 TEST(Room, IntruderSeenAndTriggersTheBarrier)
 {
-  RoomConfig c = emptyRoom();
+  RoomConfig c = test::emptyRoom();
   c.intrusions.push_back(Intrusion{10.0, 4.0, 0.0, 0.8});
   Room room(geometry(), c, 7);
   // Path: y from -2.9 (zone edge) to barrier + depth = -1.5 and back over 4 s. The cylinder

@@ -152,8 +152,11 @@ Geometry loadGeometryString(const std::string& yaml_text, const std::string& sou
 /// Checks the physical consistency of an already built Geometry. Throws ConfigError.
 void validateGeometry(const Geometry& geometry);
 
-/// Path of the reference geometry shipped with the package, found from the
-/// CDPR_PRINTER_CONFIG_DIR compile definition (source tree).
+/// Path of a file shipped in the package's config/ directory, e.g. "sim/plant.yaml". The
+/// directory is the CDPR_PRINTER_CONFIG_DIR environment variable when set (an installed
+/// package, a test), else the source tree's config/ (compile definition).
+std::string configPath(const std::string& relative);
+/// configPath("geometry/reference.yaml"): the reference machine.
 std::string defaultGeometryPath();
 
 }  // namespace core
