@@ -558,7 +558,7 @@ void CanopenWinchMaster::runTimers(int64_t now_ns, OutFrames& out)
         break;
     }
     if (d.link != DriveLink::kWaitingBootUp && d.link != DriveLink::kFailed && d.heartbeat_seen &&
-        now_ns - d.last_heartbeat_ns > toNs(config_.heartbeat_timeout_s))
+        now_ns - d.last_heartbeat_ns > toNs(config_.heartbeat_timeout_s * lossScale()))
     {
       setDriveFault(d, "heartbeat lost (none for %.0f ms)", (now_ns - d.last_heartbeat_ns) * 1e-6);
       d.link = DriveLink::kFailed;
@@ -655,6 +655,13 @@ int64_t CanopenWinchMaster::nowNs() const
   }
   return clock_epoch_ns_ +
          static_cast<int64_t>(static_cast<double>(wall - clock_epoch_ns_) * config_.time_scale);
+}
+
+double CanopenWinchMaster::lossScale() const
+{
+  // Scheduling hiccups of the processes on the bus are wall time: against an accelerated
+  // simulator, loss detection keeps at least the wall-clock length it has in real time.
+  return std::max(1.0, config_.time_scale);
 }
 
 int64_t CanopenWinchMaster::wallNs(int64_t machine_ns) const
@@ -767,7 +774,7 @@ bool CanopenWinchMaster::closeCycleIfDue(int64_t now_ns)
     {
       d.missed_syncs = 0;
     }
-    else if (++d.missed_syncs > static_cast<uint32_t>(config_.max_missed_syncs))
+    else if (++d.missed_syncs > static_cast<uint32_t>(config_.max_missed_syncs * lossScale()))
     {
       setDriveFault(d, "no TPDO answer to %u consecutive SYNCs", d.missed_syncs);
       d.link = DriveLink::kFailed;

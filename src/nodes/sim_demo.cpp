@@ -71,6 +71,14 @@ public:
                 slack_changes_, 100.0 * slack_agree_ / n);
     std::printf("commands sent             %8ld, skipped (no certified FK) %ld\n", commands_,
                 skipped_);
+    if (!finished_)
+    {
+      std::printf("run                       did not finish (no enabled winch state for too long)\n");
+    }
+    if (!stop_reason_.empty())
+    {
+      std::printf("run                       stopped by the winch driver: %s\n", stop_reason_.c_str());
+    }
     std::printf("result                    %s\n", passed() ? "PASS" : "FAIL");
   }
 
@@ -78,7 +86,7 @@ public:
   {
     // The controller's goal is an error below 5 cm; the kinematics must agree with the
     // independent plant model well below a millimetre and certify every state.
-    return cycles_ > 0 && max_error_m_ < 0.05 && fk_error_max_ < 1e-3 &&
+    return finished_ && stop_reason_.empty() && cycles_ > 0 && max_error_m_ < 0.05 && fk_error_max_ < 1e-3 &&
            fk_certified_ == cycles_ && skipped_ == 0;
   }
 
@@ -109,6 +117,15 @@ private:
     std::lock_guard<std::mutex> lock(mutex_);
     if (!have_truth_ || finished_)
     {
+      return;
+    }
+    if (started_ && msg->safety == cdpr_printer::WinchState::SAFETY_STOPPED)
+    {
+      // The driver stopped the machine: the run ends here, as a failure.
+      stop_reason_ = msg->stop_reason;
+      sim_elapsed_s_ = msg->header.stamp.toSec() - t0_;
+      wall_elapsed_s_ = (::ros::WallTime::now() - wall0_).toSec();
+      finished_ = true;
       return;
     }
     if (msg->safety != cdpr_printer::WinchState::SAFETY_ENABLED)
@@ -264,6 +281,7 @@ private:
   double fk_radius_max_ = 0.0, sq_error_sum_ = 0.0, max_error_m_ = 0.0, path_length_m_ = 0.0;
   double sim_elapsed_s_ = 0.0, wall_elapsed_s_ = 0.0;
   int slack_changes_ = 0;
+  std::string stop_reason_;
   long slack_agree_ = 0;
 };
 }  // namespace

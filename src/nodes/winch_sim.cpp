@@ -10,6 +10,8 @@
 #include <std_srvs/Trigger.h>
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -119,18 +121,35 @@ public:
     next_structure_s_ = structure_period_s_;
     while (::ros::ok() && running_)
     {
-      next += ::ros::WallDuration(period_s);
-      const bool synced = step_on_sync_ && ::ros::WallTime::now().toSec() - last_sync_wall_s_ <
-                                               free_run_after_s_;
-      if (!synced)
-      {
-        stepAndPublish(&next_structure_s_);
-        ++steps;
-      }
       if (duration_s_ > 0.0 && machine_->time() >= duration_s_)
       {
         break;
       }
+      const bool synced = step_on_sync_ && ::ros::WallTime::now().toSec() - last_sync_wall_s_ <
+                                               free_run_after_s_;
+      if (synced)
+      {
+        // The receive thread has answered the SYNCs already; step once per SYNC here, so
+        // that stepping and publishing never delay the drives' replies on the bus.
+        int pending = 0;
+        {
+          std::unique_lock<std::mutex> lock(step_mutex_);
+          step_cv_.wait_for(lock, std::chrono::milliseconds(20),
+                            [this] { return pending_steps_ > 0 || !running_; });
+          pending = pending_steps_;
+          pending_steps_ = 0;
+        }
+        for (int k = 0; k < pending; ++k)
+        {
+          stepAndPublish(&next_structure_s_);
+          ++sync_steps_;
+        }
+        next = ::ros::WallTime::now();
+        continue;
+      }
+      next += ::ros::WallDuration(period_s);
+      stepAndPublish(&next_structure_s_);
+      ++steps;
       const ::ros::WallTime now = ::ros::WallTime::now();
       if (now < next)
       {
@@ -200,8 +219,9 @@ private:
         if (is_sync && step_on_sync_)
         {
           last_sync_wall_s_ = ::ros::WallTime::now().toSec();
-          stepAndPublish(&next_structure_s_);
-          ++sync_steps_;
+          std::lock_guard<std::mutex> lock(step_mutex_);
+          ++pending_steps_;
+          step_cv_.notify_one();
         }
       }
       else if (r.status == can::BusStatus::kClosed)
@@ -399,7 +419,10 @@ private:
   double free_run_after_s_ = 0.5;
   std::atomic<double> last_sync_wall_s_{ -1e9 };
   std::atomic<long> sync_steps_{ 0 };
-  // Touched by the stepping thread only (SYNC-driven and free-run steps exclude each other).
+  std::mutex step_mutex_;
+  std::condition_variable step_cv_;
+  int pending_steps_ = 0;
+  // Touched by the stepping thread (run()) only.
   double next_structure_s_ = 5.0;
 
   ::ros::Publisher clock_pub_, imu_pub_, cable_pub_, range_pub_, temperature_pub_, humidity_pub_,

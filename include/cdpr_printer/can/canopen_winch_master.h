@@ -100,6 +100,8 @@ private:
   void receiveLoop();
   /// Machine time (ns): the monotonic clock, run time_scale times faster from construction.
   int64_t nowNs() const;
+  /// Factor on the heartbeat timeout and the missed-SYNC limit (>= 1, see time_scale).
+  double lossScale() const;
   /// Monotonic (wall) time at which the machine clock reads machine_ns.
   int64_t wallNs(int64_t machine_ns) const;
   void handleFrame(const Frame& frame, int64_t now_ns, OutFrames& out);
