@@ -10,7 +10,7 @@ plant:
     force_tolerance_n: 1.0e-3         # accepted net force on B at the solution
     max_evaluations: 400              # NLopt budget per minimisation
     max_pulley_iterations: 30         # outer iterations: pulley exit U from the cable direction
-    pulley_tolerance_m: 1.0e-7     # m; B from NLopt is good to ~1e-8 m
+    pulley_tolerance_m: 1.0e-7     # m; B is polished by Newton to a net force <= 1e-6 N
 
   coiling:                       # winch drum: the cable is NOT guided, layers are irregular
     cable_length: 40.0           # m of cable per winch (wound + paid out), <= winch.capacity

@@ -6,6 +6,7 @@
 #include <cdpr_printer/SimTruth.h>
 #include <cdpr_printer/WinchCommand.h>
 #include <cdpr_printer/WinchState.h>
+#include <diagnostic_msgs/DiagnosticStatus.h>
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 
@@ -40,6 +41,7 @@ public:
     ramp_s_ = cros::doubleParam(pnh, "ramp", 2.0, 0.0, 60.0);
     max_motor_rad_s_ = geometry_.motor.max_speed_rpm * 2.0 * M_PI / 60.0;
     command_pub_ = nh.advertise<cdpr_printer::WinchCommand>("winch/command", 10);
+    result_pub_ = pnh.advertise<diagnostic_msgs::DiagnosticStatus>("result", 1, true);
     truth_sub_ = nh.subscribe("sim/truth", 10, &SimDemo::onTruth, this,
                               ::ros::TransportHints().tcpNoDelay());
     state_sub_ = nh.subscribe("winch/state", 10, &SimDemo::onState, this,
@@ -80,6 +82,37 @@ public:
       std::printf("run                       stopped by the winch driver: %s\n", stop_reason_.c_str());
     }
     std::printf("result                    %s\n", passed() ? "PASS" : "FAIL");
+  }
+
+  /// The summary as a latched diagnostic status on ~result (for tests and bags).
+  void publishResult() const
+  {
+    diagnostic_msgs::DiagnosticStatus status;
+    status.name = "sim_demo";
+    status.hardware_id = "simulated machine";
+    status.level = passed() ? diagnostic_msgs::DiagnosticStatus::OK
+                            : diagnostic_msgs::DiagnosticStatus::ERROR;
+    status.message = passed() ? "PASS" : (stop_reason_.empty() ? "FAIL" : "FAIL: " + stop_reason_);
+    const double n = std::max<long>(1, cycles_);
+    const double tracked = std::max<long>(1, tracked_cycles_);
+    auto add = [&status](const std::string& key, double value) {
+      diagnostic_msgs::KeyValue kv;
+      kv.key = key;
+      kv.value = std::to_string(value);
+      status.values.push_back(kv);
+    };
+    add("simulated_s", sim_elapsed_s_);
+    add("cycles", static_cast<double>(cycles_));
+    add("path_length_m", path_length_m_);
+    add("tracking_rms_m", std::sqrt(sq_error_sum_ / tracked));
+    add("tracking_max_m", max_error_m_);
+    add("fk_error_mean_m", fk_error_sum_ / n);
+    add("fk_error_max_m", fk_error_max_);
+    add("fk_certified_fraction", fk_certified_ / n);
+    add("fk_time_mean_us", fk_time_sum_us_ / n);
+    add("slack_changes", slack_changes_);
+    add("skipped_commands", static_cast<double>(skipped_));
+    result_pub_.publish(status);
   }
 
   bool passed() const
@@ -260,7 +293,7 @@ private:
   core::Geometry geometry_;
   core::KinematicsModel model_;
   double radius_m_, speed_m_s_, laps_, gain_per_s_, ramp_s_, max_motor_rad_s_;
-  ::ros::Publisher command_pub_;
+  ::ros::Publisher command_pub_, result_pub_;
   ::ros::Subscriber truth_sub_, state_sub_;
   std::mutex mutex_;
   std::thread enable_thread_;
@@ -305,6 +338,10 @@ int main(int argc, char** argv)
     demo.stop();
     demo.printSummary();
     std::fflush(stdout);
+    demo.publishResult();
+    // Let the latched result reach its subscribers before the node goes away.
+    const double linger_s = cros::doubleParam(pnh, "linger", 0.5, 0.0, 60.0);
+    ::ros::WallDuration(linger_s).sleep();
     spinner.stop();
     return demo.passed() ? 0 : 2;
   }

@@ -186,6 +186,8 @@ bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, doubl
   force_ = f;
   have_solution_ = true;
 
+  u_height_rel_m_ = u.z() - reference_height_m;
+
   // Node positions (from B) and minimum potential energy.
   const double l = free_length_m_ / segments_;
   nodes_[0] = b;
@@ -212,6 +214,39 @@ bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, doubl
   const Eigen::Vector3d hold_u = -forceWorld() + w_n_per_m_ * free_length_m_ * kUp();
   energy_j_ -= hold_u.dot(closure);
   return true;
+}
+
+void CableChain::lengthDerivatives(double* first_j_per_m, double* second_n_per_m) const
+{
+  // Psi(F, L0) = F.d + sum_j l (|G_j| + |G_j|^2 / 2 EA), l = L0 / N,
+  // G_j = -F + k_j L0 e_z with k_j = w (j + 1/2) / N. With m_j = dpsi/dG = G/|G| + G/EA and
+  // P_j = d2psi/dG2 = (I - n n') / |G| + I / EA:
+  //   Psi_L  = sum (|G_j| + |G_j|^2/2EA) / N + l k_j m_j,z
+  //   Psi_FL = -sum m_j / N + l k_j P_j e_z,  Psi_LL = sum 2 k_j m_j,z / N + l k_j^2 P_j,zz
+  //   Psi_FF = sum l P_j.
+  const double n_seg = static_cast<double>(segments_);
+  const double l = free_length_m_ / n_seg;
+  double psi_l = 0.0;
+  double psi_ll = 0.0;
+  Eigen::Vector2d psi_fl = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d psi_ff = Eigen::Matrix2d::Zero();
+  for (int j = 0; j < segments_; ++j)
+  {
+    const double k = w_n_per_m_ * (j + 0.5) / n_seg;
+    const Eigen::Vector2d g(-force_.x(), -force_.y() + k * free_length_m_);
+    const double g2 = g.squaredNorm();
+    const double gn = std::sqrt(g2 + kTensionEpsilonSq);
+    const Eigen::Vector2d n = g / gn;
+    const Eigen::Vector2d m = n + g / ea_n_;
+    Eigen::Matrix2d p = (Eigen::Matrix2d::Identity() - n * n.transpose()) / gn;
+    p.diagonal().array() += 1.0 / ea_n_;
+    psi_l += (gn + 0.5 * g2 / ea_n_) / n_seg + l * k * m.y();
+    psi_fl -= m / n_seg + l * k * p.col(1);
+    psi_ll += 2.0 * k * m.y() / n_seg + l * k * k * p(1, 1);
+    psi_ff += l * p;
+  }
+  *first_j_per_m = w_n_per_m_ * u_height_rel_m_ - psi_l;
+  *second_n_per_m = -psi_ll + psi_fl.dot(psi_ff.ldlt().solve(psi_fl));
 }
 
 double CableChain::tensionAtU() const

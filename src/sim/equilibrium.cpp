@@ -4,10 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
-static bool dbgTrace(){static int v=std::getenv("EQ_TRACE")?1:0;return v;}
-static bool dbgNoAccel(){static int v=std::getenv("EQ_NOACCEL")?1:0;return v;}
+#include <limits>
 
 namespace cdpr_printer
 {
@@ -15,22 +12,15 @@ namespace sim
 {
 namespace
 {
-// One step of the fixed point x -> g(x), accelerated by the secant of the last two rounds
-// (1-D per unknown): x + (g - x) / (1 - slope), the slope capped, the step at most 10x the
-// plain one.
-double accelerate(int round, double in, double out, double* in_prev, double* out_prev)
+// Pay-out split of one cable (solvePayoutSplit): Newton iterations on mu, stop when the free
+// span's and the pulley side's potentials agree to this (relative; ~1e-12 m of cable).
+constexpr double kSplitTolerance = 1e-10;
+constexpr int kMaxSplitIterations = 40;
+
+// Tension of a cable whose q = T + T^2 / 2 EA is given (q > 0), without cancellation.
+double tensionFromQ(double q, double ea)
 {
-  double next = out;
-  if (!dbgNoAccel() && round > 0 && std::abs(in - *in_prev) > 1e-15)
-  {
-    const double slope = std::min((out - *out_prev) / (in - *in_prev), 0.95);
-    const double plain = out - in;
-    next = in + std::max(std::min(plain / (1.0 - slope), 10.0 * std::abs(plain)),
-                         -10.0 * std::abs(plain));
-  }
-  *in_prev = in;
-  *out_prev = out;
-  return next;
+  return 2.0 * q / (1.0 + std::sqrt(1.0 + 2.0 * q / ea));
 }
 }  // namespace
 
@@ -77,6 +67,7 @@ EquilibriumSolver::~EquilibriumSolver()
 void EquilibriumSolver::setSegments(int segments)
 {
   config_.segments = std::min(std::max(segments, 2), kMaxChainSegments);
+  extrapolate_alpha_ = false;
   for (auto& chain : chains_)
   {
     chain.setSegments(config_.segments);
@@ -86,10 +77,68 @@ void EquilibriumSolver::setSegments(int segments)
 void EquilibriumSolver::resetWarmStart()
 {
   have_solution_ = false;
+  extrapolate_alpha_ = false;
   for (auto& chain : chains_)
   {
     chain.resetWarmStart();
   }
+}
+
+EquilibriumSolver::NonFree EquilibriumSolver::nonFree(int cable, double wrap_m,
+                                                     double u_above_a_m, double mu) const
+{
+  // A cable on a fixed path (the wrap at the height of U, the vertical run from A down to
+  // A0) whose material slides freely: mu = -T - T^2 / 2 EA + w z is uniform along it, so
+  // q(z) = T + T^2 / 2 EA = w z - mu. Per unit of path: unstrained length 1 / sigma
+  // (sigma = 1 + T / EA = sqrt(1 + 2 q / EA)), complementary energy T. Where q <= 0 the path
+  // holds unstretched cable at zero tension (length 1, complementary energy q). The run's
+  // integrals over z are closed-form (q is linear in z).
+  const double ea = geometry_.cable.axial_stiffness_n;
+  const double w = geometry_.cable.weight_per_length_n_per_m;
+  NonFree out{ 0.0, 0.0, 0.0 };
+  // Wrap (its material's weight counted at the height of U: the wheel is 7.5 cm tall).
+  const double q_wrap = w * u_above_a_m - mu;
+  if (q_wrap > 0.0)
+  {
+    const double t = tensionFromQ(q_wrap, ea);
+    const double sigma = 1.0 + t / ea;
+    out.length_m += wrap_m / sigma;
+    out.dlength_dmu += wrap_m / (ea * sigma * sigma * sigma);
+    out.phi_j += wrap_m * t;
+  }
+  else
+  {
+    out.length_m += wrap_m;
+    out.phi_j += wrap_m * q_wrap;
+  }
+  // Vertical run, z from -h (A0) to 0 (A).
+  const double h = vertical_run_m_[cable];
+  const double q_top = -mu;
+  const double q_bottom = q_top - w * h;
+  if (q_top <= 0.0)
+  {
+    out.length_m += h;
+    out.phi_j += 0.5 * h * (q_top + q_bottom);
+    return out;
+  }
+  // Stretched part: from the top down to where q reaches 0 (or to A0).
+  const double h_active = q_bottom > 0.0 ? h : q_top / w;
+  const double t_top = tensionFromQ(q_top, ea);
+  const double t_bottom = q_bottom > 0.0 ? tensionFromQ(q_bottom, ea) : 0.0;
+  const double s_top = 1.0 + t_top / ea;
+  const double s_bottom = 1.0 + t_bottom / ea;
+  // int dz / sigma = (EA / w)(s_top - s_bottom), s_top^2 - s_bottom^2 = 2 w h / EA.
+  const double active_length = 2.0 * h_active / (s_top + s_bottom);
+  out.length_m += active_length + (h - h_active);
+  out.dlength_dmu += active_length / (ea * s_top * s_bottom);
+  out.phi_j += active_length * (0.5 * (t_top + t_bottom) +
+                                (t_top * t_top + t_top * t_bottom + t_bottom * t_bottom) /
+                                    (3.0 * ea));
+  if (q_bottom < 0.0)
+  {
+    out.phi_j += 0.5 * (h - h_active) * q_bottom;
+  }
+  return out;
 }
 
 double EquilibriumSolver::nonFreeLength(int cable, double exit_angle_rad,
@@ -97,12 +146,11 @@ double EquilibriumSolver::nonFreeLength(int cable, double exit_angle_rad,
 {
   const double ea = geometry_.cable.axial_stiffness_n;
   const double w = geometry_.cable.weight_per_length_n_per_m;
-  const double tension = std::max(tension_at_u_n, 0.0);
-  const double wrap = geometry_.pulley_radius_m * (M_PI - exit_angle_rad) / (1.0 + tension / ea);
-  // The vertical run carries the pulley tension minus its own weight; its mean stretches it.
-  const double run = vertical_run_m_[cable];
-  const double run_tension = std::max(tension - 0.5 * w * run, 0.0);
-  return wrap + run / (1.0 + run_tension / ea);
+  const double t = std::max(tension_at_u_n, 0.0);
+  const double r = geometry_.pulley_radius_m;
+  const double u_above_a = r * std::sin(exit_angle_rad);
+  const double mu = w * u_above_a - (t + 0.5 * t * t / ea);
+  return nonFree(cable, r * (M_PI - exit_angle_rad), u_above_a, mu).length_m;
 }
 
 Eigen::Vector3d EquilibriumSolver::exitPoint(int cable, const Eigen::Vector3d& b, double alpha,
@@ -142,13 +190,25 @@ double EquilibriumSolver::energy(const Eigen::Vector3d& b, Eigen::Vector3d* grad
   Eigen::Vector3d g(0.0, 0.0, load_weight_n_);
   for (int i = 0; i < kNumCables; ++i)
   {
-    const Eigen::Vector3d& a = geometry_.cables[i].pulley_axis_point;
-    const Eigen::Vector3d fallback(b.x() - a.x(), b.y() - a.y(), 0.0);
-    if (!chains_[i].solve(u_fixed_[i], b, l0_fixed_[i], fallback, reference_height_m_))
+    if (mode_ == Mode::kPayout)
     {
-      chain_failed_ = true;
+      double e_i = 0.0;
+      if (!solvePayoutSplit(i, b, &e_i))
+      {
+        chain_failed_ = true;
+      }
+      e += e_i;
     }
-    e += chains_[i].energy();
+    else
+    {
+      const Eigen::Vector3d& a = geometry_.cables[i].pulley_axis_point;
+      const Eigen::Vector3d fallback(b.x() - a.x(), b.y() - a.y(), 0.0);
+      if (!chains_[i].solve(u_fixed_[i], b, l0_fixed_[i], fallback, reference_height_m_))
+      {
+        chain_failed_ = true;
+      }
+      e += chains_[i].energy();
+    }
     g += chains_[i].forceWorld();
   }
   if (grad != nullptr)
@@ -156,6 +216,148 @@ double EquilibriumSolver::energy(const Eigen::Vector3d& b, Eigen::Vector3d* grad
     *grad = g;
   }
   return e;
+}
+
+bool EquilibriumSolver::solvePayoutSplit(int i, const Eigen::Vector3d& b, double* energy_j)
+{
+  // Find mu (pulley side's chemical potential, heights from A_i) such that the free span of
+  // L0 = P - L_nf(mu) has dE_chain/dL0 = mu: r(mu) = mu_chain(P - L_nf(mu)) - mu = 0. r falls
+  // strictly (dr/dmu = -E_chain'' L_nf' - 1 <= -1 up to a tiny term for very slack spans), so
+  // Newton safeguarded by a bracket always converges; warm-started it takes 1-2 chain solves.
+  const double w = geometry_.cable.weight_per_length_n_per_m;
+  const Eigen::Vector3d& a = geometry_.cables[i].pulley_axis_point;
+  const Eigen::Vector3d fallback(b.x() - a.x(), b.y() - a.y(), 0.0);
+  // Heights of the chain are from reference_height_m_, those of the pulley side from A.
+  const double shift = w * (a.z() - reference_height_m_);
+  CableChain& chain = chains_[i];
+  double mu = mu_[i];
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool converged = false;
+  NonFree nf{ 0.0, 0.0, 0.0 };
+  for (int it = 0; it < kMaxSplitIterations; ++it)
+  {
+    nf = nonFree(i, wrap_fixed_[i], u_above_a_fixed_[i], mu);
+    const double l0 = payout_fixed_[i] - nf.length_m;
+    if (!(l0 > 1e-3))
+    {
+      // Too little free span at this tension: more tension (lower mu) shortens the pulley side.
+      hi = mu;
+      mu = std::isfinite(lo) ? 0.5 * (lo + hi) : mu - std::max(1.0, std::abs(mu));
+      continue;
+    }
+    if (!chain.solve(u_fixed_[i], b, l0, fallback, reference_height_m_))
+    {
+      return false;
+    }
+    double d1 = 0.0;
+    double d2 = 0.0;
+    chain.lengthDerivatives(&d1, &d2);
+    const double residual = (d1 - shift) - mu;
+    const double scale = 1.0 + std::abs(mu);
+    if (std::abs(residual) <= kSplitTolerance * scale)
+    {
+      converged = true;
+      break;
+    }
+    if (residual > 0.0)
+    {
+      lo = mu;
+    }
+    else
+    {
+      hi = mu;
+    }
+    double slope = -d2 * nf.dlength_dmu - 1.0;
+    if (!(slope < -0.5))
+    {
+      slope = -1.0;
+    }
+    double next = mu - residual / slope;
+    if (!(next > lo && next < hi))
+    {
+      next = 0.5 * (lo + hi);
+    }
+    if (std::abs(next - mu) <= 4.0 * std::numeric_limits<double>::epsilon() * scale)
+    {
+      // Rounding floor of the potentials (~1e-13 N): as good as it gets.
+      converged = std::abs(residual) <= 1e3 * kSplitTolerance * scale;
+      break;
+    }
+    mu = next;
+  }
+  mu_[i] = mu;
+  // Pulley-side energy at the same mu (its length is exactly P - L0): Phi + mu L, plus the
+  // weight of its material moved from heights above A to heights above the reference.
+  *energy_j = chain.energy() + nf.phi_j + mu * nf.length_m + shift * nf.length_m;
+  return converged;
+}
+
+bool EquilibriumSolver::netForce(const Eigen::Vector3d& b, Eigen::Vector3d* force)
+{
+  chain_failed_ = false;
+  energy(b, force);
+  return !chain_failed_ && force->allFinite();
+}
+
+bool EquilibriumSolver::polish(Eigen::Vector3d* b, Eigen::Vector3d* force,
+                               Eigen::Matrix3d* stiffness, bool* have_stiffness,
+                               double target_n)
+{
+  if (force->norm() <= target_n)
+  {
+    return true;
+  }
+  if (!*have_stiffness)
+  {
+    // Forward differences of the net force: 1e-7 m changes it by ~1e-2 N on a taut cable,
+    // 1e8 times its noise.
+    const double h = 1e-7;
+    for (int c = 0; c < 3; ++c)
+    {
+      Eigen::Vector3d bc = *b;
+      bc[c] += h;
+      Eigen::Vector3d fc;
+      if (!netForce(bc, &fc))
+      {
+        return netForce(*b, force);
+      }
+      stiffness->col(c) = (fc - *force) / h;
+    }
+    *stiffness = 0.5 * (*stiffness + stiffness->transpose()).eval();
+    *have_stiffness = true;
+  }
+  // A stable equilibrium has a positive definite stiffness; otherwise leave it to L-BFGS.
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(*stiffness);
+  bool chains_at_b = false;
+  if (ldlt.info() == Eigen::Success && ldlt.isPositive() && ldlt.vectorD().minCoeff() > 0.0)
+  {
+    for (int it = 0; it < 4 && force->norm() > target_n; ++it)
+    {
+      const Eigen::Vector3d step = -ldlt.solve(*force);
+      // Only local corrections (the stiffness changes over mm when a cable goes slack).
+      if (!step.allFinite() || step.norm() > 1e-3)
+      {
+        break;
+      }
+      Eigen::Vector3d f_new;
+      const bool ok = netForce(*b + step, &f_new);
+      if (!ok || !(f_new.norm() < force->norm()))
+      {
+        chains_at_b = false;
+        break;
+      }
+      *b += step;
+      *force = f_new;
+      chains_at_b = true;
+    }
+  }
+  else
+  {
+    *have_stiffness = false;
+  }
+  // Leave the chains at b.
+  return chains_at_b || netForce(*b, force);
 }
 
 EquilibriumResult EquilibriumSolver::solveFreeSpans(const CableArray& free_length_m,
@@ -190,6 +392,8 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
   evaluations_ = 0;
   chain_failed_ = false;
 
+  const double r = geometry_.pulley_radius_m;
+  const double w = geometry_.cable.weight_per_length_n_per_m;
   Eigen::Vector3d b = guess;
   if (!have_solution_)
   {
@@ -200,34 +404,55 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
       const double rho = std::hypot(d.x(), d.y());
       alpha_[i] = std::atan2(rho, -d.z());
       tension_u_[i] = 0.0;
+      mu_[i] = w * r * std::sin(alpha_[i]);
       chains_[i].resetWarmStart();
     }
+    alpha_before_ = alpha_;
+  }
+  else if (mode == Mode::kPayout && extrapolate_alpha_)
+  {
+    // Successive pay-out solves of a moving plant: U moves smoothly, so the linear
+    // extrapolation of the exit angles saves one pulley round (a slack span's U moves
+    // ~0.1 mm per 10 ms step, 1000 times the tolerance). Only a warm start.
+    for (int i = 0; i < kNumCables; ++i)
+    {
+      const double d = std::max(std::min(alpha_[i] - alpha_before_[i], 0.02), -0.02);
+      alpha_before_[i] = alpha_[i];
+      alpha_[i] += d;
+    }
+  }
+  else
+  {
+    alpha_before_ = alpha_;
+  }
+  mode_ = mode;
+  if (mode == Mode::kPayout)
+  {
+    payout_fixed_ = lengths;
   }
 
   nlopt_opt opt = static_cast<nlopt_opt>(opt_);
   bool pulley_converged = false;
+  bool points_ok = true;
   nlopt_result nlopt_status = NLOPT_SUCCESS;
+  Eigen::Vector3d grad = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero();
+  bool have_stiffness = false;
+  // Net force (N) at which the Newton polish stops: far below force_tolerance_n.
+  const double polish_target_n = 1e-3 * config_.force_tolerance_n;
   int round = 0;
-  std::array<double, kNumCables> alpha_in_prev{};
-  std::array<double, kNumCables> alpha_out_prev{};
-  std::array<double, kNumCables> l0_in_prev{};
-  std::array<double, kNumCables> l0_out_prev{};
-  std::array<double, kNumCables> l0_next{};
   for (; round < config_.max_pulley_iterations && !pulley_converged; ++round)
   {
     for (int i = 0; i < kNumCables; ++i)
     {
       u_fixed_[i] = exitPoint(i, b, alpha_[i], nullptr);
-      if (mode == Mode::kFreeSpan)
-      {
-        l0_fixed_[i] = lengths[i];
-      }
-      else
-      {
-        l0_fixed_[i] = round == 0 ? lengths[i] - nonFreeLength(i, alpha_[i], tension_u_[i])
-                                  : l0_next[i];
-      }
-      if (!(l0_fixed_[i] > 1e-3))
+      wrap_fixed_[i] = r * (M_PI - alpha_[i]);
+      u_above_a_fixed_[i] = r * std::sin(alpha_[i]);
+      l0_fixed_[i] = lengths[i];
+      // A pay-out must at least cover the pulley side stretched by 5 % (Dyneema breaks at
+      // ~3.5 %): the rest is the free span.
+      if (mode == Mode::kPayout &&
+          !(lengths[i] - (wrap_fixed_[i] + vertical_run_m_[i]) / 1.05 > 1e-3))
       {
         result.message = "pay-out shorter than the pulley wrap and vertical run";
         return result;
@@ -235,49 +460,55 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
     }
     // Energies relative to the start height: differences of ~1e-12 J stay resolvable.
     reference_height_m_ = b.z();
-    double x[3] = {b.x(), b.y(), b.z()};
-    double f_min = 0.0;
-    nlopt_status = nlopt_optimize(opt, x, &f_min);
-    if (nlopt_status < 0 && nlopt_status != NLOPT_ROUNDOFF_LIMITED)
+    bool need_minimisation = true;
+    if (round > 0)
     {
-      // Keep the best point NLopt reports; convergence is judged on the net force below.
-      x[0] = std::isfinite(x[0]) ? x[0] : b.x();
-      x[1] = std::isfinite(x[1]) ? x[1] : b.y();
-      x[2] = std::isfinite(x[2]) ? x[2] : b.z();
+      // U moved by less than a few um since the last round: Newton steps (with the stiffness
+      // of the previous round if there is one) replace a fresh minimisation.
+      points_ok = netForce(b, &grad);
+      points_ok = points_ok && polish(&b, &grad, &stiffness, &have_stiffness, polish_target_n);
+      need_minimisation = !(points_ok && grad.norm() <= polish_target_n);
     }
-    b = Eigen::Vector3d(x[0], x[1], x[2]);
-    // Chains at the final point (NLopt's last evaluation need not be its best point).
-    energy(b, nullptr);
+    if (need_minimisation)
+    {
+      double x[3] = {b.x(), b.y(), b.z()};
+      double f_min = 0.0;
+      chain_failed_ = false;
+      nlopt_status = nlopt_optimize(opt, x, &f_min);
+      if (nlopt_status < 0 && nlopt_status != NLOPT_ROUNDOFF_LIMITED)
+      {
+        // Keep the best point NLopt reports; convergence is judged on the net force below.
+        x[0] = std::isfinite(x[0]) ? x[0] : b.x();
+        x[1] = std::isfinite(x[1]) ? x[1] : b.y();
+        x[2] = std::isfinite(x[2]) ? x[2] : b.z();
+      }
+      b = Eigen::Vector3d(x[0], x[1], x[2]);
+      // Chains at the final point (NLopt's last evaluation need not be its best point).
+      points_ok = netForce(b, &grad);
+      // L-BFGS stalls at ~1e-4 N: below that the energy decrease of a step (~f^2 / 2k) is
+      // lost in the ~1e-13 J rounding noise of the chain energies. The force itself is
+      // smooth to ~1e-10 N: Newton on it, with a finite-difference stiffness.
+      have_stiffness = false;
+      points_ok = points_ok && polish(&b, &grad, &stiffness, &have_stiffness, polish_target_n);
+    }
 
+    // U from the direction of the cable at its end: moving U by dU turns a taut span by
+    // ~dU / L0, so this fixed point contracts by ~r / L0 per round (more for a very slack
+    // span, still < 1): plain iterations.
     double max_du = 0.0;
-    double max_dl = 0.0;
     for (int i = 0; i < kNumCables; ++i)
     {
-      // (alpha, L0) -> (exit angle, pay-out split) of the solution is a contraction, but a
-      // slow one: for a slack cable its shape depends strongly on U, and for a taut one the
-      // stretch of the 3.8 m vertical run feeds back on the free span (factor ~run / (run +
-      // L0) ~ 0.5-0.8). Secant (Steffensen-like) acceleration per cable on both.
       const double alpha_out = chains_[i].exitAngle();
       tension_u_[i] = chains_[i].tensionAtU();
-      const double alpha_next = accelerate(round, alpha_[i], alpha_out, &alpha_in_prev[i],
-                                           &alpha_out_prev[i]);
-      max_du = std::max(max_du, (exitPoint(i, b, alpha_next, nullptr) - u_fixed_[i]).norm());
-      alpha_[i] = alpha_next;
-      if (mode == Mode::kPayout)
-      {
-        const double l0_out = lengths[i] - nonFreeLength(i, alpha_out, tension_u_[i]);
-        max_dl = std::max(max_dl, std::abs(l0_out - l0_fixed_[i]));
-        l0_next[i] = accelerate(round, l0_fixed_[i], l0_out, &l0_in_prev[i], &l0_out_prev[i]);
-      }
+      max_du = std::max(max_du, (exitPoint(i, b, alpha_out, nullptr) - u_fixed_[i]).norm());
+      alpha_[i] = alpha_out;
     }
-    pulley_converged = max_du < config_.pulley_tolerance_m && max_dl < config_.pulley_tolerance_m;
-    if (dbgTrace()) { fprintf(stderr, "  round %d nlopt %d evals %d du %.3e dl %.3e B %.9f %.9f %.9f T %.2f %.2f %.2f %.2f L0 %.9f %.9f %.9f %.9f\n", round, (int)nlopt_status, evaluations_, max_du, max_dl, b.x(), b.y(), b.z(), chains_[0].tensionAtB(), chains_[1].tensionAtB(), chains_[2].tensionAtB(), chains_[3].tensionAtB(), l0_fixed_[0], l0_fixed_[1], l0_fixed_[2], l0_fixed_[3]); }
+    pulley_converged = max_du < config_.pulley_tolerance_m;
   }
 
-  // Judge the final point only (a failed chain at a far trial point of L-BFGS is harmless).
-  chain_failed_ = false;
-  Eigen::Vector3d grad;
-  energy(b, &grad);
+  // The chains are at b (last call of netForce); judge that point.
+  chain_failed_ = !points_ok;
+  extrapolate_alpha_ = mode == Mode::kPayout && pulley_converged && points_ok;
   pose_ = b;
   have_solution_ = true;
   updateCableStates(mode);
@@ -311,6 +542,7 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
 void EquilibriumSolver::updateCableStates(Mode mode)
 {
   (void)mode;
+  const double w = geometry_.cable.weight_per_length_n_per_m;
   for (int i = 0; i < kNumCables; ++i)
   {
     const CableChain& chain = chains_[i];
@@ -323,7 +555,13 @@ void EquilibriumSolver::updateCableStates(Mode mode)
     s.exit_angle_rad = chain.exitAngle();
     s.exit_point = u_fixed_[i];
     exitPoint(i, pose_, s.exit_angle_rad, &s.azimuth_rad);
-    s.payout_m = s.free_length_m + nonFreeLength(i, s.exit_angle_rad, s.tension_at_u_n);
+    // Pulley side at the free span's potential (tension continuous over the wheel); in the
+    // pay-out mode this gives back the pay-out (to ~1e-12 m), and it warm-starts the split.
+    double d1 = 0.0;
+    double d2 = 0.0;
+    chain.lengthDerivatives(&d1, &d2);
+    mu_[i] = d1 - w * (geometry_.cables[i].pulley_axis_point.z() - reference_height_m_);
+    s.payout_m = s.free_length_m + nonFree(i, wrap_fixed_[i], u_above_a_fixed_[i], mu_[i]).length_m;
     s.slack = s.tension_at_b_n < config_.slack_tension_threshold_n;
   }
 }

@@ -166,6 +166,9 @@ EquilibriumResult Plant::finishReset(const EquilibriumResult& result,
     motor_rad_[i] = motor_angles_rad[i];
     payout_m_[i] = winches_[i].payout(motor_angles_rad[i]);
   }
+  solved_payout_m_ = payout_m_;
+  last_displacement_.setZero();
+  last_solve_interval_s_ = 0.0;
   b_ = result.pose;
   v_.setZero();
   a_.setZero();
@@ -218,20 +221,33 @@ PlantStepStatus Plant::step(double dt_s, const CableArray& motor_angles_rad, dou
   if (step_count_ % config_.equilibrium_every_n_steps == 0)
   {
     status.solved = true;
-    last_equilibrium_ = solver_.solvePayouts(payout_m_, loadMass(), b_);
-    status.equilibrium = last_equilibrium_.status;
-    if (last_equilibrium_.status == EquilibriumStatus::kInvalidInput)
+    // Warm start: B where its last motion extrapolates (clamped to 1 cm); it also puts the
+    // pulley exit points (which turn with B's azimuth) within the tolerance at once.
+    Eigen::Vector3d guess = b_;
+    if (last_solve_interval_s_ > 0.0)
     {
+      Eigen::Vector3d db = last_displacement_ * (since_solve_s_ / last_solve_interval_s_);
+      if (db.norm() > 0.01)
+      {
+        db *= 0.01 / db.norm();
+      }
+      guess += db;
+    }
+    last_equilibrium_ = solver_.solvePayouts(payout_m_, loadMass(), guess);
+    if (last_equilibrium_.status == EquilibriumStatus::kNotConverged)
+    {
+      last_equilibrium_ = recoverEquilibrium(&status.substeps);
+    }
+    status.equilibrium = last_equilibrium_.status;
+    if (last_equilibrium_.status != EquilibriumStatus::kOk)
+    {
+      // Previous pose kept (and the cable states restored to it): never a pose that is not
+      // an equilibrium.
       status.ok = false;
       status.message = last_equilibrium_.message;
     }
     else
     {
-      if (last_equilibrium_.status == EquilibriumStatus::kNotConverged)
-      {
-        status.ok = false;
-        status.message = last_equilibrium_.message;
-      }
       // B's motion: finite differences of successive equilibria, first-order filtered.
       const double dt = since_solve_s_;
       const double k = config_.motion_filter_time_constant_s > 0.0
@@ -242,7 +258,10 @@ PlantStepStatus Plant::step(double dt_s, const CableArray& motor_angles_rad, dou
       const Eigen::Vector3d a_raw = (v_new - v_) / dt;
       a_ += k * (a_raw - a_);
       v_ = v_new;
+      last_displacement_ = last_equilibrium_.pose - b_;
+      last_solve_interval_s_ = dt;
       b_ = last_equilibrium_.pose;
+      solved_payout_m_ = payout_m_;
       since_solve_s_ = 0.0;
     }
   }
@@ -251,6 +270,39 @@ PlantStepStatus Plant::step(double dt_s, const CableArray& motor_angles_rad, dou
   pendulum_.step(time_s_, dt_s, a_);
   time_s_ += dt_s;
   return status;
+}
+
+EquilibriumResult Plant::recoverEquilibrium(int* substeps)
+{
+  // Rare (none in the stress tests): restart from the last equilibrium, which is known to
+  // converge, without warm starts, and walk to the new pay-outs in 4, then 16 increments.
+  EquilibriumResult r = last_equilibrium_;
+  for (int n : {4, 16})
+  {
+    solver_.resetWarmStart();
+    r = solver_.solvePayouts(solved_payout_m_, loadMass(), b_);
+    bool ok = r.ok();
+    for (int k = 1; k <= n && ok; ++k)
+    {
+      CableArray p{};
+      for (int i = 0; i < kNumCables; ++i)
+      {
+        p[i] = solved_payout_m_[i] + (payout_m_[i] - solved_payout_m_[i]) * k / n;
+      }
+      r = solver_.solvePayouts(p, loadMass(), solver_.pose());
+      ok = r.ok();
+    }
+    if (ok)
+    {
+      *substeps = n;
+      return r;
+    }
+  }
+  // Give up for this step: the solver back at the last equilibrium (the plant keeps it).
+  const EquilibriumResult failed = r;
+  solver_.resetWarmStart();
+  solver_.solvePayouts(solved_payout_m_, loadMass(), b_);
+  return failed;
 }
 
 void Plant::refill()

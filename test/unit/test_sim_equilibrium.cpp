@@ -313,3 +313,97 @@ TEST(SimEquilibrium, RejectsBadInput)
   EXPECT_EQ(solver.solveFreeSpans(ok, std::nan(""), Eigen::Vector3d(0, 0, 1)).status,
             cdpr_printer::sim::EquilibriumStatus::kInvalidInput);
 }
+
+// dE/dL0 and d2E/dL0^2 of a chain (what the pay-out split relies on) against central
+// differences of its own minimum energy, for a taut (400 N), a slightly slack (2 cm) and a
+// very slack (1 m) span. Steps: 1e-6 m (taut: E'' h^2 ~ 1e-7 J, far above the ~1e-13 J energy
+// noise) and 1e-5 m (slack). The continuum limit of dE/dL0 is -T_U - T_U^2 / 2 EA + w z_U.
+TEST(SimCableChain, LengthDerivativesMatchFiniteDifferences)
+{
+  const double ea = geometry().cable.axial_stiffness_n;
+  const double w = geometry().cable.weight_per_length_n_per_m;
+  const Eigen::Vector3d u(2.4, 2.9, 4.2);
+  const Eigen::Vector3d b(0.3, 0.5, 1.0);
+  const double chord = (u - b).norm();
+  const double reference = 0.7;
+  for (double l0 : {chord * (1.0 - 400.0 / ea), chord + 0.02, chord + 1.0})
+  {
+    CableChain chain(ea, w, 20);
+    auto energy = [&](double l) {
+      EXPECT_TRUE(chain.solve(u, b, l, Eigen::Vector3d::UnitX(), reference));
+      return chain.energy();
+    };
+    auto first = [&](double l) {
+      energy(l);
+      double d1 = 0.0, d2 = 0.0;
+      chain.lengthDerivatives(&d1, &d2);
+      return d1;
+    };
+    const double h = l0 < chord ? 1e-6 : 1e-5;
+    const double fd1 = (energy(l0 + h) - energy(l0 - h)) / (2.0 * h);
+    const double fd2 = (first(l0 + h) - first(l0 - h)) / (2.0 * h);
+    energy(l0);
+    double d1 = 0.0, d2 = 0.0;
+    chain.lengthDerivatives(&d1, &d2);
+    const double t = chain.tensionAtU();
+    EXPECT_NEAR(d1, fd1, 1e-6 * (1.0 + std::abs(d1))) << l0;
+    EXPECT_NEAR(d2, fd2, 1e-4 * std::abs(d2) + 1e-6) << l0;
+    // Discretisation: the potential of the lumped chain is within w l of the continuum one.
+    EXPECT_NEAR(d1, -t - 0.5 * t * t / ea + w * (u.z() - reference), w * l0 / 20.0) << l0;
+    if (l0 < chord)
+    {
+      // Taut: d2E/dL0^2 = (EA / L)(chord / L)^2 ~ EA / L.
+      EXPECT_NEAR(d2, ea / l0, 1e-2 * ea / l0);
+    }
+  }
+}
+
+// Pay-out mode with four taut cables (the statically indeterminate hand-over, where the old
+// outer split iteration failed): one solve gives back the pay-outs exactly, the pulley side
+// equals the hand formula wrap / (1 + T/EA) + run / (1 + (T - w run / 2) / EA) (tension
+// continuous over the pulley, the run carrying its weight), and the net force is ~1e-6 N.
+TEST(SimEquilibrium, PayoutSplitWithFourTautCables)
+{
+  const auto& g = geometry();
+  EquilibriumSolver solver(g, chainConfig(20));
+  // Free spans of a pose, all four shortened by 1 mm from their straight chords: all taut.
+  const Eigen::Vector3d pose(0.03, 0.3, 0.98);
+  CableArray l0{};
+  for (int i = 0; i < 4; ++i)
+  {
+    const Eigen::Vector3d d = pose - g.cables[i].pulley_axis_point;
+    const double alpha = std::atan2(std::hypot(d.x(), d.y()), -d.z());
+    l0[i] = (pose - solver.exitPoint(i, pose, alpha, nullptr)).norm() - 1e-3;
+  }
+  const auto rf = solver.solveFreeSpans(l0, 60.0, pose);
+  ASSERT_TRUE(rf.ok()) << rf.message;
+  CableArray payout{};
+  for (int i = 0; i < 4; ++i)
+  {
+    ASSERT_FALSE(solver.cable(i).slack) << i;
+    payout[i] = solver.cable(i).payout_m;
+  }
+  EquilibriumSolver other(g, chainConfig(20));
+  const auto rp = other.solvePayouts(payout, 60.0, rf.pose + Eigen::Vector3d(0.01, 0.01, -0.01));
+  ASSERT_TRUE(rp.ok()) << rp.message;
+  EXPECT_LT(rp.residual_force_n, 1e-5);
+  EXPECT_LT((rp.pose - rf.pose).norm(), 1e-6);
+  const double ea = g.cable.axial_stiffness_n;
+  const double w = g.cable.weight_per_length_n_per_m;
+  const double r = g.pulley_radius_m;
+  for (int i = 0; i < 4; ++i)
+  {
+    const auto& c = other.cable(i);
+    EXPECT_NEAR(c.payout_m, payout[i], 1e-9) << i;
+    const double run = (g.cables[i].pulley_axis_point - g.cables[i].winch_point).norm();
+    const double t = c.tension_at_u_n;
+    const double hand = r * (M_PI - c.exit_angle_rad) / (1.0 + t / ea) +
+                        run / (1.0 + (t - 0.5 * w * run) / ea);
+    // Differences: the wrap's weight (w r ~ 2.5 mN) and the lumped chain's potential (w l ~
+    // 16 mN) on ~4 m at EA = 7e5 N: < 1e-7 m.
+    EXPECT_NEAR(c.payout_m - c.free_length_m, hand, 1e-7) << i;
+    // The model's run starts at A, r sin(alpha) below U: w r / EA more stretch-free on 3.8 m
+    // (1.4e-8 m at most).
+    EXPECT_NEAR(other.nonFreeLength(i, c.exit_angle_rad, t), hand, 2e-8) << i;
+  }
+}

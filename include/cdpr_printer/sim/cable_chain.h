@@ -72,6 +72,14 @@ public:
   /// Minimum potential energy of the chain (elastic + weight of its nodes, heights from the
   /// reference height of the last solve), J.
   double energy() const { return energy_j_; }
+  /// Derivatives of energy() with respect to the unstrained length, the ends fixed and the
+  /// chain re-equilibrated: dE/dL0 (J/m), the "chemical potential" of cable material added
+  /// at the U end (-T_U - T_U^2 / 2 EA + w z_U in the continuum limit), and d2E/dL0^2 (N/m,
+  /// > 0: a longer cable pulls less). By the envelope theorem on Psi:
+  ///   dE/dL0 = w z_U - dPsi/dL0,  d2E/dL0^2 = -Psi_LL + Psi_FL' Psi_FF^-1 Psi_FL.
+  /// The pay-out mode of the equilibrium uses them to share a pay-out between the free span
+  /// and the pulley side exactly (equilibrium.h).
+  void lengthDerivatives(double* first_j_per_m, double* second_n_per_m) const;
   /// Closure error |span(F) - (U - B)| of the last solve (m).
   double residual() const { return residual_m_; }
   int newtonIterations() const { return iterations_; }
@@ -107,6 +115,8 @@ private:
   Eigen::Vector2d force_ = Eigen::Vector2d::Zero();
   Eigen::Vector3d plane_dir_ = Eigen::Vector3d::UnitX();
   double energy_j_ = 0.0;
+  // Height of U above the reference height of the last solve (m).
+  double u_height_rel_m_ = 0.0;
   double residual_m_ = 0.0;
   int iterations_ = 0;
   std::array<Eigen::Vector3d, kMaxChainSegments + 1> nodes_;

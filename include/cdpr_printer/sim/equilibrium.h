@@ -2,15 +2,29 @@
 // the total potential energy  E(B) = sum_i E_i(B) + M g z_B  (E_i: minimum energy of chain i
 // with its ends at U_i and B) is minimised over B with NLopt's L-BFGS, with the analytic
 // gradient dE/dB = sum_i F_i + M g e_z (F_i: force applied to cable i at B), warm-started
-// from the previous solution. This code shares nothing with the controller's Irvine/Newton
+// from the previous solution, then polished by Newton steps on the net force with a
+// finite-difference stiffness (L-BFGS stalls at ~1e-4 N, where the energy decrease of a step
+// is lost in the ~1e-13 J rounding of the chain energies; the force is smooth to ~1e-10 N).
+// This code shares nothing with the controller's Irvine/Newton
 // kinematics; it only follows the conventions of DESIGN.md ("Kinematics conventions").
 //
 // Pulley: cable i arrives vertically up the swivel axis, wraps over the wheel (centre C at
 // horizontal distance r from A_i in the vertical plane through A_i and B) and leaves at
 // U = C + r (cos a, sin a); a = atan2(Fx, w L0 - Fz), the direction of the pulley reaction on
-// the chain. U depends on the solution, so the minimisation is repeated with U (and, for the
-// pay-out mode, the free span L0 = pay-out - wrap - vertical run) updated from the last
-// solution until U moves less than the tolerance (a fixed point; 2-4 rounds cold, 1-2 warm).
+// the chain. U depends on the solution, so the minimisation is repeated with U updated from
+// the last solution until U moves less than the tolerance (a fixed point that contracts by
+// ~r / L0 per round: 1-2 rounds warm, 2-4 cold).
+//
+// Pay-out mode: the winch fixes the unstrained cable P from A0 to B; how much of it is in the
+// free span (L0) and how much on the pulley side (vertical run + wrap, L_nf) follows from the
+// tension. That split is NOT an outer iteration (it is a stiff coupled fixed point, very slow
+// and unstable when four cables are taut): each energy evaluation finds it exactly per cable,
+// as the minimum over L0 of E_chain(L0) + E_nf(P - L0). The pulley side is a cable on a fixed
+// path whose material slides freely (frictionless wheel): at equilibrium its "chemical
+// potential" mu = dE/dL (= -T - T^2 / 2 EA + w z, uniform along the cable) equals the free
+// span's dE_chain/dL0 (cable_chain.h), i.e. the tension is continuous over the pulley.
+// E(B) then is the true potential energy of the whole cable from A0 to B, and its gradient is
+// still sum F_i + M g e_z.
 #ifndef CDPR_PRINTER_SIM_EQUILIBRIUM_H
 #define CDPR_PRINTER_SIM_EQUILIBRIUM_H
 
@@ -19,6 +33,7 @@
 #include "cdpr_printer/sim/plant_config.h"
 
 #include <Eigen/Core>
+#include <Eigen/Dense>
 
 #include <array>
 
@@ -117,6 +132,25 @@ private:
   };
   EquilibriumResult solve(Mode mode, const CableArray& lengths, double load_mass_kg,
                           const Eigen::Vector3d& guess);
+  /// Pulley side of `cable` (vertical run + wrap of length wrap_m, U at u_above_a_m above A)
+  /// for a chemical potential mu measured with heights from A: unstrained length,
+  /// d length / d mu and the complementary energy Phi (energy = Phi + mu * length).
+  struct NonFree
+  {
+    double length_m;
+    double dlength_dmu;
+    double phi_j;
+  };
+  NonFree nonFree(int cable, double wrap_m, double u_above_a_m, double mu) const;
+  /// Chains solved at b; net force sum F_i + M g e_z (the energy gradient). False when a
+  /// chain failed.
+  bool netForce(const Eigen::Vector3d& b, Eigen::Vector3d* force);
+  /// Newton steps on the net force from b (stiffness by finite differences unless given);
+  /// each step is kept only if it lowers |force|. Leaves the chains at the returned b.
+  bool polish(Eigen::Vector3d* b, Eigen::Vector3d* force, Eigen::Matrix3d* stiffness,
+              bool* have_stiffness, double target_n);
+  // Pay-out mode, inside energy(): free span and pulley side of cable i sharing its pay-out.
+  bool solvePayoutSplit(int i, const Eigen::Vector3d& b, double* energy_j);
   static double energyCallback(unsigned n, const double* x, double* grad, void* data);
   double energy(const Eigen::Vector3d& b, Eigen::Vector3d* grad);
   void updateCableStates(Mode mode);
@@ -136,6 +170,16 @@ private:
   bool have_solution_ = false;
   std::array<double, kNumCables> alpha_;
   std::array<double, kNumCables> tension_u_;
+  // Exit angles of the solve before the last one, and whether to extrapolate from them.
+  std::array<double, kNumCables> alpha_before_{};
+  bool extrapolate_alpha_ = false;
+  // Pay-out mode: pay-outs, pulley-side chemical potential per cable (heights from A_i; the
+  // warm start of the split), wrap length and height of U above A_i during one minimisation.
+  Mode mode_ = Mode::kFreeSpan;
+  CableArray payout_fixed_{};
+  CableArray mu_{};
+  CableArray wrap_fixed_{};
+  CableArray u_above_a_fixed_{};
   Eigen::Vector3d pose_ = Eigen::Vector3d::Zero();
   void* opt_ = nullptr;  // nlopt_opt, created once
 };

@@ -26,7 +26,8 @@ namespace sim
 {
 struct PlantStepStatus
 {
-  /// False: bad input (nothing advanced) or the equilibrium failed (previous pose kept).
+  /// False: bad input (nothing advanced) or the equilibrium failed even after sub-stepping
+  /// (previous pose and cable states kept).
   bool ok = true;
   /// Static string, never null.
   const char* message = "ok";
@@ -35,6 +36,9 @@ struct PlantStepStatus
   bool solved = false;
   /// A winch ran past its empty or full drum (pay-out clamped).
   bool payout_clamped = false;
+  /// 0: the equilibrium was solved directly. n > 0: it failed, and was recovered from the
+  /// last equilibrium by splitting this step's pay-out change into n increments.
+  int substeps = 0;
 };
 
 class Plant
@@ -114,6 +118,9 @@ private:
   EquilibriumResult finishReset(const EquilibriumResult& result,
                                 const CableArray& motor_angles_rad);
   void updateMassProperties();
+  /// After a failed solve: from the last equilibrium to the current pay-outs in increments.
+  /// On failure the solver is left at the last equilibrium.
+  EquilibriumResult recoverEquilibrium(int* substeps);
 
   core::Geometry geometry_;
   PlantConfig config_;
@@ -127,6 +134,10 @@ private:
   double since_solve_s_ = 0.0;
   CableArray motor_rad_{};
   CableArray payout_m_{};
+  // Pay-outs of the last converged equilibrium (pose b_), and B's last move (warm start).
+  CableArray solved_payout_m_{};
+  Eigen::Vector3d last_displacement_ = Eigen::Vector3d::Zero();
+  double last_solve_interval_s_ = 0.0;
   double powder_kg_ = 0.0;
   double valve_opening_ = 0.0;
   Eigen::Vector3d b_ = Eigen::Vector3d::Zero();
