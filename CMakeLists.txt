@@ -47,7 +47,8 @@ catkin_package(
 set(CDPR_CONFIG_DIR ${PROJECT_SOURCE_DIR}/config)
 # The shared reference data sits beside the repository; a copy in test/data serves builds
 # from elsewhere (a catkin workspace that links the package).
-get_filename_component(CDPR_REFERENCE_DIR ${PROJECT_SOURCE_DIR}/../shared/reference REALPATH)
+get_filename_component(CDPR_REAL_SOURCE_DIR ${PROJECT_SOURCE_DIR} REALPATH)
+get_filename_component(CDPR_REFERENCE_DIR ${CDPR_REAL_SOURCE_DIR}/../shared/reference ABSOLUTE)
 if(NOT EXISTS ${CDPR_REFERENCE_DIR}/kinematics_vectors.jsonl)
   set(CDPR_REFERENCE_DIR ${PROJECT_SOURCE_DIR}/test/data/reference)
 endif()

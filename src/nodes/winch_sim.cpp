@@ -31,6 +31,9 @@ namespace
 {
 const char* const kLidarTopics[sim::kNumLidars] = { "lidar_north/scan", "lidar_south/scan",
                                                      "lidar_vertical/scan" };
+// Accelerated runs publish in bursts when the machine catches up with the SYNCs: queues hold
+// a few seconds of the 100 Hz topics so that subscribers (and bags) lose nothing.
+constexpr uint32_t kFastQueue = 1000;
 const char* const kLidarFrames[sim::kNumLidars] = { "lidar_north", "lidar_south",
                                                      "lidar_vertical" };
 
@@ -64,18 +67,18 @@ public:
     const std::string bus_url = cros::stringParam(pnh, "bus", "unix:///tmp/cdpr_can.sock");
     bus_ = openBusWhenReady(bus_url, cros::doubleParam(pnh, "bus_wait", 10.0, 0.0, 300.0));
 
-    clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
+    clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", kFastQueue);
     for (int id = 0; id < sim::kNumLidars; ++id)
     {
-      scan_pub_[id] = nh.advertise<sensor_msgs::LaserScan>(kLidarTopics[id], 5);
+      scan_pub_[id] = nh.advertise<sensor_msgs::LaserScan>(kLidarTopics[id], 20);
     }
-    imu_pub_ = nh.advertise<sensor_msgs::Imu>("drum/imu", 50);
-    cable_pub_ = nh.advertise<cdpr_printer::CableAccelerations>("drum/cable_accel", 50);
-    range_pub_ = nh.advertise<sensor_msgs::Range>("drum/valve_distance", 10);
+    imu_pub_ = nh.advertise<sensor_msgs::Imu>("drum/imu", kFastQueue);
+    cable_pub_ = nh.advertise<cdpr_printer::CableAccelerations>("drum/cable_accel", kFastQueue);
+    range_pub_ = nh.advertise<sensor_msgs::Range>("drum/valve_distance", kFastQueue);
     temperature_pub_ = nh.advertise<sensor_msgs::Temperature>("drum/temperature", 2);
     humidity_pub_ = nh.advertise<sensor_msgs::RelativeHumidity>("drum/humidity", 2);
-    barrier_pub_ = nh.advertise<std_msgs::Bool>("safety/light_barrier", 10);
-    truth_pub_ = nh.advertise<cdpr_printer::SimTruth>("sim/truth", 50);
+    barrier_pub_ = nh.advertise<std_msgs::Bool>("safety/light_barrier", kFastQueue);
+    truth_pub_ = nh.advertise<cdpr_printer::SimTruth>("sim/truth", kFastQueue);
     structure_pub_ = nh.advertise<sensor_msgs::PointCloud2>("sim/structure", 1, true);
     valve_sub_ = nh.subscribe("drum/valve/command", 10, &WinchSimNode::onValve, this);
     fault_srv_ = nh.advertiseService("sim/inject_fault", &WinchSimNode::onFault, this);

@@ -20,26 +20,42 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "cdpr_printer/core/config.h"
 
 namespace
 {
 std::mutex g_mutex;
-std::map<std::string, int> g_counts;
+std::map<std::string, std::vector<double>> g_stamps;
 cdpr_printer::SimTruth g_truth;
 cdpr_printer::WinchState g_state;
 sensor_msgs::LaserScan g_north;
 bool g_barrier = false;
 
+// Records each message's header stamp (the arrival time for messages without header).
+template <class M>
+double stampOf(const M& m, std::true_type)
+{
+  return m.header.stamp.toSec();
+}
+template <class M>
+double stampOf(const M&, std::false_type)
+{
+  return ::ros::Time::now().toSec();
+}
+
 template <class M>
 ::ros::Subscriber counter(::ros::NodeHandle& nh, const std::string& topic)
 {
-  return nh.subscribe<M>(topic, 200,
+  return nh.subscribe<M>(topic, 2000,
                          boost::function<void(const typename M::ConstPtr&)>(
-                             [topic](const typename M::ConstPtr&) {
+                             [topic](const typename M::ConstPtr& m) {
+                               const double t = stampOf(
+                                   *m, std::integral_constant<bool, ::ros::message_traits::HasHeader<M>::value>());
                                std::lock_guard<std::mutex> lock(g_mutex);
-                               g_counts[topic]++;
+                               g_stamps[topic].push_back(t);
                              }));
 }
 
@@ -67,10 +83,16 @@ void onBarrier(const std_msgs::Bool::ConstPtr& m)
   g_barrier = m->data;
 }
 
-int count(const std::string& topic)
+// Messages of a topic stamped in [t0, t1).
+int countIn(const std::string& topic, double t0, double t1)
 {
   std::lock_guard<std::mutex> lock(g_mutex);
-  return g_counts[topic];
+  int n = 0;
+  for (double t : g_stamps[topic])
+  {
+    n += (t >= t0 && t < t1) ? 1 : 0;
+  }
+  return n;
 }
 
 // Waits until `sim_s` of simulated time have passed (false on a wall-clock timeout).
@@ -156,16 +178,14 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
                                  "/winch/state",         "/sim/truth",        "/safety/light_barrier" };
   // Expected rates (Hz, sim time): config/sim/sensors.yaml and the 10 ms SYNC / step.
   const double rates[] = { 1.0, 1.0, 1.0, 100.0, 100.0, 50.0, 100.0, 100.0, 100.0 };
-  std::map<std::string, int> before;
-  for (const char* t : topics)
-  {
-    before[t] = count(t);
-  }
+  // Count by stamps over a window of simulated time, read once delivery has caught up (an
+  // accelerated run delivers in bursts).
   const double window_s = 4.0;
-  ASSERT_TRUE(waitSim(window_s));
+  const double window_start = ::ros::Time::now().toSec() + 0.5;
+  ASSERT_TRUE(waitSim(window_s + 1.5));
   for (int k = 0; k < 9; ++k)
   {
-    const double measured = (count(topics[k]) - before[topics[k]]) / window_s;
+    const double measured = countIn(topics[k], window_start, window_start + window_s) / window_s;
     // Scans: 3 to 5 revolutions in the window; the fast topics within 10 %.
     const double tolerance = rates[k] < 2.0 ? 0.26 : 0.1 * rates[k];
     EXPECT_NEAR(measured, rates[k], tolerance) << topics[k];
