@@ -4,7 +4,6 @@ add_library(cdpr_sim ${CDPR_SIM_SOURCES})
 target_include_directories(cdpr_sim PUBLIC ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIR})
 # The machine simulator embeds the simulated CiA 402 drives of the CAN layer.
 target_link_libraries(cdpr_sim PUBLIC cdpr_core cdpr_can NLopt::nlopt)
-target_compile_definitions(cdpr_sim PRIVATE CDPR_PRINTER_CONFIG_DIR="${CDPR_CONFIG_DIR}")
 
 cdpr_add_unit_tests(sim cdpr_sim cdpr_can cdpr_core)
 if(CATKIN_ENABLE_TESTING)

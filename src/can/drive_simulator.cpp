@@ -472,51 +472,33 @@ uint32_t SimulatedDrive::readObject(uint16_t index, uint8_t sub, uint32_t& value
     size = s;
     return 0;
   };
+  // PDO communication parameters (0x1400-0x1403 receive, 0x1800-0x1803 transmit).
+  const auto pdo_parameter = [&](const Pdo& p) -> uint32_t {
+    switch (sub)
+    {
+      case 0:
+        value = 2;
+        size = 1;
+        return 0;
+      case 1:
+        value = p.cob_id;
+        size = 4;
+        return 0;
+      case 2:
+        value = p.transmission_type;
+        size = 1;
+        return 0;
+      default:
+        return kAbortNoSubIndex;
+    }
+  };
   if (index >= 0x1400 && index <= 0x1403)
   {
-    const Pdo& p = rpdo_[index - 0x1400];
-    if (sub == 0)
-    {
-      value = 2;
-      size = 1;
-      return 0;
-    }
-    if (sub == 1)
-    {
-      value = p.cob_id;
-      size = 4;
-      return 0;
-    }
-    if (sub == 2)
-    {
-      value = p.transmission_type;
-      size = 1;
-      return 0;
-    }
-    return kAbortNoSubIndex;
+    return pdo_parameter(rpdo_[index - 0x1400]);
   }
   if (index >= 0x1800 && index <= 0x1803)
   {
-    const Pdo& p = tpdo_[index - 0x1800];
-    if (sub == 0)
-    {
-      value = 2;
-      size = 1;
-      return 0;
-    }
-    if (sub == 1)
-    {
-      value = p.cob_id;
-      size = 4;
-      return 0;
-    }
-    if (sub == 2)
-    {
-      value = p.transmission_type;
-      size = 1;
-      return 0;
-    }
-    return kAbortNoSubIndex;
+    return pdo_parameter(tpdo_[index - 0x1800]);
   }
   if ((index >= 0x1600 && index <= 0x1603) || (index >= 0x1A00 && index <= 0x1A03))
   {

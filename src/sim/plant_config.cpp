@@ -88,10 +88,7 @@ PlantConfig loadPlantConfigString(const std::string& yaml_text, const std::strin
 
 std::string defaultPlantConfigPath()
 {
-  // Same override as core::defaultGeometryPath().
-  const char* dir = std::getenv("CDPR_PRINTER_CONFIG_DIR");
-  return std::string(dir != nullptr && *dir != '\0' ? dir : CDPR_PRINTER_CONFIG_DIR) +
-         "/sim/plant.yaml";
+  return core::configPath("sim/plant.yaml");
 }
 
 }  // namespace sim

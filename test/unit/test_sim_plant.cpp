@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 #include <string>
 
@@ -17,14 +19,13 @@ namespace
 {
 const cdpr_printer::core::Geometry& geometry()
 {
-  static const cdpr_printer::core::Geometry g =
-      cdpr_printer::core::loadGeometryFile(std::string(CDPR_REFERENCE_DIR) + "/geometry.yaml");
+  static const cdpr_printer::core::Geometry g = cdpr_printer::test::referenceGeometry();
   return g;
 }
 
 PlantConfig config()
 {
-  return cdpr_printer::sim::loadPlantConfigFile(std::string(CDPR_CONFIG_DIR) + "/sim/plant.yaml",
+  return cdpr_printer::sim::loadPlantConfigFile(cdpr_printer::test::shippedConfig("sim/plant.yaml"),
                                                 geometry());
 }
 
