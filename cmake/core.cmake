@@ -55,9 +55,17 @@ foreach(kin_test test_core_reference_vectors test_core_kinematics_cli)
   endif()
 endforeach()
 
-if(TARGET benchmark::benchmark)
-  add_executable(kinematics_benchmark ${PROJECT_SOURCE_DIR}/benchmark/kinematics_benchmark.cpp)
-  target_link_libraries(kinematics_benchmark cdpr_core benchmark::benchmark Threads::Threads)
-  set_target_properties(kinematics_benchmark PROPERTIES
+# Google Benchmark programs: benchmark/<name>.cpp -> executable <name> in the devel bin
+# directory (rosrun finds it), linked with the given libraries; skipped without the library.
+function(cdpr_add_benchmark name)
+  if(NOT TARGET benchmark::benchmark)
+    return()
+  endif()
+  add_executable(${name} ${PROJECT_SOURCE_DIR}/benchmark/${name}.cpp)
+  target_link_libraries(${name} ${ARGN} benchmark::benchmark Threads::Threads)
+  target_compile_definitions(${name} PRIVATE CDPR_CONFIG_DIR="${CDPR_CONFIG_DIR}")
+  set_target_properties(${name} PROPERTIES
     RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
-endif()
+endfunction()
+
+cdpr_add_benchmark(kinematics_benchmark cdpr_core)

@@ -25,27 +25,6 @@ set_target_properties(cdpr_plant PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS cdpr_plant RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-if(TARGET benchmark::benchmark)
-  add_executable(sim_benchmark ${PROJECT_SOURCE_DIR}/benchmark/sim_benchmark.cpp)
-  target_link_libraries(sim_benchmark cdpr_sim cdpr_core benchmark::benchmark Threads::Threads)
-  target_compile_definitions(sim_benchmark PRIVATE CDPR_CONFIG_DIR="${CDPR_CONFIG_DIR}")
-  set_target_properties(sim_benchmark PROPERTIES
-    RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
-endif()
-
-if(TARGET benchmark::benchmark AND EXISTS ${PROJECT_SOURCE_DIR}/benchmark/sensors_benchmark.cpp)
-  add_executable(sensors_benchmark ${PROJECT_SOURCE_DIR}/benchmark/sensors_benchmark.cpp)
-  target_link_libraries(sensors_benchmark cdpr_sim cdpr_core benchmark::benchmark Threads::Threads)
-  target_compile_definitions(sensors_benchmark PRIVATE CDPR_CONFIG_DIR="${CDPR_CONFIG_DIR}")
-  set_target_properties(sensors_benchmark PROPERTIES
-    RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
-endif()
-
-if(TARGET benchmark::benchmark AND EXISTS ${PROJECT_SOURCE_DIR}/benchmark/machine_benchmark.cpp)
-  add_executable(machine_benchmark ${PROJECT_SOURCE_DIR}/benchmark/machine_benchmark.cpp)
-  target_link_libraries(machine_benchmark cdpr_sim cdpr_can cdpr_core benchmark::benchmark
-    Threads::Threads)
-  target_compile_definitions(machine_benchmark PRIVATE CDPR_CONFIG_DIR="${CDPR_CONFIG_DIR}")
-  set_target_properties(machine_benchmark PROPERTIES
-    RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
-endif()
+cdpr_add_benchmark(sim_benchmark cdpr_sim cdpr_core)
+cdpr_add_benchmark(sensors_benchmark cdpr_sim cdpr_core)
+cdpr_add_benchmark(machine_benchmark cdpr_sim cdpr_can cdpr_core)

@@ -25,8 +25,7 @@ const cdpr_printer::core::Geometry& geometry()
 
 PlantConfig config()
 {
-  return cdpr_printer::sim::loadPlantConfigFile(cdpr_printer::test::shippedConfig("sim/plant.yaml"),
-                                                geometry());
+  return cdpr_printer::test::shippedPlantConfig();
 }
 
 // B inside the triangle of cables 0, 1, 2 (NW, NE, SE): cable 3 (SW) may be slack.

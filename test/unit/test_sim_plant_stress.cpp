@@ -29,8 +29,7 @@ const cdpr_printer::core::Geometry& geometry()
 
 PlantConfig config()
 {
-  return cdpr_printer::sim::loadPlantConfigFile(cdpr_printer::test::shippedConfig("sim/plant.yaml"),
-                                                geometry());
+  return cdpr_printer::test::shippedPlantConfig();
 }
 
 struct Sine

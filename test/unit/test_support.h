@@ -3,6 +3,7 @@
 #define CDPR_PRINTER_TEST_UNIT_TEST_SUPPORT_H
 
 #include "cdpr_printer/core/config.h"
+#include "cdpr_printer/sim/plant_config.h"
 #include "cdpr_printer/sim/room.h"
 
 #include <string>
@@ -21,6 +22,12 @@ inline std::string shippedConfig(const std::string& relative)
 inline core::Geometry referenceGeometry()
 {
   return core::loadGeometryFile(shippedConfig("geometry/reference.yaml"));
+}
+
+/// The shipped plant parameters (config/sim/plant.yaml) for the reference machine.
+inline sim::PlantConfig shippedPlantConfig()
+{
+  return sim::loadPlantConfigFile(shippedConfig("sim/plant.yaml"), referenceGeometry());
 }
 
 /// A room without people (deterministic scans).
