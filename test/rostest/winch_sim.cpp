@@ -198,6 +198,10 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
   ASSERT_TRUE(waitFor([] { return g_state.safety == cdpr_printer::WinchState::SAFETY_ENABLED; },
                       10.0));
   const cdpr_printer::SimTruth t0 = truth();
+  const double driver_angle0 = [] {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    return g_state.drives.size() == 4 ? g_state.drives[0].motor_angle_rad : 0.0;
+  }();
   const double speed_rad_s = 100.0;
   const ::ros::Time end = ::ros::Time::now() + ::ros::Duration(2.0);
   cdpr_printer::WinchCommand command;
@@ -222,6 +226,9 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
   {
     std::lock_guard<std::mutex> lock(g_mutex);
     ASSERT_EQ(g_state.drives.size(), 4u);
+    // Both at rest now: the encoder (4096 counts per turn) saw the plant's motor turn.
+    EXPECT_NEAR(g_state.drives[0].motor_angle_rad - driver_angle0, turned, 0.01);
+    EXPECT_NEAR(g_state.drives[0].motor_velocity_rad_s, 0.0, 0.1);
   }
   const double paid = t1.payout_m[0] - t0.payout_m[0];
   const double reduction = 4.0 / 459.0;
