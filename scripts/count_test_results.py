@@ -16,6 +16,10 @@ def count(directory):
         for name in sorted(files):
             if not name.endswith(".xml"):
                 continue
+            # rostest writes the test node's own cases (rosunit-*.xml) and a run-level case
+            # per <test> (rostest-*.xml) that passes whenever the node ran, even if its cases
+            # failed: the run-level case counts only when it fails (no result, time limit).
+            run_level = name.startswith("rostest-")
             path = os.path.join(root, name)
             try:
                 tree = ElementTree.parse(path)
@@ -24,7 +28,7 @@ def count(directory):
                 failures.append("%s: unreadable result (%s)" % (name, error))
                 continue
             cases = list(tree.getroot().iter("testcase"))
-            if not cases:
+            if not cases and not run_level:
                 # A suite with no case is a binary that ran nothing: that is a failure.
                 failed += 1
                 failures.append("%s: no test case" % name)
@@ -34,6 +38,8 @@ def count(directory):
                 if case.find("failure") is not None or case.find("error") is not None:
                     failed += 1
                     failures.append("%s (%s)" % (label, name))
+                elif run_level:
+                    continue
                 elif case.find("skipped") is not None or case.get("status") == "notrun":
                     skipped += 1
                 else:
