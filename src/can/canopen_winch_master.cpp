@@ -585,7 +585,7 @@ void CanopenWinchMaster::buildRpdos(int64_t now_ns, OutFrames& out, bool from_sy
                   d.state == cia::State::kOperationEnabled;
   }
   const bool command_valid = have_command_ && command_ns_ >= recovered_ns_ &&
-                             now_ns - command_ns_ <= toNs(config_.command_timeout_s);
+                             now_ns - command_ns_ <= toNs(commandTimeoutS());
   const double limit = config_.max_speed_rpm * 2.0 * cia::kPi / 60.0;
   for (std::size_t i = 0; i < drives_.size(); ++i)
   {
@@ -662,6 +662,11 @@ double CanopenWinchMaster::lossScale() const
   // Scheduling hiccups of the processes on the bus are wall time: against an accelerated
   // simulator, loss detection keeps at least the wall-clock length it has in real time.
   return std::max(1.0, config_.time_scale);
+}
+
+double CanopenWinchMaster::commandTimeoutS() const
+{
+  return config_.command_timeout_s * lossScale();
 }
 
 int64_t CanopenWinchMaster::wallNs(int64_t machine_ns) const
@@ -806,7 +811,7 @@ void CanopenWinchMaster::fillState(CycleState& s, int64_t now_ns) const
                              : (all_operational ? SafetyState::kReady : SafetyState::kStarting));
   s.enable_requested = enable_requested_;
   s.command_timeout = !(have_command_ && command_ns_ >= recovered_ns_ &&
-                        now_ns - command_ns_ <= toNs(config_.command_timeout_s));
+                        now_ns - command_ns_ <= toNs(commandTimeoutS()));
   s.bus_off = bus_off_;
   s.bus_error_passive = bus_error_passive_;
   s.stop_reason = stop_reason_;

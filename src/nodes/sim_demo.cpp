@@ -42,9 +42,10 @@ public:
     max_motor_rad_s_ = geometry_.motor.max_speed_rpm * 2.0 * M_PI / 60.0;
     command_pub_ = nh.advertise<cdpr_printer::WinchCommand>("winch/command", 10);
     result_pub_ = pnh.advertise<diagnostic_msgs::DiagnosticStatus>("result", 1, true);
-    truth_sub_ = nh.subscribe("sim/truth", 10, &SimDemo::onTruth, this,
+    // Queues of one: a late controller acts on the newest state, never on a backlog.
+    truth_sub_ = nh.subscribe("sim/truth", 1, &SimDemo::onTruth, this,
                               ::ros::TransportHints().tcpNoDelay());
-    state_sub_ = nh.subscribe("winch/state", 10, &SimDemo::onState, this,
+    state_sub_ = nh.subscribe("winch/state", 1, &SimDemo::onState, this,
                               ::ros::TransportHints().tcpNoDelay());
   }
 

@@ -77,7 +77,7 @@ private:
   void onCommand(const cdpr_printer::WinchCommand::ConstPtr& msg)
   {
     const cros::CommandCheck c =
-        cros::checkCommand(*msg, ::ros::Time::now(), config_.command_timeout_s);
+        cros::checkCommand(*msg, ::ros::Time::now(), master_.commandTimeoutS());
     if (!c.valid)
     {
       rejected_commands_++;

@@ -52,6 +52,9 @@ public:
   CycleState latest() const override;
   std::string realtimeStatus() const override;
   const WinchDriverConfig& config() const { return config_; }
+  /// Age (machine s) beyond which a command no longer counts: command_timeout, kept at least
+  /// its real-time wall length when time-scaled (like the loss detection, see lossScale()).
+  double commandTimeoutS() const;
 
 private:
   struct Drive
