@@ -72,7 +72,8 @@ Sample makeSample(const Eigen::Vector3d& b, double slack)
 /// A straight path at 3 cm/s sampled every 10 ms: 0.3 mm between successive states.
 const std::vector<Sample>& path()
 {
-  static const std::vector<Sample> p = [] {
+  static const std::vector<Sample> p = []
+  {
     std::vector<Sample> out;
     const Eigen::Vector3d start(0.2, 0.4, 1.0);
     const Eigen::Vector3d step = Eigen::Vector3d(0.3e-3, 0.0, 0.0);

@@ -35,7 +35,7 @@ void BM_MachineStep100Hz(benchmark::State& state)
   {
     can::SimulatedDrive& drive = machine.drives().at(i);
     drive.writeObject(can::cia402::kModesOfOperation, 0, 3, 1, machine.time(), sink);
-    for (uint32_t controlword : { 0x06u, 0x07u, 0x0Fu })
+    for (uint32_t controlword : {0x06u, 0x07u, 0x0Fu})
     {
       drive.writeObject(can::cia402::kControlword, 0, controlword, 2, machine.time(), sink);
     }
@@ -62,8 +62,9 @@ void BM_MachineStep100Hz(benchmark::State& state)
   }
   state.counters["failed_steps"] = static_cast<double>(failures);
   state.counters["sim_s"] = machine.time();
-  state.counters["realtime_factor"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) * machine.config().step_s, benchmark::Counter::kIsRate);
+  state.counters["realtime_factor"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * machine.config().step_s,
+                         benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_MachineStep100Hz)->Unit(benchmark::kMicrosecond)->MinTime(2.0);
 

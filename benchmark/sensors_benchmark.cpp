@@ -67,7 +67,10 @@ static void BM_FullLidarScan(benchmark::State& state)
   }
   state.SetLabel(s.lidar(id).config().name);
 }
-BENCHMARK(BM_FullLidarScan)->Arg(kLidarNorth)->Arg(kLidarSouth)->Arg(kLidarVertical)
+BENCHMARK(BM_FullLidarScan)
+    ->Arg(kLidarNorth)
+    ->Arg(kLidarSouth)
+    ->Arg(kLidarVertical)
     ->Unit(benchmark::kMicrosecond);
 
 static void BM_SensorStep10ms(benchmark::State& state)

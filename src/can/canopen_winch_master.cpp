@@ -675,8 +675,8 @@ int64_t CanopenWinchMaster::wallNs(int64_t machine_ns) const
   {
     return machine_ns;
   }
-  return clock_epoch_ns_ +
-         static_cast<int64_t>(static_cast<double>(machine_ns - clock_epoch_ns_) / config_.time_scale);
+  return clock_epoch_ns_ + static_cast<int64_t>(static_cast<double>(machine_ns - clock_epoch_ns_) /
+                                                config_.time_scale);
 }
 
 void CanopenWinchMaster::syncLoop()
@@ -859,8 +859,7 @@ void CanopenWinchMaster::receiveLoop()
       std::lock_guard<std::mutex> lock(mutex_);
       if (cycle_open_)
       {
-        const int64_t left =
-            sync_mono_ns_ + toNs(config_.sync_reply_timeout_s) - nowNs();
+        const int64_t left = sync_mono_ns_ + toNs(config_.sync_reply_timeout_s) - nowNs();
         // Machine time left -> wall time to wait.
         timeout = std::clamp<int64_t>(static_cast<int64_t>(left / config_.time_scale), 0, timeout);
       }

@@ -473,7 +473,8 @@ uint32_t SimulatedDrive::readObject(uint16_t index, uint8_t sub, uint32_t& value
     return 0;
   };
   // PDO communication parameters (0x1400-0x1403 receive, 0x1800-0x1803 transmit).
-  const auto pdo_parameter = [&](const Pdo& p) -> uint32_t {
+  const auto pdo_parameter = [&](const Pdo& p) -> uint32_t
+  {
     switch (sub)
     {
       case 0:

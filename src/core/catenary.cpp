@@ -73,7 +73,10 @@ Eigen::Vector2d spanPoint(double fx, double v_end, double v_start, double s,
   return Eigen::Vector2d(x, z);
 }
 
-bool finite(double v) { return std::isfinite(v); }
+bool finite(double v)
+{
+  return std::isfinite(v);
+}
 
 }  // namespace
 

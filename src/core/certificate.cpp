@@ -21,17 +21,31 @@ namespace
 namespace bi = boost::numeric::interval_lib;
 // Rounding mode switched once per certificate (the `rounding` object below), not per op.
 using ProtectedInterval =
-    boost::numeric::interval<double,
-                             bi::policies<bi::save_state<bi::rounded_transc_opp<double>>,
-                                          bi::checking_base<double>>>;
+    boost::numeric::interval<double, bi::policies<bi::save_state<bi::rounded_transc_opp<double>>,
+                                                  bi::checking_base<double>>>;
 using I = bi::unprotect<ProtectedInterval>::type;
 
-double lo(const I& x) { return x.lower(); }
-double hi(const I& x) { return x.upper(); }
+double lo(const I& x)
+{
+  return x.lower();
+}
+double hi(const I& x)
+{
+  return x.upper();
+}
 /// Upper bound of |x|.
-double mag(const I& x) { return std::max(-x.lower(), x.upper()); }
-bool positive(const I& x) { return x.lower() > 0.0; }
-bool negative(const I& x) { return x.upper() < 0.0; }
+double mag(const I& x)
+{
+  return std::max(-x.lower(), x.upper());
+}
+bool positive(const I& x)
+{
+  return x.lower() > 0.0;
+}
+bool negative(const I& x)
+{
+  return x.upper() < 0.0;
+}
 
 /// Moves v by n ulps (exact in any rounding mode).
 double ulpsDown(double v, int n)

@@ -43,7 +43,8 @@ LidarMount readLidar(const YamlReader& platform, const std::string& name, double
   if (mount.position_m.norm() > reach_m)
   {
     lidar.fail("position", "is " + formatNumber(mount.position_m.norm()) +
-                               " m from B, farther than the drum (" + formatNumber(reach_m) + " m)");
+                               " m from B, farther than the drum (" + formatNumber(reach_m) +
+                               " m)");
   }
   return mount;
 }
@@ -149,7 +150,8 @@ Geometry readGeometry(const YamlReader& root)
   g.platform.valve_below_b_m = platform.inRange("valve_below_B", 0.0, 4.0);
   if (g.platform.valve_below_b_m < g.platform.drum_height_m)
   {
-    platform.fail("valve_below_B", "the valve is at the bottom of the drum: must be >= drum_height");
+    platform.fail("valve_below_B",
+                  "the valve is at the bottom of the drum: must be >= drum_height");
   }
   g.platform.cable_sensor_distance_m = platform.inRange("cable_sensor_distance", 0.0, 2.0);
   const double reach = std::hypot(g.platform.drum_radius_m + 0.2, g.platform.valve_below_b_m);

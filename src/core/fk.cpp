@@ -18,8 +18,7 @@ namespace
 template <int N>
 bool residualN(const KinematicsModel& model, const std::array<int, N>& idx,
                const std::array<double, N>& l0, double load_n,
-               const Eigen::Matrix<double, 3 + 2 * N, 1>& x,
-               Eigen::Matrix<double, 3 + 2 * N, 1>& r,
+               const Eigen::Matrix<double, 3 + 2 * N, 1>& x, Eigen::Matrix<double, 3 + 2 * N, 1>& r,
                Eigen::Matrix<double, 3 + 2 * N, 3 + 2 * N>* j)
 {
   const Eigen::Vector3d b = x.template head<3>();
@@ -208,8 +207,8 @@ bool fkResidual(const KinematicsModel& model, const CableArray& l0_m, double mas
                 const FkVector& x, FkVector* residual, FkMatrix* jacobian)
 {
   FkVector r;
-  const bool ok = residualN<4>(model, kAllCables, l0_m, mass_kg * model.gravity_m_per_s2, x, r,
-                               jacobian);
+  const bool ok =
+      residualN<4>(model, kAllCables, l0_m, mass_kg * model.gravity_m_per_s2, x, r, jacobian);
   if (residual)
   {
     *residual = r;
@@ -300,9 +299,8 @@ FkResult solveFkFromPose(const KinematicsModel& model, const CableArray& l0_m, d
       x9(4 + 2 * k) = sol.cables[k].fz_n;
     }
     auto eval9 = [&](const Eigen::Matrix<double, 9, 1>& x, Eigen::Matrix<double, 9, 1>& r,
-                     Eigen::Matrix<double, 9, 9>& j) {
-      return residualN<3>(model, sol.taut, l0_t, load_n, x, r, &j);
-    };
+                     Eigen::Matrix<double, 9, 9>& j)
+    { return residualN<3>(model, sol.taut, l0_t, load_n, x, r, &j); };
     const NewtonReport rep9 = dampedNewton<9>(eval9, x9, scalingColumns<3>(x9, f_ref),
                                               scalingRows<3>(f_ref), positiveMask<3>(), newton);
     result.iterations += rep9.iterations;
@@ -332,12 +330,10 @@ FkResult solveFkFromPose(const KinematicsModel& model, const CableArray& l0_m, d
     }
     x(3 + 2 * missing) = fourth.fx_n;
     x(4 + 2 * missing) = fourth.fz_n;
-    auto eval = [&](const FkVector& xx, FkVector& r, FkMatrix& j) {
-      return residualN<4>(model, kAllCables, l0_m, load_n, xx, r, &j);
-    };
-    const NewtonReport rep = dampedNewton<kFkSize>(eval, x, scalingColumns<4>(x, f_ref),
-                                                   scalingRows<4>(f_ref), positiveMask<4>(),
-                                                   newton);
+    auto eval = [&](const FkVector& xx, FkVector& r, FkMatrix& j)
+    { return residualN<4>(model, kAllCables, l0_m, load_n, xx, r, &j); };
+    const NewtonReport rep = dampedNewton<kFkSize>(
+        eval, x, scalingColumns<4>(x, f_ref), scalingRows<4>(f_ref), positiveMask<4>(), newton);
     result.iterations += rep.iterations;
     if (!rep.converged)
     {
@@ -369,9 +365,8 @@ FkResult solveFk(const KinematicsModel& model, const CableArray& l0_m, double ma
   }
   const double load_n = mass_kg * model.gravity_m_per_s2;
   const double f_ref = 0.5 * load_n;
-  auto eval = [&](const FkVector& xx, FkVector& r, FkMatrix& j) {
-    return residualN<4>(model, kAllCables, l0_m, load_n, xx, r, &j);
-  };
+  auto eval = [&](const FkVector& xx, FkVector& r, FkMatrix& j)
+  { return residualN<4>(model, kAllCables, l0_m, load_n, xx, r, &j); };
   bool guess_forces_valid = true;
   for (int i = 0; i < kNumCables; ++i)
   {

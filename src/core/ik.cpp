@@ -19,13 +19,15 @@ using Mat9 = Eigen::Matrix<double, 9, 9>;
 /// Null vector of [cos b_i; sin b_i] (3 columns): c_i = sin(b_k - b_j) (cyclic).
 Eigen::Vector3d horizontalNullVector(const std::array<CablePlane, 3>& planes)
 {
-  auto cross = [&](int j, int k) {
-    return planes[j].cos_beta * planes[k].sin_beta - planes[k].cos_beta * planes[j].sin_beta;
-  };
+  auto cross = [&](int j, int k)
+  { return planes[j].cos_beta * planes[k].sin_beta - planes[k].cos_beta * planes[j].sin_beta; };
   return Eigen::Vector3d(cross(1, 2), cross(2, 0), cross(0, 1));
 }
 
-bool finiteVector(const Eigen::Vector3d& v) { return v.allFinite(); }
+bool finiteVector(const Eigen::Vector3d& v)
+{
+  return v.allFinite();
+}
 }  // namespace
 
 bool tripletHorizontallyFeasible(const KinematicsModel& model, const Eigen::Vector3d& b,
@@ -96,7 +98,8 @@ KinematicsStatus solveTripletIk(const KinematicsModel& model, const Eigen::Vecto
     x(3 * k + 1) = t * ideal[k].direction.y() + 0.5 * w * ideal[k].length_m;
     x(3 * k + 2) = ideal[k].length_m / (1.0 + t / ea);
   }
-  auto eval = [&](const Vec9& z, Vec9& res, Mat9& jac) {
+  auto eval = [&](const Vec9& z, Vec9& res, Mat9& jac)
+  {
     jac.setZero();
     for (int k = 0; k < 3; ++k)
     {

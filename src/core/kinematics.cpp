@@ -51,8 +51,8 @@ const char* toString(KinematicsStatus status)
   return "unknown";
 }
 
-CableState cableStateFromForces(const KinematicsModel& model, int cable, double fx_n,
-                                double fz_n, double l0_m)
+CableState cableStateFromForces(const KinematicsModel& model, int cable, double fx_n, double fz_n,
+                                double l0_m)
 {
   const double w = model.cable.weight_per_length_n_per_m;
   const double ea = model.cable.axial_stiffness_n;
@@ -67,8 +67,8 @@ CableState cableStateFromForces(const KinematicsModel& model, int cable, double 
   s.tension_u_n = std::hypot(fx_n, fz_n - w * l0_m);
   const double run = model.axis_points[cable].z() - model.winch_heights_m[cable];
   const double mean_tension = s.tension_u_n - 0.5 * w * run;
-  s.payout_m = l0_m + pulleyWrapLength(s.alpha_rad, model.pulley_radius_m) +
-               run / (1.0 + mean_tension / ea);
+  s.payout_m =
+      l0_m + pulleyWrapLength(s.alpha_rad, model.pulley_radius_m) + run / (1.0 + mean_tension / ea);
   return s;
 }
 

@@ -42,7 +42,10 @@ Eigen::Vector2d pulleyExitPoint(double alpha_rad, double radius_m)
   return Eigen::Vector2d(radius_m * (1.0 + std::cos(alpha_rad)), radius_m * std::sin(alpha_rad));
 }
 
-double pulleyWrapLength(double alpha_rad, double radius_m) { return radius_m * (M_PI - alpha_rad); }
+double pulleyWrapLength(double alpha_rad, double radius_m)
+{
+  return radius_m * (M_PI - alpha_rad);
+}
 
 IdealPulleyCable idealPulleyCable(const CablePlane& plane, double radius_m)
 {
@@ -126,7 +129,8 @@ CatenarySolution solvePulleyCable(const CablePlane& plane, double l0_m, double r
     return sol;
   }
   Eigen::Vector2d x(sol.fx_n, sol.fz_n);
-  auto eval = [&](const Eigen::Vector2d& f, Eigen::Vector2d& res, Eigen::Matrix2d& jac) {
+  auto eval = [&](const Eigen::Vector2d& f, Eigen::Vector2d& res, Eigen::Matrix2d& jac)
+  {
     if (!(f(0) > 0.0))
     {
       return false;
@@ -161,7 +165,8 @@ CatenarySolution solvePulleyCable(const CablePlane& plane, double l0_m, double r
   // well posed; g(alpha) = alpha - exit angle of that solution. Near-straight cables (L0
   // within ~0.5 mm of the straight length, tens of newtons) can have two roots and a fold
   // that stalls Newton; bracket the root nearest the ideal angle and bisect.
-  auto g = [&](double alpha, CatenarySolution* out) {
+  auto g = [&](double alpha, CatenarySolution* out)
+  {
     const Eigen::Vector2d u = pulleyExitPoint(alpha, radius_m);
     *out = solveCatenaryTwoPoint(plane.rho_m - u.x(), plane.height_m - u.y(), l0_m, cable);
     return out->ok() ? alpha - pulleyExitAngle(out->fx_n, out->fz_n, l0_m,

@@ -32,7 +32,8 @@ class SimDemo
 {
 public:
   SimDemo(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh)
-    : geometry_(cros::loadGeometryParam(pnh)), model_(core::KinematicsModel::fromGeometry(geometry_))
+    : geometry_(cros::loadGeometryParam(pnh))
+    , model_(core::KinematicsModel::fromGeometry(geometry_))
   {
     radius_m_ = cros::doubleParam(pnh, "circle_radius", 0.4, 0.05, 1.5);
     speed_m_s_ = cros::doubleParam(pnh, "speed", 0.03, 0.001, 0.2);
@@ -43,8 +44,8 @@ public:
     command_pub_ = nh.advertise<cdpr_printer::WinchCommand>("winch/command", 10);
     result_pub_ = pnh.advertise<diagnostic_msgs::DiagnosticStatus>("result", 1, true);
     // Queues of one: a late controller acts on the newest state, never on a backlog.
-    truth_sub_ = nh.subscribe("sim/truth", 1, &SimDemo::onTruth, this,
-                              ::ros::TransportHints().tcpNoDelay());
+    truth_sub_ =
+        nh.subscribe("sim/truth", 1, &SimDemo::onTruth, this, ::ros::TransportHints().tcpNoDelay());
     state_sub_ = nh.subscribe("winch/state", 1, &SimDemo::onState, this,
                               ::ros::TransportHints().tcpNoDelay());
   }
@@ -55,8 +56,9 @@ public:
   {
     const double n = std::max<long>(1, cycles_);
     const double tracked = std::max<long>(1, tracked_cycles_);
-    std::printf("\n=== cdpr_printer main job: simulated machine, circle r = %.2f m at %.1f cm/s ===\n",
-                radius_m_, speed_m_s_ * 100.0);
+    std::printf(
+        "\n=== cdpr_printer main job: simulated machine, circle r = %.2f m at %.1f cm/s ===\n",
+        radius_m_, speed_m_s_ * 100.0);
     std::printf("simulated time            %8.1f s (%.1f s of wall clock, %.1fx)\n", sim_elapsed_s_,
                 wall_elapsed_s_, wall_elapsed_s_ > 0 ? sim_elapsed_s_ / wall_elapsed_s_ : 0.0);
     std::printf("winch state cycles        %8ld (%.1f Hz in sim time)\n", cycles_,
@@ -76,11 +78,13 @@ public:
                 skipped_);
     if (!finished_)
     {
-      std::printf("run                       did not finish (no enabled winch state for too long)\n");
+      std::printf(
+          "run                       did not finish (no enabled winch state for too long)\n");
     }
     if (!stop_reason_.empty())
     {
-      std::printf("run                       stopped by the winch driver: %s\n", stop_reason_.c_str());
+      std::printf("run                       stopped by the winch driver: %s\n",
+                  stop_reason_.c_str());
     }
     std::printf("result                    %s\n", passed() ? "PASS" : "FAIL");
   }
@@ -91,12 +95,13 @@ public:
     diagnostic_msgs::DiagnosticStatus status;
     status.name = "sim_demo";
     status.hardware_id = "simulated machine";
-    status.level = passed() ? diagnostic_msgs::DiagnosticStatus::OK
-                            : diagnostic_msgs::DiagnosticStatus::ERROR;
+    status.level =
+        passed() ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::ERROR;
     status.message = passed() ? "PASS" : (stop_reason_.empty() ? "FAIL" : "FAIL: " + stop_reason_);
     const double n = std::max<long>(1, cycles_);
     const double tracked = std::max<long>(1, tracked_cycles_);
-    auto add = [&status](const std::string& key, double value) {
+    auto add = [&status](const std::string& key, double value)
+    {
       diagnostic_msgs::KeyValue kv;
       kv.key = key;
       kv.value = std::to_string(value);
@@ -120,8 +125,8 @@ public:
   {
     // The controller's goal is an error below 5 cm; the kinematics must agree with the
     // independent plant model well below a millimetre and certify every state.
-    return finished_ && stop_reason_.empty() && cycles_ > 0 && max_error_m_ < 0.05 && fk_error_max_ < 1e-3 &&
-           fk_certified_ == cycles_ && skipped_ == 0;
+    return finished_ && stop_reason_.empty() && cycles_ > 0 && max_error_m_ < 0.05 &&
+           fk_error_max_ < 1e-3 && fk_certified_ == cycles_ && skipped_ == 0;
   }
 
   void stop()
@@ -167,10 +172,12 @@ private:
       if (!enable_requested_ && msg->safety == cdpr_printer::WinchState::SAFETY_READY)
       {
         enable_requested_ = true;
-        enable_thread_ = std::thread([] {
-          std_srvs::Trigger enable;
-          ::ros::service::call("winch/enable", enable);
-        });
+        enable_thread_ = std::thread(
+            []
+            {
+              std_srvs::Trigger enable;
+              ::ros::service::call("winch/enable", enable);
+            });
         enable_thread_.detach();
       }
       return;
@@ -222,7 +229,8 @@ private:
       s = total_s;
     }
     const double angle = s / radius_m_;
-    const Eigen::Vector3d p_ref = centre_ + radius_m_ * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.0);
+    const Eigen::Vector3d p_ref =
+        centre_ + radius_m_ * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.0);
     const Eigen::Vector3d v_ref = v * Eigen::Vector3d(-std::sin(angle), std::cos(angle), 0.0);
 
     // Certified FK from the plant's true free spans, warm-started from the last state.
@@ -268,7 +276,8 @@ private:
     {
       // No certified state: hold still rather than command from a doubtful Jacobian.
       ++skipped_;
-      ROS_WARN_THROTTLE(1.0, "sim_demo: FK %s (%s): holding", core::toString(fk.status), fk.message);
+      ROS_WARN_THROTTLE(1.0, "sim_demo: FK %s (%s): holding", core::toString(fk.status),
+                        fk.message);
       command_pub_.publish(command);
       return;
     }
@@ -285,7 +294,8 @@ private:
     {
       // Positive motor speed pays cable out; drum radius from the plant (ground truth).
       const double motor = l0_rate[i] / (truth_.drum_radius_m[i] * geometry_.winch.reduction);
-      command.motor_velocity_rad_s[i] = std::max(-max_motor_rad_s_, std::min(max_motor_rad_s_, motor));
+      command.motor_velocity_rad_s[i] =
+          std::max(-max_motor_rad_s_, std::min(max_motor_rad_s_, motor));
     }
     command_pub_.publish(command);
     ++commands_;
@@ -302,7 +312,7 @@ private:
   bool have_truth_ = false;
   bool enable_requested_ = false;
   bool started_ = false;
-  std::atomic<bool> finished_{ false };
+  std::atomic<bool> finished_{false};
   double t0_ = 0.0;
   ::ros::WallTime wall0_;
   Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();

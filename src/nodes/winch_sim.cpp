@@ -29,13 +29,12 @@ namespace cros = cdpr_printer::ros_io;
 
 namespace
 {
-const char* const kLidarTopics[sim::kNumLidars] = { "lidar_north/scan", "lidar_south/scan",
-                                                     "lidar_vertical/scan" };
+const char* const kLidarTopics[sim::kNumLidars] = {"lidar_north/scan", "lidar_south/scan",
+                                                   "lidar_vertical/scan"};
 // Accelerated runs publish in bursts when the machine catches up with the SYNCs: queues hold
 // a few seconds of the 100 Hz topics so that subscribers (and bags) lose nothing.
 constexpr uint32_t kFastQueue = 1000;
-const char* const kLidarFrames[sim::kNumLidars] = { "lidar_north", "lidar_south",
-                                                     "lidar_vertical" };
+const char* const kLidarFrames[sim::kNumLidars] = {"lidar_north", "lidar_south", "lidar_vertical"};
 
 class WinchSimNode
 {
@@ -85,7 +84,8 @@ public:
     refill_srv_ = nh.advertiseService("sim/refill", &WinchSimNode::onRefill, this);
     save_srv_ = nh.advertiseService("sim/save_structure", &WinchSimNode::onSave, this);
 
-    sink_ = [this](const can::Frame& frame) {
+    sink_ = [this](const can::Frame& frame)
+    {
       const can::BusResult r = bus_->send(frame);
       if (!r.ok())
       {
@@ -128,8 +128,8 @@ public:
       {
         break;
       }
-      const bool synced = step_on_sync_ && ::ros::WallTime::now().toSec() - last_sync_wall_s_ <
-                                               free_run_after_s_;
+      const bool synced =
+          step_on_sync_ && ::ros::WallTime::now().toSec() - last_sync_wall_s_ < free_run_after_s_;
       if (synced)
       {
         // The receive thread has answered the SYNCs already; step once per SYNC here, so
@@ -166,10 +166,11 @@ public:
       }
     }
     const double wall_s = (::ros::WallTime::now() - start).toSec();
-    ROS_INFO("winch_sim: %.1f s simulated in %.1f s wall (%.2fx real time; %ld free-run steps, "
-             "%ld late; %ld steps on SYNC)",
-             machine_->time(), wall_s, wall_s > 0 ? machine_->time() / wall_s : 0.0, steps,
-             late_steps, sync_steps_.load());
+    ROS_INFO(
+        "winch_sim: %.1f s simulated in %.1f s wall (%.2fx real time; %ld free-run steps, "
+        "%ld late; %ld steps on SYNC)",
+        machine_->time(), wall_s, wall_s > 0 ? machine_->time() / wall_s : 0.0, steps, late_steps,
+        sync_steps_.load());
     saveStructure(structure_file_);
   }
 
@@ -286,35 +287,35 @@ private:
                            time_offset_s_ + t, "world", &structure_msg_);
         structure_pub_.publish(structure_msg_);
       }
-    publishClock();
-    for (int id = 0; id < sim::kNumLidars; ++id)
-    {
-      if (r.sensors.scan[id])
+      publishClock();
+      for (int id = 0; id < sim::kNumLidars; ++id)
       {
-        scan_pub_[id].publish(scan_msg_[id]);
+        if (r.sensors.scan[id])
+        {
+          scan_pub_[id].publish(scan_msg_[id]);
+        }
       }
-    }
-    if (r.sensors.imu)
-    {
-      imu_pub_.publish(imu_msg_);
-    }
-    if (r.sensors.cable_accel)
-    {
-      cable_pub_.publish(cable_msg_);
-    }
-    if (r.sensors.distance)
-    {
-      range_pub_.publish(range_msg_);
-    }
-    if (r.sensors.environment)
-    {
-      temperature_pub_.publish(temperature_msg_);
-      humidity_pub_.publish(humidity_msg_);
-    }
-    std_msgs::Bool barrier;
-    barrier.data = r.sensors.light_barrier_interrupted;
-    barrier_pub_.publish(barrier);
-    truth_pub_.publish(truth_msg_);
+      if (r.sensors.imu)
+      {
+        imu_pub_.publish(imu_msg_);
+      }
+      if (r.sensors.cable_accel)
+      {
+        cable_pub_.publish(cable_msg_);
+      }
+      if (r.sensors.distance)
+      {
+        range_pub_.publish(range_msg_);
+      }
+      if (r.sensors.environment)
+      {
+        temperature_pub_.publish(temperature_msg_);
+        humidity_pub_.publish(humidity_msg_);
+      }
+      std_msgs::Bool barrier;
+      barrier.data = r.sensors.light_barrier_interrupted;
+      barrier_pub_.publish(barrier);
+      truth_pub_.publish(truth_msg_);
     }  // lock: message buffers are shared by the SYNC-driven and the free-running steps
   }
 
@@ -355,7 +356,7 @@ private:
 
   static bool parseTarget(const std::string& text, int* target)
   {
-    const char* const names[] = { "north", "south", "vertical" };
+    const char* const names[] = {"north", "south", "vertical"};
     *target = -1;
     if (text.empty() || text == "all")
     {
@@ -410,7 +411,7 @@ private:
   std::unique_ptr<can::CanBus> bus_;
   can::FrameSink sink_;
   std::mutex mutex_;
-  std::atomic<bool> running_{ true };
+  std::atomic<bool> running_{true};
   std::thread rx_thread_;
   double speedup_ = 1.0;
   double time_offset_s_ = 1.0;
@@ -420,8 +421,8 @@ private:
   std::string structure_file_;
   bool step_on_sync_ = true;
   double free_run_after_s_ = 0.5;
-  std::atomic<double> last_sync_wall_s_{ -1e9 };
-  std::atomic<long> sync_steps_{ 0 };
+  std::atomic<double> last_sync_wall_s_{-1e9};
+  std::atomic<long> sync_steps_{0};
   std::mutex step_mutex_;
   std::condition_variable step_cv_;
   int pending_steps_ = 0;

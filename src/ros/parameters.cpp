@@ -41,9 +41,9 @@ double doubleParam(const ::ros::NodeHandle& nh, const std::string& name, double 
   }
   if (!std::isfinite(value) || value < lo || value > hi)
   {
-    throw core::ConfigError(nh.getNamespace(), name, core::formatNumber(value),
-                            "must be in [" + core::formatNumber(lo) + ", " +
-                                core::formatNumber(hi) + "]");
+    throw core::ConfigError(
+        nh.getNamespace(), name, core::formatNumber(value),
+        "must be in [" + core::formatNumber(lo) + ", " + core::formatNumber(hi) + "]");
   }
   return value;
 }

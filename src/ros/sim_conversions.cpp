@@ -24,8 +24,7 @@ void diagonalCovariance(double sigma, boost::array<double, 9>* covariance)
 }
 }  // namespace
 
-void toMsg(const sim::LaserScanData& scan, const std::string& frame_id,
-           sensor_msgs::LaserScan* msg)
+void toMsg(const sim::LaserScanData& scan, const std::string& frame_id, sensor_msgs::LaserScan* msg)
 {
   msg->header.stamp = ::ros::Time(scan.stamp_s);
   msg->header.frame_id = frame_id;
@@ -68,8 +67,7 @@ void toMsg(const sim::CableAccelSample& sample, const std::string& frame_id,
   }
 }
 
-void toMsg(const sim::DistanceSample& sample, const std::string& frame_id,
-           sensor_msgs::Range* msg)
+void toMsg(const sim::DistanceSample& sample, const std::string& frame_id, sensor_msgs::Range* msg)
 {
   msg->header.stamp = ::ros::Time(sample.stamp_s);
   msg->header.frame_id = frame_id;

@@ -274,8 +274,8 @@ double CableChain::stretchedLength() const
 CablePoint CableChain::pointAt(double s_from_b_m) const
 {
   CablePoint p;
-  const double s = std::min(std::max(std::isfinite(s_from_b_m) ? s_from_b_m : 0.0, 0.0),
-                            free_length_m_);
+  const double s =
+      std::min(std::max(std::isfinite(s_from_b_m) ? s_from_b_m : 0.0, 0.0), free_length_m_);
   const double l = free_length_m_ / segments_;
   const double x = l > 0.0 ? s / l : 0.0;
   const int k = std::min(static_cast<int>(x), segments_ - 1);

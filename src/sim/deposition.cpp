@@ -370,9 +370,8 @@ long Deposition::writePcd(const std::string& path, bool layer_only, double min_h
 {
   const std::vector<double>& h = map_.heights();
   const bool use_layer = layer_only && layer_start_.size() == h.size();
-  auto selected = [&](std::size_t k) {
-    return use_layer ? (h[k] - layer_start_[k] > min_height_m) : (h[k] > min_height_m);
-  };
+  auto selected = [&](std::size_t k)
+  { return use_layer ? (h[k] - layer_start_[k] > min_height_m) : (h[k] > min_height_m); };
   long count = 0;
   for (std::size_t k = 0; k < h.size(); ++k)
   {

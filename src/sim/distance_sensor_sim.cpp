@@ -54,8 +54,7 @@ EnvironmentSim::EnvironmentSim(const EnvironmentConfig& config, std::uint64_t se
   : config_(config)
   , rng_(seed)
   , clock_(config.rate_hz)
-  , temperature_(config.temperature_drift_sigma_c, config.temperature_drift_tau_s,
-                 0.0)
+  , temperature_(config.temperature_drift_sigma_c, config.temperature_drift_tau_s, 0.0)
   , humidity_(config.humidity_drift_sigma_percent, config.humidity_drift_tau_s, 0.0)
 {
   // Start somewhere on the stationary distribution.
@@ -77,10 +76,9 @@ bool EnvironmentSim::step(double t_s, EnvironmentSample* out)
   out->stamp_s = t_s;
   out->temperature_c = config_.temperature_mean_c + temperature_.value() +
                        rng_.gaussian(config_.temperature_noise_c);
-  out->relative_humidity_percent =
-      std::clamp(config_.humidity_mean_percent + humidity_.value() +
-                     rng_.gaussian(config_.humidity_noise_percent),
-                 0.0, 100.0);
+  out->relative_humidity_percent = std::clamp(config_.humidity_mean_percent + humidity_.value() +
+                                                  rng_.gaussian(config_.humidity_noise_percent),
+                                              0.0, 100.0);
   return true;
 }
 

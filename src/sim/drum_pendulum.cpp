@@ -29,8 +29,8 @@ DrumMassProperties drumMassProperties(const core::PlatformConfig& platform, doub
   const double me = platform.empty_mass_kg;
   const double mp = std::max(powder_kg, 0.0);
   const double hp = std::min(mp / (bulk_density_kg_per_m3 * M_PI * r * r), h);
-  const double de = 0.5 * h;         // empty drum's centre below B
-  const double dp = h - 0.5 * hp;    // powder column's centre below B
+  const double de = 0.5 * h;       // empty drum's centre below B
+  const double dp = h - 0.5 * hp;  // powder column's centre below B
   DrumMassProperties p;
   p.mass_kg = me + mp;
   p.com_below_pivot_m = (me * de + mp * dp) / p.mass_kg;
@@ -118,9 +118,8 @@ DrumPendulum::State DrumPendulum::derivative(const State& s, double t_s,
   const double wn = 1.0 / config_.yaw_response_time_s;
   const double yaw = std::remainder(2.0 * std::atan2(s.q[3], s.q[0]), 2.0 * M_PI);
   const double yaw_error = std::remainder(yawTarget(t_s) - yaw, 2.0 * M_PI);
-  torque.z() += mass_.inertia_axial_kg_m2 *
-                (yawTargetAcceleration(t_s) + wn * wn * yaw_error +
-                 2.0 * wn * (yawTargetRate(t_s) - omega_world.z()));
+  torque.z() += mass_.inertia_axial_kg_m2 * (yawTargetAcceleration(t_s) + wn * wn * yaw_error +
+                                             2.0 * wn * (yawTargetRate(t_s) - omega_world.z()));
 
   const Eigen::Vector3d tau_body = rot.transpose() * torque;
   const Eigen::Vector3d inertia(it, it, mass_.inertia_axial_kg_m2);

@@ -35,8 +35,7 @@ SensorStepResult DrumSensors::step(const DrumKinematics& kin, double valve_openi
   const bool pose_ok = kin.pose.b_world.allFinite() && kin.pose.drum_to_world.coeffs().allFinite();
   if (pose_ok)
   {
-    r.deposited_kg =
-        deposition_.step(dt_s, valveTip(kin.pose), valve_opening, available_powder_kg);
+    r.deposited_kg = deposition_.step(dt_s, valveTip(kin.pose), valve_opening, available_powder_kg);
     for (int k = 0; k < kNumLidars; ++k)
     {
       r.scan[k] = lidars_[k].advance(kin.time_s, kin.pose, room_);

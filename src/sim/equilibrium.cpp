@@ -84,8 +84,8 @@ void EquilibriumSolver::resetWarmStart()
   }
 }
 
-EquilibriumSolver::NonFree EquilibriumSolver::nonFree(int cable, double wrap_m,
-                                                     double u_above_a_m, double mu) const
+EquilibriumSolver::NonFree EquilibriumSolver::nonFree(int cable, double wrap_m, double u_above_a_m,
+                                                      double mu) const
 {
   // A cable on a fixed path (the wrap at the height of U, the vertical run from A down to
   // A0) whose material slides freely: mu = -T - T^2 / 2 EA + w z is uniform along it, so
@@ -95,7 +95,7 @@ EquilibriumSolver::NonFree EquilibriumSolver::nonFree(int cable, double wrap_m,
   // integrals over z are closed-form (q is linear in z).
   const double ea = geometry_.cable.axial_stiffness_n;
   const double w = geometry_.cable.weight_per_length_n_per_m;
-  NonFree out{ 0.0, 0.0, 0.0 };
+  NonFree out{0.0, 0.0, 0.0};
   // Wrap (its material's weight counted at the height of U: the wheel is 7.5 cm tall).
   const double q_wrap = w * u_above_a_m - mu;
   if (q_wrap > 0.0)
@@ -131,9 +131,9 @@ EquilibriumSolver::NonFree EquilibriumSolver::nonFree(int cable, double wrap_m,
   const double active_length = 2.0 * h_active / (s_top + s_bottom);
   out.length_m += active_length + (h - h_active);
   out.dlength_dmu += active_length / (ea * s_top * s_bottom);
-  out.phi_j += active_length * (0.5 * (t_top + t_bottom) +
-                                (t_top * t_top + t_top * t_bottom + t_bottom * t_bottom) /
-                                    (3.0 * ea));
+  out.phi_j +=
+      active_length * (0.5 * (t_top + t_bottom) +
+                       (t_top * t_top + t_top * t_bottom + t_bottom * t_bottom) / (3.0 * ea));
   if (q_bottom < 0.0)
   {
     out.phi_j += 0.5 * (h - h_active) * q_bottom;
@@ -234,7 +234,7 @@ bool EquilibriumSolver::solvePayoutSplit(int i, const Eigen::Vector3d& b, double
   double lo = -std::numeric_limits<double>::infinity();
   double hi = std::numeric_limits<double>::infinity();
   bool converged = false;
-  NonFree nf{ 0.0, 0.0, 0.0 };
+  NonFree nf{0.0, 0.0, 0.0};
   for (int it = 0; it < kMaxSplitIterations; ++it)
   {
     nf = nonFree(i, wrap_fixed_[i], u_above_a_fixed_[i], mu);
@@ -301,8 +301,7 @@ bool EquilibriumSolver::netForce(const Eigen::Vector3d& b, Eigen::Vector3d* forc
 }
 
 bool EquilibriumSolver::polish(Eigen::Vector3d* b, Eigen::Vector3d* force,
-                               Eigen::Matrix3d* stiffness, bool* have_stiffness,
-                               double target_n)
+                               Eigen::Matrix3d* stiffness, bool* have_stiffness, double target_n)
 {
   if (force->norm() <= target_n)
   {

@@ -50,8 +50,8 @@ void ImuSim::ideal(const DrumKinematics& kin, Eigen::Vector3d* specific_force,
   // Acceleration of the IMU point of the rigid drum: a_B + alpha x r + w x (w x r).
   const Eigen::Vector3d r = kin.pose.drum_to_world * config_.position_drum;
   const Eigen::Vector3d& w = kin.angular_velocity_world;
-  const Eigen::Vector3d a = kin.b_acceleration_world + kin.angular_acceleration_world.cross(r) +
-                            w.cross(w.cross(r));
+  const Eigen::Vector3d a =
+      kin.b_acceleration_world + kin.angular_acceleration_world.cross(r) + w.cross(w.cross(r));
   // Specific force = a - g_vector, g_vector = (0, 0, -g): +g up at rest.
   const Eigen::Vector3d f_world = a + Eigen::Vector3d(0.0, 0.0, g_);
   *specific_force = imu_to_world.conjugate() * f_world;
@@ -98,9 +98,9 @@ bool ImuSim::step(const DrumKinematics& kin, ImuSample* out)
   spike_.setZero();
   const Eigen::Quaterniond imu_to_world = kin.pose.drum_to_world * config_.imu_to_drum;
   const double angle = no.norm();
-  const Eigen::Quaterniond err =
-      angle > 0.0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, no / angle))
-                  : Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond err = angle > 0.0
+                                     ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, no / angle))
+                                     : Eigen::Quaterniond::Identity();
   out->orientation = (imu_to_world * err).normalized();
   out->accel_sigma = sa;
   out->gyro_sigma = sg;

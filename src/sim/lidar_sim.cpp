@@ -16,8 +16,8 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 
 LidarSim::LidarSim(const LidarConfig& config, std::uint64_t seed) : config_(config), rng_(seed)
 {
-  if (config.points_per_revolution < 3 || !(config.rate_hz > 0.0) ||
-      !(config.range_min_m >= 0.0) || !(config.range_max_m > config.range_min_m))
+  if (config.points_per_revolution < 3 || !(config.rate_hz > 0.0) || !(config.range_min_m >= 0.0) ||
+      !(config.range_max_m > config.range_min_m))
   {
     throw std::invalid_argument("LidarSim " + config.name + ": invalid points, rate or ranges");
   }
@@ -105,8 +105,8 @@ float LidarSim::measure(int index, const DrumPose& pose, const Room& room, bool 
     double p_drop = config_.dropout_probability;
     if (incidence_deg > config_.grazing_angle_deg && config_.grazing_angle_deg < 90.0)
     {
-      p_drop = std::max(p_drop, (incidence_deg - config_.grazing_angle_deg) /
-                                    (90.0 - config_.grazing_angle_deg));
+      p_drop = std::max(
+          p_drop, (incidence_deg - config_.grazing_angle_deg) / (90.0 - config_.grazing_angle_deg));
     }
     // Both draws always happen, so the random stream does not depend on the outcome.
     const double u = rng_.uniform();

@@ -8,7 +8,6 @@
 #include <set>
 #include <stdexcept>
 
-
 namespace cdpr_printer
 {
 namespace sim
@@ -19,8 +18,8 @@ constexpr double kInactive = std::numeric_limits<double>::quiet_NaN();
 constexpr double kUntilCleared = std::numeric_limits<double>::infinity();
 
 const char* const kFaultNames[kNumFaultKinds] = {
-  "lidar_blackout", "nan_burst",      "imu_spike",      "cable_sensor_failure",
-  "drive_fault",    "drive_silence",  "heartbeat_loss", "light_barrier",
+    "lidar_blackout", "nan_burst",     "imu_spike",      "cable_sensor_failure",
+    "drive_fault",    "drive_silence", "heartbeat_loss", "light_barrier",
 };
 
 MachineConfig readMachineConfig(const core::YamlReader& root, const core::Geometry& geometry)
@@ -279,14 +278,13 @@ FaultResult MachineSimulator::injectFault(const FaultRequest& request, const can
     }
     if (index < 0 || index >= count)
     {
-      result.message = std::string(toString(request.kind)) + ": no target " +
-                       std::to_string(request.target);
+      result.message =
+          std::string(toString(request.kind)) + ": no target " + std::to_string(request.target);
       return result;
     }
     first = last = index;
   }
-  const double until =
-      request.duration_s > 0.0 ? time_s_ + request.duration_s : kUntilCleared;
+  const double until = request.duration_s > 0.0 ? time_s_ + request.duration_s : kUntilCleared;
 
   for (int target = first; target <= last; ++target)
   {
@@ -329,8 +327,7 @@ FaultResult MachineSimulator::injectFault(const FaultRequest& request, const can
     }
   }
   result.ok = true;
-  result.message = std::string(request.clear ? "cleared " : "injected ") +
-                   toString(request.kind) +
+  result.message = std::string(request.clear ? "cleared " : "injected ") + toString(request.kind) +
                    (request.target >= 0 ? " on " + std::to_string(request.target) : " on all") +
                    (request.clear || request.duration_s <= 0.0
                         ? std::string()

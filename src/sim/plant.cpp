@@ -16,9 +16,8 @@ std::array<WinchDrum, kNumCables> makeWinches(const core::Geometry& geometry,
 {
   // Independent, reproducible sub-seeds: one per winch.
   SplitMix64 seeds(config.seed);
-  auto make = [&]() {
-    return WinchDrum(geometry.winch, geometry.cable.diameter_m, config.coiling, seeds.next());
-  };
+  auto make = [&]()
+  { return WinchDrum(geometry.winch, geometry.cable.diameter_m, config.coiling, seeds.next()); };
   WinchDrum w0 = make();
   WinchDrum w1 = make();
   WinchDrum w2 = make();

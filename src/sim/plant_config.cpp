@@ -55,8 +55,7 @@ PlantConfig readPlantConfig(const core::YamlReader& root, const core::Geometry& 
   if (c.powder.initial_mass_kg > geometry.platform.powder_capacity_kg)
   {
     pw.fail("initial_mass", "must not exceed platform.powder_capacity of the geometry (" +
-                                core::formatNumber(geometry.platform.powder_capacity_kg) +
-                                " kg)");
+                                core::formatNumber(geometry.platform.powder_capacity_kg) + " kg)");
   }
   // The powder column must fit in the drum, or the mass properties are meaningless.
   const double column_m = geometry.platform.powder_capacity_kg /
@@ -64,9 +63,8 @@ PlantConfig readPlantConfig(const core::YamlReader& root, const core::Geometry& 
                            geometry.platform.drum_radius_m * geometry.platform.drum_radius_m);
   if (column_m > geometry.platform.drum_height_m)
   {
-    d.fail("powder_bulk_density",
-           "the powder capacity would not fit in the drum (column " +
-               core::formatNumber(column_m) + " m > drum_height)");
+    d.fail("powder_bulk_density", "the powder capacity would not fit in the drum (column " +
+                                      core::formatNumber(column_m) + " m > drum_height)");
   }
 
   c.equilibrium_every_n_steps = static_cast<int>(p.integer("equilibrium_every_n_steps", 1, 100));

@@ -45,8 +45,7 @@ Eigen::Vector2d intervalIn(const YamlReader& r, const std::string& key, double l
   const Eigen::Vector2d v = r.interval(key);
   if (v[0] < lo || v[1] > hi)
   {
-    r.fail(key, "must lie within [" + core::formatNumber(lo) + ", " + core::formatNumber(hi) +
-                    "]");
+    r.fail(key, "must lie within [" + core::formatNumber(lo) + ", " + core::formatNumber(hi) + "]");
   }
   return v;
 }
@@ -207,8 +206,7 @@ void readImu(const YamlReader& r, ImuConfig* c)
 void readCableAccel(const YamlReader& r, CableAccelConfig* c)
 {
   onlyKeys(r, {"rate", "noise_density", "bias_sigma", "vibration_amplitude",
-               "vibration_modulation_sigma", "vibration_modulation_tau", "low_pass",
-               "roll_deg"});
+               "vibration_modulation_sigma", "vibration_modulation_tau", "low_pass", "roll_deg"});
   c->rate_hz = r.inRange("rate", 1.0, 4000.0, c->rate_hz);
   c->noise_density = r.inRange("noise_density", 0.0, 1.0, c->noise_density);
   c->bias_sigma = r.inRange("bias_sigma", 0.0, 2.0, c->bias_sigma);
@@ -272,8 +270,8 @@ void readEnvironment(const YamlReader& r, EnvironmentConfig* c)
 void readDeposition(const YamlReader& r, DepositionConfig* c)
 {
   // The valve flow is the plant's (plant.yaml powder.flow_rate): one value, one place.
-  onlyKeys(r, {"cell_size", "margin", "bulk_density", "repose_angle_deg",
-               "relax_budget_per_step", "relax_tolerance"});
+  onlyKeys(r, {"cell_size", "margin", "bulk_density", "repose_angle_deg", "relax_budget_per_step",
+               "relax_tolerance"});
   c->cell_size_m = r.inRange("cell_size", 0.002, 0.1, c->cell_size_m);
   c->margin_m = r.inRange("margin", 0.0, 5.0, c->margin_m);
   c->bulk_density_kg_per_m3 = r.inRange("bulk_density", 100.0, 20000.0, c->bulk_density_kg_per_m3);
@@ -283,8 +281,7 @@ void readDeposition(const YamlReader& r, DepositionConfig* c)
   c->relax_tolerance_m = r.inRange("relax_tolerance", 0.0, 1e-3, c->relax_tolerance_m);
 }
 
-void applyMounts(const core::Geometry& g, double core_radius, double valve_radius,
-                 SensorsConfig* c)
+void applyMounts(const core::Geometry& g, double core_radius, double valve_radius, SensorsConfig* c)
 {
   c->lidar_north.name = "lidar_north";
   c->lidar_south.name = "lidar_south";
@@ -405,8 +402,7 @@ SensorsConfig load(const YamlReader& root, const std::string& source_name,
 
 }  // namespace
 
-SensorsConfig loadSensorsConfigString(const std::string& yaml_text,
-                                      const std::string& source_name,
+SensorsConfig loadSensorsConfigString(const std::string& yaml_text, const std::string& source_name,
                                       const core::Geometry& geometry)
 {
   return load(YamlReader::fromString(yaml_text, source_name), source_name, geometry);

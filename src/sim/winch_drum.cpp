@@ -43,7 +43,8 @@ WinchDrum::WinchDrum(const core::WinchConfig& winch, double cable_diameter_m,
   knot_psi_rad_.push_back(0.0);
   knot_radius_m_.push_back(base);
   knot_coiled_m_.push_back(0.0);
-  auto add_knot = [this](double psi_rad, double radius_m) {
+  auto add_knot = [this](double psi_rad, double radius_m)
+  {
     const double dpsi = psi_rad - knot_psi_rad_.back();
     knot_coiled_m_.push_back(knot_coiled_m_.back() +
                              0.5 * dpsi * (radius_m + knot_radius_m_.back()));
@@ -53,10 +54,9 @@ WinchDrum::WinchDrum(const core::WinchConfig& winch, double cable_diameter_m,
   // Wind 5% more than the cable length so that the full length is inside the profile.
   while (knot_coiled_m_.back() < 1.05 * cable_length_m_)
   {
-    const double turns =
-        std::max(coiling.climb_turns + 1.0,
-                 nominal_turns * coiling.layer_fill *
-                     (1.0 + coiling.layer_turns_spread * rng.symmetric()));
+    const double turns = std::max(
+        coiling.climb_turns + 1.0,
+        nominal_turns * coiling.layer_fill * (1.0 + coiling.layer_turns_spread * rng.symmetric()));
     const double bulge = coiling.layer_bulge_max * cable_diameter_m * rng.uniform();
     const double rise = cable_diameter_m * coiling.layer_pitch_factor *
                         (1.0 + coiling.layer_pitch_spread * rng.symmetric());

@@ -45,8 +45,8 @@ double meanMicroseconds(int repeats, F&& f)
 int demo(const core::KinematicsModel& model)
 {
   const double mass = 35.0;
-  const Eigen::Vector3d poses[] = {{0.0, 0.3, 1.0}, {-1.2, 1.5, 0.8}, {1.4, -1.2, 1.5},
-                                   {0.6, 1.9, 0.7}};
+  const Eigen::Vector3d poses[] = {
+      {0.0, 0.3, 1.0}, {-1.2, 1.5, 0.8}, {1.4, -1.2, 1.5}, {0.6, 1.9, 0.7}};
   std::printf("Kinematics demo (mass %.1f kg, times are means over repeated calls)\n\n", mass);
   std::printf("%-22s %-9s %-30s %-26s %8s\n", "pose B (m)", "triplet", "L0 (m)", "tension (N)",
               "IK (us)");
@@ -62,16 +62,17 @@ int demo(const core::KinematicsModel& model)
     for (int s = 0; s < ik.count; ++s)
     {
       const core::TripletIkSolution& sol = ik.solutions[s];
-      std::printf("(%5.2f %5.2f %5.2f)    [%d %d %d]   %6.4f %6.4f %6.4f          "
-                  "%6.1f %6.1f %6.1f  %8.1f\n",
-                  b.x(), b.y(), b.z(), sol.taut[0], sol.taut[1], sol.taut[2], sol.cables[0].l0_m,
-                  sol.cables[1].l0_m, sol.cables[2].l0_m, sol.cables[0].tension_b_n,
-                  sol.cables[1].tension_b_n, sol.cables[2].tension_b_n, s == 0 ? t_ik : 0.0);
+      std::printf(
+          "(%5.2f %5.2f %5.2f)    [%d %d %d]   %6.4f %6.4f %6.4f          "
+          "%6.1f %6.1f %6.1f  %8.1f\n",
+          b.x(), b.y(), b.z(), sol.taut[0], sol.taut[1], sol.taut[2], sol.cables[0].l0_m,
+          sol.cables[1].l0_m, sol.cables[2].l0_m, sol.cables[0].tension_b_n,
+          sol.cables[1].tension_b_n, sol.cables[2].tension_b_n, s == 0 ? t_ik : 0.0);
     }
   }
   std::printf("\nFK: L0 of the first triplet, 4th cable 5 cm slack, guess 3 cm off\n");
-  std::printf("%-22s %-12s %-8s %-10s %-11s %-6s %-21s %8s\n", "pose B (m)", "|B-B_ik| m",
-              "slack", "certified", "radius (m)", "iter", "method", "FK (us)");
+  std::printf("%-22s %-12s %-8s %-10s %-11s %-6s %-21s %8s\n", "pose B (m)", "|B-B_ik| m", "slack",
+              "certified", "radius (m)", "iter", "method", "FK (us)");
   for (const Eigen::Vector3d& b : poses)
   {
     const core::IkResult ik = core::solveIk(model, b, mass);

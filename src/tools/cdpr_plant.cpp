@@ -118,10 +118,10 @@ int main(int argc, char** argv)
   po::options_description options("cdpr_plant: simulated plant equilibrium, JSON lines on stdin");
   options.add_options()("help,h", "this help")(
       "config", po::value<std::string>()->default_value(cdpr_printer::core::defaultGeometryPath()),
-      "geometry file")("plant", po::value<std::string>()->default_value(
-                                    cdpr_printer::sim::defaultPlantConfigPath()),
-                       "plant parameters (chain segments, solver tolerances)")(
-      "segments", po::value<int>(), "override plant.chain.segments");
+      "geometry file")(
+      "plant", po::value<std::string>()->default_value(cdpr_printer::sim::defaultPlantConfigPath()),
+      "plant parameters (chain segments, solver tolerances)")("segments", po::value<int>(),
+                                                              "override plant.chain.segments");
   po::variables_map vm;
   try
   {
@@ -155,8 +155,8 @@ int main(int argc, char** argv)
     const int n = vm["segments"].as<int>();
     if (n < 2 || n > cdpr_printer::sim::kMaxChainSegments)
     {
-      std::cerr << "cdpr_plant: --segments must be in [2, "
-                << cdpr_printer::sim::kMaxChainSegments << "]" << std::endl;
+      std::cerr << "cdpr_plant: --segments must be in [2, " << cdpr_printer::sim::kMaxChainSegments
+                << "]" << std::endl;
       return 2;
     }
     plant.chain.segments = n;

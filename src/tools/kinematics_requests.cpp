@@ -191,8 +191,8 @@ std::string handleKinematicsLine(const std::string& line, const core::Kinematics
         -1, ' ', false, json::error_handler_t::replace);
   }
   // Invalid UTF-8 echoed in a message must not make dump() throw.
-  return handleKinematicsRequest(request, model).dump(-1, ' ', false,
-                                                      json::error_handler_t::replace);
+  return handleKinematicsRequest(request, model)
+      .dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
 }  // namespace tools

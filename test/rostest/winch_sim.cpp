@@ -49,14 +49,16 @@ double stampOf(const M&, std::false_type)
 template <class M>
 ::ros::Subscriber counter(::ros::NodeHandle& nh, const std::string& topic)
 {
-  return nh.subscribe<M>(topic, 2000,
-                         boost::function<void(const typename M::ConstPtr&)>(
-                             [topic](const typename M::ConstPtr& m) {
-                               const double t = stampOf(
-                                   *m, std::integral_constant<bool, ::ros::message_traits::HasHeader<M>::value>());
-                               std::lock_guard<std::mutex> lock(g_mutex);
-                               g_stamps[topic].push_back(t);
-                             }));
+  return nh.subscribe<M>(
+      topic, 2000,
+      boost::function<void(const typename M::ConstPtr&)>(
+          [topic](const typename M::ConstPtr& m)
+          {
+            const double t = stampOf(
+                *m, std::integral_constant<bool, ::ros::message_traits::HasHeader<M>::value>());
+            std::lock_guard<std::mutex> lock(g_mutex);
+            g_stamps[topic].push_back(t);
+          }));
 }
 
 void onTruth(const cdpr_printer::SimTruth::ConstPtr& m)
@@ -150,16 +152,16 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
 {
   ::ros::NodeHandle nh;
   ::ros::Subscriber subs[] = {
-    counter<sensor_msgs::LaserScan>(nh, "/lidar_north/scan"),
-    counter<sensor_msgs::LaserScan>(nh, "/lidar_south/scan"),
-    counter<sensor_msgs::LaserScan>(nh, "/lidar_vertical/scan"),
-    counter<sensor_msgs::Imu>(nh, "/drum/imu"),
-    counter<cdpr_printer::CableAccelerations>(nh, "/drum/cable_accel"),
-    counter<sensor_msgs::Range>(nh, "/drum/valve_distance"),
-    counter<cdpr_printer::WinchState>(nh, "/winch/state"),
-    counter<cdpr_printer::SimTruth>(nh, "/sim/truth"),
-    counter<std_msgs::Bool>(nh, "/safety/light_barrier"),
-    counter<sensor_msgs::PointCloud2>(nh, "/sim/structure"),
+      counter<sensor_msgs::LaserScan>(nh, "/lidar_north/scan"),
+      counter<sensor_msgs::LaserScan>(nh, "/lidar_south/scan"),
+      counter<sensor_msgs::LaserScan>(nh, "/lidar_vertical/scan"),
+      counter<sensor_msgs::Imu>(nh, "/drum/imu"),
+      counter<cdpr_printer::CableAccelerations>(nh, "/drum/cable_accel"),
+      counter<sensor_msgs::Range>(nh, "/drum/valve_distance"),
+      counter<cdpr_printer::WinchState>(nh, "/winch/state"),
+      counter<cdpr_printer::SimTruth>(nh, "/sim/truth"),
+      counter<std_msgs::Bool>(nh, "/safety/light_barrier"),
+      counter<sensor_msgs::PointCloud2>(nh, "/sim/structure"),
   };
   ::ros::Subscriber truth_sub = nh.subscribe("/sim/truth", 10, onTruth);
   ::ros::Subscriber state_sub = nh.subscribe("/winch/state", 10, onState);
@@ -168,16 +170,16 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
   ::ros::Publisher command_pub = nh.advertise<cdpr_printer::WinchCommand>("/winch/command", 10);
 
   // Drives configured and ready (the driver boots them over the bus).
-  ASSERT_TRUE(waitFor([] { return g_state.safety == cdpr_printer::WinchState::SAFETY_READY; },
-                      20.0))
+  ASSERT_TRUE(
+      waitFor([] { return g_state.safety == cdpr_printer::WinchState::SAFETY_READY; }, 20.0))
       << "winch driver not ready: " << g_state.safety_text;
 
   // Rates in simulated time over 4 s.
-  const char* const topics[] = { "/lidar_north/scan",    "/lidar_south/scan", "/lidar_vertical/scan",
-                                 "/drum/imu",            "/drum/cable_accel", "/drum/valve_distance",
-                                 "/winch/state",         "/sim/truth",        "/safety/light_barrier" };
+  const char* const topics[] = {"/lidar_north/scan", "/lidar_south/scan", "/lidar_vertical/scan",
+                                "/drum/imu",         "/drum/cable_accel", "/drum/valve_distance",
+                                "/winch/state",      "/sim/truth",        "/safety/light_barrier"};
   // Expected rates (Hz, sim time): config/sim/sensors.yaml and the 10 ms SYNC / step.
-  const double rates[] = { 1.0, 1.0, 1.0, 100.0, 100.0, 50.0, 100.0, 100.0, 100.0 };
+  const double rates[] = {1.0, 1.0, 1.0, 100.0, 100.0, 50.0, 100.0, 100.0, 100.0};
   // Count by stamps over a window of simulated time, read once delivery has caught up (an
   // accelerated run delivers in bursts).
   const double window_s = 4.0;
@@ -195,10 +197,11 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
   std_srvs::Trigger enable;
   ASSERT_TRUE(::ros::service::call("/winch/enable", enable) && enable.response.success)
       << enable.response.message;
-  ASSERT_TRUE(waitFor([] { return g_state.safety == cdpr_printer::WinchState::SAFETY_ENABLED; },
-                      10.0));
+  ASSERT_TRUE(
+      waitFor([] { return g_state.safety == cdpr_printer::WinchState::SAFETY_ENABLED; }, 10.0));
   const cdpr_printer::SimTruth t0 = truth();
-  const double driver_angle0 = [] {
+  const double driver_angle0 = []
+  {
     std::lock_guard<std::mutex> lock(g_mutex);
     return g_state.drives.size() == 4 ? g_state.drives[0].motor_angle_rad : 0.0;
   }();
@@ -209,12 +212,12 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
   while (::ros::ok() && ::ros::Time::now() < end)
   {
     command.header.stamp = ::ros::Time::now();
-    command.motor_velocity_rad_s = { speed_rad_s, 0.0, 0.0, 0.0 };
+    command.motor_velocity_rad_s = {speed_rad_s, 0.0, 0.0, 0.0};
     command_pub.publish(command);
     ASSERT_TRUE(waitSim(0.01));
   }
   command.header.stamp = ::ros::Time::now();
-  command.motor_velocity_rad_s = { 0.0, 0.0, 0.0, 0.0 };
+  command.motor_velocity_rad_s = {0.0, 0.0, 0.0, 0.0};
   command_pub.publish(command);
   ASSERT_TRUE(waitSim(0.3));
   const cdpr_printer::SimTruth t1 = truth();
@@ -246,7 +249,8 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
   EXPECT_TRUE(waitFor([] { return g_barrier; }, 5.0));
   EXPECT_TRUE(waitFor([] { return !g_barrier; }, 10.0));
   ASSERT_TRUE(injectFault("lidar_blackout", "north", 0.0));
-  const uint32_t seq = [] {
+  const uint32_t seq = []
+  {
     std::lock_guard<std::mutex> lock(g_mutex);
     return g_north.header.seq;
   }();

@@ -77,8 +77,8 @@ TEST(Catenary, JacobianMatchesFiniteDifferences)
 {
   // Central differences with h = 1e-6 relative: truncation ~h^2, rounding ~1e-16/h, so
   // agreement to ~1e-8 of the entry scale.
-  const double cases[][3] = {{120.0, -250.0, 3.7}, {0.3, 0.05, 6.0}, {5.0, -4.0, 3.4},
-                             {40.0, 2.0, 2.5}};
+  const double cases[][3] = {
+      {120.0, -250.0, 3.7}, {0.3, 0.05, 6.0}, {5.0, -4.0, 3.4}, {40.0, 2.0, 2.5}};
   for (const auto& c : cases)
   {
     const double fx = c[0], fz = c[1], l0 = c[2];
@@ -86,12 +86,12 @@ TEST(Catenary, JacobianMatchesFiniteDifferences)
     catenaryEnd(fx, fz, l0, kCable, &jac);
     const double hf = 1e-6 * std::hypot(fx, fz);
     const double hl = 1e-6 * l0;
-    const Eigen::Vector2d dfx = (catenaryEnd(fx + hf, fz, l0, kCable) -
-                                 catenaryEnd(fx - hf, fz, l0, kCable)) / (2 * hf);
-    const Eigen::Vector2d dfz = (catenaryEnd(fx, fz + hf, l0, kCable) -
-                                 catenaryEnd(fx, fz - hf, l0, kCable)) / (2 * hf);
-    const Eigen::Vector2d dl = (catenaryEnd(fx, fz, l0 + hl, kCable) -
-                                catenaryEnd(fx, fz, l0 - hl, kCable)) / (2 * hl);
+    const Eigen::Vector2d dfx =
+        (catenaryEnd(fx + hf, fz, l0, kCable) - catenaryEnd(fx - hf, fz, l0, kCable)) / (2 * hf);
+    const Eigen::Vector2d dfz =
+        (catenaryEnd(fx, fz + hf, l0, kCable) - catenaryEnd(fx, fz - hf, l0, kCable)) / (2 * hf);
+    const Eigen::Vector2d dl =
+        (catenaryEnd(fx, fz, l0 + hl, kCable) - catenaryEnd(fx, fz, l0 - hl, kCable)) / (2 * hl);
     const double scale = jac.d_force.cwiseAbs().maxCoeff();
     EXPECT_NEAR(jac.d_force(0, 0), dfx(0), 1e-7 * scale) << fx;
     EXPECT_NEAR(jac.d_force(1, 0), dfx(1), 1e-7 * scale) << fx;
@@ -126,8 +126,8 @@ TEST(Catenary, TwoPointGridFromSlackToStretched)
         const double z = chord * std::sin(angle_deg * M_PI / 180.0);
         const double l0 = ratio * chord;
         const CatenarySolution sol = solveCatenaryTwoPoint(x, z, l0, kCable);
-        ASSERT_TRUE(sol.ok()) << "angle " << angle_deg << " chord " << chord << " ratio "
-                              << ratio << ": " << sol.message;
+        ASSERT_TRUE(sol.ok()) << "angle " << angle_deg << " chord " << chord << " ratio " << ratio
+                              << ": " << sol.message;
         EXPECT_GT(sol.fx_n, 0.0);
         const Eigen::Vector2d end = catenaryEnd(sol.fx_n, sol.fz_n, l0, kCable);
         // The solver's own tolerance is 1e-13 max(chord, 1) (rounding floor ~1e-15 m).
@@ -155,8 +155,7 @@ TEST(Catenary, BadInputsAreRejected)
 {
   EXPECT_EQ(solveCatenaryTwoPoint(NAN, -1.0, 2.0, kCable).status, CatenaryStatus::kInvalidInput);
   EXPECT_EQ(solveCatenaryTwoPoint(1.0, -1.0, 0.0, kCable).status, CatenaryStatus::kInvalidInput);
-  EXPECT_EQ(solveCatenaryTwoPoint(1.0, -1.0, -2.0, kCable).status,
-            CatenaryStatus::kInvalidInput);
+  EXPECT_EQ(solveCatenaryTwoPoint(1.0, -1.0, -2.0, kCable).status, CatenaryStatus::kInvalidInput);
   EXPECT_EQ(solveCatenaryTwoPoint(0.0, -1.0, 2.0, kCable).status, CatenaryStatus::kInvalidInput);
   const CableParameters bar{kCable.axial_stiffness_n, 0.0};
   EXPECT_EQ(solveCatenaryTwoPoint(1.0, -1.0, 2.0, bar).status, CatenaryStatus::kInvalidInput);

@@ -38,8 +38,9 @@ Solved solved(const Eigen::Vector3d& b, double slack)
   {
     s.l0[t.taut[k]] = t.cables[k].l0_m;
   }
-  s.l0[f] = idealPulleyCable(cablePlane(s.model.axis_points[f], b), s.model.pulley_radius_m)
-                .length_m + slack;
+  s.l0[f] =
+      idealPulleyCable(cablePlane(s.model.axis_points[f], b), s.model.pulley_radius_m).length_m +
+      slack;
   FkOptions options;
   options.certify = false;  // certified below, by the code under test
   const FkResult fk = solveFkFromPose(s.model, s.l0, s.mass, b, options);

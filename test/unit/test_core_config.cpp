@@ -112,18 +112,16 @@ TEST(GeometryConfig, NonFiniteValueIsRejected)
 
 TEST(GeometryConfig, PulleyBelowWinchIsRejected)
 {
-  const ConfigError e = expectRejected(
-      edited("A: [ 2.40,  2.90, 4.20], A0: [ 2.40,  2.90, 0.40]",
-             "A: [ 2.40,  2.90, 0.20], A0: [ 2.40,  2.90, 0.40]"));
+  const ConfigError e = expectRejected(edited("A: [ 2.40,  2.90, 4.20], A0: [ 2.40,  2.90, 0.40]",
+                                              "A: [ 2.40,  2.90, 0.20], A0: [ 2.40,  2.90, 0.40]"));
   EXPECT_EQ(e.key(), "cables[1].A");
   EXPECT_NE(e.reason().find("above its winch"), std::string::npos);
 }
 
 TEST(GeometryConfig, FewerThanFourCablesIsRejected)
 {
-  const ConfigError e = expectRejected(
-      edited("  - {name: cable4, A: [-2.40, -2.60, 4.20], A0: [-2.40, -2.60, 0.40]}   # south-west",
-             ""));
+  const ConfigError e = expectRejected(edited(
+      "  - {name: cable4, A: [-2.40, -2.60, 4.20], A0: [-2.40, -2.60, 0.40]}   # south-west", ""));
   EXPECT_EQ(e.key(), "cables");
   EXPECT_EQ(e.value(), "3 cables");
 }

@@ -46,8 +46,8 @@ bool lengthsFor(const KinematicsModel& m, const Eigen::Vector3d& b, double mass,
   // Length of the fourth cable when it just reaches B (ideal tangent length): adding slack
   // to it gives a cable from taut-ish (slack 0: carries load) to 30 cm slack.
   const int f = missingCable(s.taut);
-  const IdealPulleyCable ideal = idealPulleyCable(cablePlane(m.axis_points[f], b),
-                                                  m.pulley_radius_m);
+  const IdealPulleyCable ideal =
+      idealPulleyCable(cablePlane(m.axis_points[f], b), m.pulley_radius_m);
   (*l0)[f] = ideal.length_m + slack;
   return true;
 }
@@ -69,8 +69,8 @@ void checkState(const KinematicsModel& m, const CableArray& l0, double mass, con
     EXPECT_NEAR(u.x() + end.x(), plane.rho_m, 1e-10) << "cable " << i;
     EXPECT_NEAR(u.y() + end.y(), plane.height_m, 1e-10) << "cable " << i;
     EXPECT_GT(s.fx_n[i], 0.0);
-    force_on_b -= Eigen::Vector3d(s.fx_n[i] * plane.cos_beta, s.fx_n[i] * plane.sin_beta,
-                                  s.fz_n[i]);
+    force_on_b -=
+        Eigen::Vector3d(s.fx_n[i] * plane.cos_beta, s.fx_n[i] * plane.sin_beta, s.fz_n[i]);
   }
   EXPECT_LT(force_on_b.norm(), 1e-7);
 }
@@ -186,7 +186,8 @@ TEST(ForwardKinematics, InverseJacobianRowsAreCableTangents)
   // For the taut cables, pay-out rate ~ Jinv Bdot (free span + wrap: the classical tangent
   // result). Compared with finite differences of the IK pay-outs at the FK pose; they differ
   // by the change of stretch and sag with the tensions (L dT / EA ~ 1e-3).
-  const Eigen::Matrix<double, kNumCables, 3> jinv_ik = [&] {
+  const Eigen::Matrix<double, kNumCables, 3> jinv_ik = [&]
+  {
     RobotState at_b;
     at_b.b_m = b;
     const IkResult ik = solveIk(m, b, mass);

@@ -20,7 +20,8 @@ KinematicsModel model()
 /// Point strictly inside the triangle of the xy of three axis points (barycentric signs).
 bool insideTriangle(const KinematicsModel& m, const Triplet& t, const Eigen::Vector3d& b)
 {
-  auto side = [&](int i, int j) {
+  auto side = [&](int i, int j)
+  {
     const Eigen::Vector3d& p = m.axis_points[t[i]];
     const Eigen::Vector3d& q = m.axis_points[t[j]];
     return (q.x() - p.x()) * (b.y() - p.y()) - (q.y() - p.y()) * (b.x() - p.x());
@@ -105,8 +106,9 @@ TEST(InverseKinematics, WeightlessCablesAreStraight)
       const double t = std::atan2(cz, cx) + std::acos(r / dist);
       const double ux = r + r * std::cos(t), uz = r * std::sin(t);
       length[k] = std::hypot(rho - ux, b.z() - a.z() - uz);
-      u.col(k) = Eigen::Vector3d(-(rho - ux) * dx / rho, -(rho - ux) * dy / rho,
-                                 -(b.z() - a.z() - uz)) / length[k];
+      u.col(k) =
+          Eigen::Vector3d(-(rho - ux) * dx / rho, -(rho - ux) * dy / rho, -(b.z() - a.z() - uz)) /
+          length[k];
     }
     const Eigen::Vector3d tension =
         u.partialPivLu().solve(Eigen::Vector3d(0, 0, mass * m.gravity_m_per_s2));
@@ -166,9 +168,9 @@ TEST(InverseKinematics, BadInputsGiveErrors)
   // Outside the triangle of a triplet: refused as infeasible, not solved with fx < 0.
   TripletIkSolution sol;
   const char* msg = "";
-  EXPECT_EQ(solveTripletIk(m, Eigen::Vector3d(-1.5, -1.5, 1.0), 30.0, Triplet{{0, 1, 2}}, &sol,
-                           &msg),
-            KinematicsStatus::kInfeasible);
+  EXPECT_EQ(
+      solveTripletIk(m, Eigen::Vector3d(-1.5, -1.5, 1.0), 30.0, Triplet{{0, 1, 2}}, &sol, &msg),
+      KinematicsStatus::kInfeasible);
   EXPECT_STRNE(msg, "");
   // Outside the axes' footprint even without the workspace check: no triplet can hold B.
   r = solveIkAnywhere(m, Eigen::Vector3d(5.0, 0.0, 1.0), 30.0);

@@ -103,13 +103,15 @@ TEST(KinematicsCli, BinaryAnswersLineByLineAndGoesOnAfterErrors)
   const std::string input = std::string(::testing::TempDir()) + "/cdpr_kinematics_input.jsonl";
   {
     std::ofstream f(input);
-    f << R"({"op":"cable","span":[2.0,-1.0],"L0":2.3,"EA":706858.3,"w":0.0667})" << "\n"
+    f << R"({"op":"cable","span":[2.0,-1.0],"L0":2.3,"EA":706858.3,"w":0.0667})"
+      << "\n"
       << "garbage line\n"
       << "\n"
-      << R"({"op":"ik","pose":[0.0,0.3,1.0],"mass":30})" << "\n";
+      << R"({"op":"ik","pose":[0.0,0.3,1.0],"mass":30})"
+      << "\n";
   }
-  const std::string cmd = std::string(CDPR_KINEMATICS_CLI) + " --config " +
-                          core::defaultGeometryPath() + " < " + input;
+  const std::string cmd =
+      std::string(CDPR_KINEMATICS_CLI) + " --config " + core::defaultGeometryPath() + " < " + input;
   FILE* pipe = popen(cmd.c_str(), "r");
   ASSERT_NE(pipe, nullptr);
   std::vector<json> lines;

@@ -15,8 +15,8 @@
 
 namespace
 {
-std::atomic<long> g_allocations{ 0 };
-std::atomic<bool> g_counting{ false };
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
 }  // namespace
 
 void* operator new(std::size_t size)

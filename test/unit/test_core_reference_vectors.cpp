@@ -147,7 +147,6 @@ TEST(ReferenceVectors, ForwardKinematics)
                               v["expect"]["pose"][1].get<double>(),
                               v["expect"]["pose"][2].get<double>());
     // Reference values are printed to 17 digits from a solver with residuals < 1e-12.
-    EXPECT_LE((fk.state.b_m - ref).lpNorm<Eigen::Infinity>(),
-              fk.certificate.radius_m + 1e-10);
+    EXPECT_LE((fk.state.b_m - ref).lpNorm<Eigen::Infinity>(), fk.certificate.radius_m + 1e-10);
   }
 }

@@ -96,7 +96,8 @@ TEST(CableAccel, VibratesAtTheNaturalFrequency)
     ASSERT_TRUE(sim.step(kin, &out));
     y[k] = out.specific_force[0].y();
   }
-  auto power = [&](double f) {
+  auto power = [&](double f)
+  {
     std::complex<double> s = 0.0;
     for (int k = 0; k < n; ++k)
     {

@@ -108,8 +108,8 @@ TEST(SimEquilibrium, MatchesReferenceForwardKinematics)
   {
     const auto& rq = c["request"];
     solver.resetWarmStart();
-    const auto r = solver.solveFreeSpans(toArray(rq["L0"]), rq["mass"].get<double>(),
-                                         toVector(rq["guess"]));
+    const auto r =
+        solver.solveFreeSpans(toArray(rq["L0"]), rq["mass"].get<double>(), toVector(rq["guess"]));
     ASSERT_TRUE(r.ok()) << r.message << " " << c.dump();
     const Eigen::Vector3d expected = toVector(c["expect"]["pose"]);
     EXPECT_LT((r.pose - expected).norm(), 1e-3) << c.dump();
@@ -168,8 +168,8 @@ TEST(SimEquilibrium, ConvergesWithNumberOfSegments)
   for (int k = 0; k < 3; ++k)
   {
     EquilibriumSolver solver(geometry(), chainConfig(counts[k]));
-    const auto r = solver.solveFreeSpans(toArray(rq["L0"]), rq["mass"].get<double>(),
-                                         toVector(rq["guess"]));
+    const auto r =
+        solver.solveFreeSpans(toArray(rq["L0"]), rq["mass"].get<double>(), toVector(rq["guess"]));
     ASSERT_TRUE(r.ok()) << r.message;
     force_error[k] = (solver.cable(slack_index).force_plane - f_ref).norm();
     pose_error[k] = (r.pose - toVector((*pick)["expect"]["pose"])).norm();
@@ -275,8 +275,9 @@ TEST(SimEquilibrium, CablePointAtSensorDistance)
   const auto cases = vectors("fk");
   const auto& rq = cases[1]["request"];
   EquilibriumSolver solver(geometry(), chainConfig(20));
-  ASSERT_TRUE(solver.solveFreeSpans(toArray(rq["L0"]), rq["mass"].get<double>(),
-                                    toVector(rq["guess"])).ok());
+  ASSERT_TRUE(
+      solver.solveFreeSpans(toArray(rq["L0"]), rq["mass"].get<double>(), toVector(rq["guess"]))
+          .ok());
   const double w = geometry().cable.weight_per_length_n_per_m;
   for (int i = 0; i < 4; ++i)
   {
@@ -329,11 +330,13 @@ TEST(SimCableChain, LengthDerivativesMatchFiniteDifferences)
   for (double l0 : {chord * (1.0 - 400.0 / ea), chord + 0.02, chord + 1.0})
   {
     CableChain chain(ea, w, 20);
-    auto energy = [&](double l) {
+    auto energy = [&](double l)
+    {
       EXPECT_TRUE(chain.solve(u, b, l, Eigen::Vector3d::UnitX(), reference));
       return chain.energy();
     };
-    auto first = [&](double l) {
+    auto first = [&](double l)
+    {
       energy(l);
       double d1 = 0.0, d2 = 0.0;
       chain.lengthDerivatives(&d1, &d2);
@@ -397,8 +400,8 @@ TEST(SimEquilibrium, PayoutSplitWithFourTautCables)
     EXPECT_NEAR(c.payout_m, payout[i], 1e-9) << i;
     const double run = (g.cables[i].pulley_axis_point - g.cables[i].winch_point).norm();
     const double t = c.tension_at_u_n;
-    const double hand = r * (M_PI - c.exit_angle_rad) / (1.0 + t / ea) +
-                        run / (1.0 + (t - 0.5 * w * run) / ea);
+    const double hand =
+        r * (M_PI - c.exit_angle_rad) / (1.0 + t / ea) + run / (1.0 + (t - 0.5 * w * run) / ea);
     // Differences: the wrap's weight (w r ~ 2.5 mN) and the lumped chain's potential (w l ~
     // 16 mN) on ~4 m at EA = 7e5 N: < 1e-7 m.
     EXPECT_NEAR(c.payout_m - c.free_length_m, hand, 1e-7) << i;

@@ -24,7 +24,6 @@ core::Geometry geometry()
   return test::referenceGeometry();
 }
 
-
 LidarConfig exact(LidarConfig c)
 {
   c.range_sigma_abs_m = 0.0;
@@ -56,7 +55,8 @@ TEST(Lidar, RplidarLayout)
   LidarSim lidar(defaultSensorsConfig(g).lidar_north, 1);
   const Room room(g, test::emptyRoom(), 1);
   LaserScanData scan;
-  lidar.generateScan(0.0, [](double) { return poseAt(Vector3d(0, 0, 1.2)); }, room, &scan);
+  lidar.generateScan(
+      0.0, [](double) { return poseAt(Vector3d(0, 0, 1.2)); }, room, &scan);
   ASSERT_EQ(scan.ranges.size(), 720u);
   EXPECT_FLOAT_EQ(scan.angle_min, static_cast<float>(-M_PI));
   EXPECT_FLOAT_EQ(scan.angle_max, static_cast<float>(M_PI));

@@ -36,7 +36,7 @@ protected:
     can::SimulatedDrive& drive = machine_.drives().at(index);
     const double t = machine_.time();
     ASSERT_EQ(drive.writeObject(can::cia402::kModesOfOperation, 0, 3, 1, t, sink_), 0u);
-    for (uint32_t controlword : { 0x06u, 0x07u, 0x0Fu })
+    for (uint32_t controlword : {0x06u, 0x07u, 0x0Fu})
     {
       ASSERT_EQ(drive.writeObject(can::cia402::kControlword, 0, controlword, 2, t, sink_), 0u);
     }
@@ -184,7 +184,8 @@ TEST(MachineConfigTest, BadValuesAreRejected)
       "  start: {pose: [0.0, 0.3, 1.0], slack_cable: 3, slack_extra: 0.02}\n"
       "  step: 0.01\n  nan_burst_points: 40\n";
   EXPECT_NO_THROW(loadMachineConfigString(good, "m.yaml", g));
-  auto with = [&](const std::string& from, const std::string& to) {
+  auto with = [&](const std::string& from, const std::string& to)
+  {
     std::string text = good;
     text.replace(text.find(from), from.size(), to);
     return text;

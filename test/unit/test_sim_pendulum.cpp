@@ -80,8 +80,9 @@ TEST(SimDrumPendulum, SmallOscillationPeriod)
     p.setMassProperties(m);
     p.reset(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitY())),
             Eigen::Vector3d::Zero());
-    const double expected = 2.0 * M_PI * std::sqrt(m.inertia_transverse_kg_m2 /
-                                                   (m.mass_kg * 9.81 * m.com_below_pivot_m));
+    const double expected =
+        2.0 * M_PI *
+        std::sqrt(m.inertia_transverse_kg_m2 / (m.mass_kg * 9.81 * m.com_below_pivot_m));
     if (powder == 0.0)
     {
       EXPECT_NEAR(expected, 2.0 * M_PI * std::sqrt(0.173333333 / (9.81 * 0.35)), 1e-6);

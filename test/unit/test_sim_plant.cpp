@@ -151,7 +151,8 @@ TEST(SimPlant, PowderFlowAndRefill)
 
 TEST(SimPlant, DeterministicForASeed)
 {
-  auto run = [](std::uint64_t seed, Eigen::Vector3d* b, Eigen::Quaterniond* q, double* radius) {
+  auto run = [](std::uint64_t seed, Eigen::Vector3d* b, Eigen::Quaterniond* q, double* radius)
+  {
     PlantConfig c = config();
     c.seed = seed;
     Plant plant(geometry(), c);
@@ -204,17 +205,18 @@ TEST(SimPlantConfig, RejectsBadValues)
       "  chain: {segments: 20, slack_tension_threshold_n: 10, position_tolerance_m: 1e-10,\n"
       "          force_tolerance_n: 1e-3, max_evaluations: 400, max_pulley_iterations: 30,\n"
       "          pulley_tolerance_m: 1e-7}\n"
-      "  coiling: {cable_length: 40, layer_fill: 0.55, layer_turns_spread: 0.3, layer_pitch_factor: 0.87,\n"
+      "  coiling: {cable_length: 40, layer_fill: 0.55, layer_turns_spread: 0.3, "
+      "layer_pitch_factor: 0.87,\n"
       "            layer_pitch_spread: 0.3, layer_bulge_max: 0.3, climb_turns: 1}\n"
       "  drum: {swing_damping_ratio: 0.03, yaw_amplitude_deg: 3, yaw_period_s: 90,\n"
       "         yaw_response_time_s: 3, powder_bulk_density: 1500, integrator_step_s: 0.002}\n"
       "  powder: {flow_rate: 0.01, initial_mass: 50}\n"
       "  equilibrium_every_n_steps: 1\n  motion_filter_time_constant_s: 0.03\n";
-  auto load = [](const std::string& text) {
-    return cdpr_printer::sim::loadPlantConfigString(text, "t.yaml", geometry());
-  };
+  auto load = [](const std::string& text)
+  { return cdpr_printer::sim::loadPlantConfigString(text, "t.yaml", geometry()); };
   EXPECT_NO_THROW(load(good));
-  auto with = [&](const std::string& from, const std::string& to) {
+  auto with = [&](const std::string& from, const std::string& to)
+  {
     std::string s = good;
     s.replace(s.find(from), from.size(), to);
     return s;

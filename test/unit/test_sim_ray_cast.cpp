@@ -26,8 +26,8 @@ TEST(RayCast, VerticalCylinderFromOutsideAndInside)
   // with a lateral offset 0.1: entry at x = 3 - sqrt(0.2^2 - 0.1^2).
   const Ray ray{Vector3d(0.0, 0.1, 1.0), Vector3d::UnitX()};
   Vector3d n;
-  const double t = intersectCylinder(ray, Vector3d(3.0, 0.0, 0.0), Vector3d::UnitZ(), 0.2, 1.75,
-                                     100.0, &n);
+  const double t =
+      intersectCylinder(ray, Vector3d(3.0, 0.0, 0.0), Vector3d::UnitZ(), 0.2, 1.75, 100.0, &n);
   EXPECT_NEAR(t, 3.0 - std::sqrt(0.04 - 0.01), 1e-12);
   EXPECT_NEAR(n.x(), -std::sqrt(0.03) / 0.2, 1e-12);
   EXPECT_NEAR(n.y(), 0.5, 1e-12);
@@ -37,15 +37,15 @@ TEST(RayCast, VerticalCylinderFromOutsideAndInside)
             kNoHit);
   // From the axis outwards: exit at the radius.
   const Ray inside{Vector3d(3.0, 0.0, 1.0), Vector3d::UnitY()};
-  EXPECT_NEAR(intersectCylinder(inside, Vector3d(3.0, 0.0, 0.0), Vector3d::UnitZ(), 0.2, 1.75,
-                                100.0),
-              0.2, 1e-12);
+  EXPECT_NEAR(
+      intersectCylinder(inside, Vector3d(3.0, 0.0, 0.0), Vector3d::UnitZ(), 0.2, 1.75, 100.0), 0.2,
+      1e-12);
   // Down onto the top cap at 45 deg: enters the cap at z = 1.75.
   const Vector3d d45 = Vector3d(1.0, 0.0, -1.0).normalized();
   const Ray onto_cap{Vector3d(3.0 - 0.25, 0.0, 1.75 + 0.25 - 0.1), d45};
-  EXPECT_NEAR(intersectCylinder(onto_cap, Vector3d(3.0, 0.0, 0.0), Vector3d::UnitZ(), 0.2, 1.75,
-                                100.0, &n),
-              (0.25 - 0.1) * std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(
+      intersectCylinder(onto_cap, Vector3d(3.0, 0.0, 0.0), Vector3d::UnitZ(), 0.2, 1.75, 100.0, &n),
+      (0.25 - 0.1) * std::sqrt(2.0), 1e-12);
   EXPECT_NEAR(n.z(), 1.0, 1e-12);
 }
 

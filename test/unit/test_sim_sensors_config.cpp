@@ -76,17 +76,18 @@ TEST(SensorsConfig, BadValueNamesFileKeyValueReason)
     EXPECT_FALSE(e.reason().empty());
   }
   // A misspelt key, a barrier inside the drum's reach, a NaN, visitors across the barrier.
-  EXPECT_THROW(loadSensorsConfigString(replaced(shipped(), "range_quantum:", "range_quantun:"),
-                                       "x.yaml", g),
-               core::ConfigError);
+  EXPECT_THROW(
+      loadSensorsConfigString(replaced(shipped(), "range_quantum:", "range_quantun:"), "x.yaml", g),
+      core::ConfigError);
   EXPECT_THROW(loadSensorsConfigString(replaced(shipped(), "y: -2.3", "y: -1.9"), "x.yaml", g),
                core::ConfigError);
   EXPECT_THROW(loadSensorsConfigString(
                    replaced(shipped(), "bulk_density: 1500.0", "bulk_density: .nan"), "x.yaml", g),
                core::ConfigError);
-  EXPECT_THROW(loadSensorsConfigString(
-                   replaced(shipped(), "zone_y: [-6.5, -2.9]", "zone_y: [-6.5, -2.0]"), "x.yaml", g),
-               core::ConfigError);
+  EXPECT_THROW(
+      loadSensorsConfigString(replaced(shipped(), "zone_y: [-6.5, -2.9]", "zone_y: [-6.5, -2.0]"),
+                              "x.yaml", g),
+      core::ConfigError);
   EXPECT_THROW(loadSensorsConfigFile("/nonexistent/sensors.yaml", g), core::ConfigError);
 }
 

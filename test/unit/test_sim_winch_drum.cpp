@@ -30,8 +30,8 @@ CoilingConfig shippedCoiling()
 }
 }  // namespace
 
-// No randomness, full layers, no bulge, pitch = one diameter: layer k has 20 turns (60 mm / 3 mm) at radius
-// 30 + 1.5 + 3k mm. One full first layer holds 20 * 2 pi * 31.5 mm = 3.958 m.
+// No randomness, full layers, no bulge, pitch = one diameter: layer k has 20 turns (60 mm / 3 mm)
+// at radius 30 + 1.5 + 3k mm. One full first layer holds 20 * 2 pi * 31.5 mm = 3.958 m.
 TEST(SimWinchDrum, RegularCoilingMatchesHandComputation)
 {
   CoilingConfig c;

@@ -80,10 +80,7 @@ struct WallPlane
   Eigen::Vector3d normal;
   double offset_m;
   /// Signed distance of p from the plane, positive inside the room.
-  double signedDistance(const Eigen::Vector3d& p) const
-  {
-    return normal.dot(p) - offset_m;
-  }
+  double signedDistance(const Eigen::Vector3d& p) const { return normal.dot(p) - offset_m; }
 };
 
 /// Recess in the EAST wall, `depth_m` behind its plane.

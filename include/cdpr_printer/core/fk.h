@@ -41,9 +41,9 @@ FkScaling fkScaling(double mass_kg, double gravity, const RobotState& state);
 enum class FkMethod
 {
   kNone,
-  kNewton,                // plain Newton from the given state
-  kDampedNewton,          // damped Newton from the given state
-  kTripletContinuation    // from the IK of a triplet at the guessed pose
+  kNewton,              // plain Newton from the given state
+  kDampedNewton,        // damped Newton from the given state
+  kTripletContinuation  // from the IK of a triplet at the guessed pose
 };
 const char* toString(FkMethod method);
 

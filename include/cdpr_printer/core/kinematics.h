@@ -39,11 +39,11 @@ struct KinematicsModel
 enum class KinematicsStatus
 {
   kOk,
-  kInvalidInput,       // NaN, L0 <= 0, mass <= 0, ...
-  kOutsideWorkspace,   // B outside the workspace box (IK)
-  kInfeasible,         // no triplet with all tensions positive
-  kNoConvergence,      // Newton (and its fallbacks) failed
-  kNotCertified        // a solution was found but the Kantorovich test failed
+  kInvalidInput,      // NaN, L0 <= 0, mass <= 0, ...
+  kOutsideWorkspace,  // B outside the workspace box (IK)
+  kInfeasible,        // no triplet with all tensions positive
+  kNoConvergence,     // Newton (and its fallbacks) failed
+  kNotCertified       // a solution was found but the Kantorovich test failed
 };
 const char* toString(KinematicsStatus status);
 
@@ -59,22 +59,22 @@ struct RobotState
 /// Everything about one cable at a solution.
 struct CableState
 {
-  double l0_m = 0.0;            // free-span unstrained length U..B
+  double l0_m = 0.0;  // free-span unstrained length U..B
   double fx_n = 0.0;
   double fz_n = 0.0;
-  double alpha_rad = 0.0;       // exit angle on the wheel
+  double alpha_rad = 0.0;         // exit angle on the wheel
   double gamma_sensor_rad = 0.0;  // angle with the horizontal at the accelerometer
-  double payout_m = 0.0;        // unstrained cable from the winch point A0 to B
-  double tension_b_n = 0.0;     // |(fx, fz)|
-  double tension_u_n = 0.0;     // tension at U (= on the wheel and the vertical run top)
+  double payout_m = 0.0;          // unstrained cable from the winch point A0 to B
+  double tension_b_n = 0.0;       // |(fx, fz)|
+  double tension_u_n = 0.0;       // tension at U (= on the wheel and the vertical run top)
 };
 
 /// Fills alpha, gamma at the sensor, pay-out and tensions of cable i from (fx, fz, L0).
 /// Pay-out = L0 + r (pi - alpha) + (z_A - z_A0) / (1 + T_mean / EA), T_mean the mean
 /// tension of the vertical run (T at U minus half its weight); the wrap's own stretch
 /// (< 0.1 mm) is neglected.
-CableState cableStateFromForces(const KinematicsModel& model, int cable, double fx_n,
-                                double fz_n, double l0_m);
+CableState cableStateFromForces(const KinematicsModel& model, int cable, double fx_n, double fz_n,
+                                double l0_m);
 
 /// 4x3 inverse Jacobian: row i is the unit tangent of cable i at B (direction of increasing
 /// arc length, i.e. away from the pulley), in world coordinates, slack cable included:

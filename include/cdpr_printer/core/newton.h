@@ -93,8 +93,8 @@ NewtonReport dampedNewton(Eval&& eval, Eigen::Matrix<double, N, 1>& x,
           accepted = true;  // at the rounding floor the test is meaningless
           break;
         }
-        const double simplified = lu.solve(row_scale.cwiseProduct(r_trial))
-                                      .template lpNorm<Eigen::Infinity>();
+        const double simplified =
+            lu.solve(row_scale.cwiseProduct(r_trial)).template lpNorm<Eigen::Infinity>();
         if (simplified <= (1.0 - 0.25 * lambda) * step_norm)
         {
           accepted = true;

@@ -27,8 +27,7 @@ void toMsg(const sim::LaserScanData& scan, const std::string& frame_id,
 void toMsg(const sim::ImuSample& sample, const std::string& frame_id, sensor_msgs::Imu* msg);
 void toMsg(const sim::CableAccelSample& sample, const std::string& frame_id,
            cdpr_printer::CableAccelerations* msg);
-void toMsg(const sim::DistanceSample& sample, const std::string& frame_id,
-           sensor_msgs::Range* msg);
+void toMsg(const sim::DistanceSample& sample, const std::string& frame_id, sensor_msgs::Range* msg);
 void toMsg(const sim::EnvironmentSample& sample, const std::string& frame_id,
            sensor_msgs::Temperature* temperature, sensor_msgs::RelativeHumidity* humidity);
 

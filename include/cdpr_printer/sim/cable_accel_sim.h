@@ -47,8 +47,7 @@ bool cableSensorFrame(const Eigen::Vector3d& tangent_world, double roll_rad,
 class CableAccelSim
 {
 public:
-  CableAccelSim(const CableAccelConfig& config, const core::Geometry& geometry,
-                std::uint64_t seed);
+  CableAccelSim(const CableAccelConfig& config, const core::Geometry& geometry, std::uint64_t seed);
   /// Samples at rate_hz (true when *out was filled). A cable with a non-finite or zero
   /// tangent, or marked failed, gets valid = false and a NaN reading.
   bool step(const DrumKinematics& kin, CableAccelSample* out);
@@ -57,7 +56,11 @@ public:
   /// Fault injection: a failed sensor stops answering (valid = false).
   void setFailed(int cable, bool failed) { failed_[cable] = failed; }
   const std::array<double, core::kNumCables>& bias(int axis) const { return bias_[axis]; }
-  void reset() { clock_.reset(); started_ = false; }
+  void reset()
+  {
+    clock_.reset();
+    started_ = false;
+  }
 
 private:
   CableAccelConfig config_;

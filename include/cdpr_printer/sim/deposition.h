@@ -128,8 +128,7 @@ public:
   /// One point (cell centre, z = height) per cell with height > min_height_m.
   /// `layer_only`: only cells that grew by more than min_height_m since beginLayer().
   /// ASCII PCD v0.7 (FIELDS x y z). Returns the number of points, -1 on I/O error.
-  long writePcd(const std::string& path, bool layer_only = false,
-                double min_height_m = 1e-4) const;
+  long writePcd(const std::string& path, bool layer_only = false, double min_height_m = 1e-4) const;
 
 private:
   DepositionConfig config_;

@@ -26,7 +26,7 @@ namespace sim
 struct MachineConfig
 {
   /// CANopen node IDs of the winch drives, cable order.
-  std::array<uint8_t, core::kNumCables> node_ids = { 1, 2, 3, 4 };
+  std::array<uint8_t, core::kNumCables> node_ids = {1, 2, 3, 4};
   /// First-order motor velocity loop of the simulated drives (s).
   double velocity_time_constant_s = 0.02;
   /// Initial pose of B, the cable left slack and its extra length over the chord (m).

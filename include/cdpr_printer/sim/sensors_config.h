@@ -44,8 +44,7 @@ std::vector<DrumMaskCylinder> drumMasks(const core::Geometry& geometry, double b
 
 /// Reads and validates a sensors file against the geometry. Throws core::ConfigError.
 SensorsConfig loadSensorsConfigFile(const std::string& path, const core::Geometry& geometry);
-SensorsConfig loadSensorsConfigString(const std::string& yaml_text,
-                                      const std::string& source_name,
+SensorsConfig loadSensorsConfigString(const std::string& yaml_text, const std::string& source_name,
                                       const core::Geometry& geometry);
 /// config/sim/sensors.yaml (the CDPR_PRINTER_CONFIG_DIR environment variable wins).
 std::string defaultSensorsConfigPath();
