@@ -7,7 +7,10 @@ packages=(
   build-essential cmake git
   catkin ros-base-dev ros-core-dev ros-message-generation ros-message-runtime
   libroscpp-dev rosbash rosout python3-rostest python3-rosunit python3-roslaunch
-  python3-rosbag librosbag-dev python3-rospy python3-catkin-pkg
+  python3-rosbag librosbag-dev python3-rospy python3-catkin-pkg python3-rostopic
+  python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-nav-msgs
+  python3-visualization-msgs python3-diagnostic-msgs python3-std-srvs python3-rosgraph-msgs
+  python3-tf2-ros rviz
   ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-visualization-msgs
   ros-diagnostic-msgs ros-std-srvs libstd-srvs-dev
   libdiagnostic-updater-dev libtf2-ros-dev libtf2-dev libtf2-geometry-msgs-dev

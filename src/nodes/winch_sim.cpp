@@ -12,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <deque>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -93,6 +94,7 @@ public:
       }
     };
     {
+      std::lock_guard<std::mutex> drives_lock(drives_mutex_);
       std::lock_guard<std::mutex> lock(mutex_);
       machine_->start(sink_);
     }
@@ -132,26 +134,36 @@ public:
           step_on_sync_ && ::ros::WallTime::now().toSec() - last_sync_wall_s_ < free_run_after_s_;
       if (synced)
       {
-        // The receive thread has answered the SYNCs already; step once per SYNC here, so
-        // that stepping and publishing never delay the drives' replies on the bus.
-        int pending = 0;
+        // The receive thread runs the drives (answers every SYNC at once, keeps their timers
+        // on time) and queues their motor angles per step; the plant and sensors follow
+        // here, in order, so that a slow step or a slow subscriber never delays the bus.
+        std::deque<sim::DriveSample> samples;
         {
           std::unique_lock<std::mutex> lock(step_mutex_);
           step_cv_.wait_for(lock, std::chrono::milliseconds(20),
-                            [this] { return pending_steps_ > 0 || !running_; });
-          pending = pending_steps_;
-          pending_steps_ = 0;
+                            [this] { return !pending_samples_.empty() || !running_; });
+          samples.swap(pending_samples_);
         }
-        for (int k = 0; k < pending; ++k)
+        if (samples.size() > 100)
         {
-          stepAndPublish(&next_structure_s_);
+          ROS_WARN_THROTTLE(5.0, "winch_sim: the plant is %zu steps behind the drives",
+                            samples.size());
+        }
+        for (const sim::DriveSample& sample : samples)
+        {
+          stepAndPublish(sample, &next_structure_s_);
           ++sync_steps_;
         }
         next = ::ros::WallTime::now();
         continue;
       }
       next += ::ros::WallDuration(period_s);
-      stepAndPublish(&next_structure_s_);
+      sim::DriveSample sample;
+      {
+        std::lock_guard<std::mutex> lock(drives_mutex_);
+        sample = machine_->advanceDrives(sink_);
+      }
+      stepAndPublish(sample, &next_structure_s_);
       ++steps;
       const ::ros::WallTime now = ::ros::WallTime::now();
       if (now < next)
@@ -213,18 +225,23 @@ private:
       const can::BusResult r = bus_->receive(frame, 20000000);
       if (r.ok())
       {
-        {
-          std::lock_guard<std::mutex> lock(mutex_);
-          // A SYNC samples the drives at the current time (their TPDOs go out now), then
-          // the machine moves on by one step.
-          machine_->handleFrame(frame, sink_);
-        }
         const bool is_sync = frame.id == 0x080 && !frame.rtr && !frame.error && frame.dlc <= 1;
+        sim::DriveSample sample;
+        {
+          std::lock_guard<std::mutex> lock(drives_mutex_);
+          // A SYNC samples the drives at the current time (their TPDOs go out now), then
+          // the drives move on by one step.
+          machine_->handleFrame(frame, sink_);
+          if (is_sync && step_on_sync_)
+          {
+            sample = machine_->advanceDrives(sink_);
+          }
+        }
         if (is_sync && step_on_sync_)
         {
           last_sync_wall_s_ = ::ros::WallTime::now().toSec();
           std::lock_guard<std::mutex> lock(step_mutex_);
-          ++pending_steps_;
+          pending_samples_.push_back(sample);
           step_cv_.notify_one();
         }
       }
@@ -236,12 +253,12 @@ private:
     }
   }
 
-  void stepAndPublish(double* next_structure_s)
+  void stepAndPublish(const sim::DriveSample& sample, double* next_structure_s)
   {
     sim::MachineStepResult r;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      r = machine_->step(sink_);
+      r = machine_->stepPlant(sample);
       if (!r.plant.ok)
       {
         ROS_WARN_THROTTLE(5.0, "winch_sim: plant step at t = %.2f s: %s", machine_->time(),
@@ -346,6 +363,7 @@ private:
     }
     request.duration_s = req.duration_s;
     request.clear = req.clear;
+    std::lock_guard<std::mutex> drives_lock(drives_mutex_);
     std::lock_guard<std::mutex> lock(mutex_);
     const sim::FaultResult result = machine_->injectFault(request, sink_);
     res.success = result.ok;
@@ -425,7 +443,10 @@ private:
   std::atomic<long> sync_steps_{0};
   std::mutex step_mutex_;
   std::condition_variable step_cv_;
-  int pending_steps_ = 0;
+  std::deque<sim::DriveSample> pending_samples_;
+  // drives_mutex_: the drives (bus thread); mutex_: plant, sensors and messages (stepping
+  // thread). Whoever needs both takes drives_mutex_ first.
+  std::mutex drives_mutex_;
   // Touched by the stepping thread (run()) only.
   double next_structure_s_ = 5.0;
 

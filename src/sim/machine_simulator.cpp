@@ -124,7 +124,8 @@ MachineSimulator::MachineSimulator(const core::Geometry& geometry, const PlantCo
 void MachineSimulator::start(const can::FrameSink& sink)
 {
   time_s_ = 0.0;
-  drives_.powerOn(time_s_, sink);
+  drive_time_s_ = 0.0;
+  drives_.powerOn(drive_time_s_, sink);
   CableArray motor_angles{};
   for (int i = 0; i < core::kNumCables; ++i)
   {
@@ -143,24 +144,41 @@ void MachineSimulator::start(const can::FrameSink& sink)
 
 void MachineSimulator::handleFrame(const can::Frame& frame, const can::FrameSink& sink)
 {
-  drives_.handleFrame(frame, time_s_, sink);
+  drives_.handleFrame(frame, drive_time_s_, sink);
 }
 
 MachineStepResult MachineSimulator::step(const can::FrameSink& sink)
 {
-  MachineStepResult result;
-  const double dt = machine_config_.step_s;
-  const double t_next = time_s_ + dt;
-  drives_.advanceTo(t_next, sink);
-  CableArray motor_angles{};
+  return stepPlant(advanceDrives(sink));
+}
+
+DriveSample MachineSimulator::advanceDrives(const can::FrameSink& sink)
+{
+  // Time as a multiple of the step, so that drive and plant clocks agree exactly.
+  const long steps = std::lround(drive_time_s_ / machine_config_.step_s) + 1;
+  drive_time_s_ = steps * machine_config_.step_s;
+  drives_.advanceTo(drive_time_s_, sink);
+  DriveSample sample;
+  sample.time_s = drive_time_s_;
   for (int i = 0; i < core::kNumCables; ++i)
   {
-    motor_angles[i] = drives_.at(i).motorAngleRad();
+    sample.motor_angles_rad[i] = drives_.at(i).motorAngleRad();
   }
+  return sample;
+}
+
+MachineStepResult MachineSimulator::stepPlant(const DriveSample& sample)
+{
+  MachineStepResult result;
+  const double dt = sample.time_s - time_s_;
   const double powder_before = plant_.powderMass();
-  result.plant = plant_.step(dt, motor_angles, valve_opening_);
+  result.plant = plant_.step(dt, sample.motor_angles_rad, valve_opening_);
+  if (!result.plant.ok && !(dt > 0.0))
+  {
+    return result;  // a sample out of order: nothing advanced
+  }
   const double released_kg = std::max(0.0, powder_before - plant_.powderMass());
-  time_s_ = t_next;
+  time_s_ = sample.time_s;
 
   expireFaults();
   plant_.fillDrumKinematics(&kinematics_);
@@ -313,7 +331,7 @@ FaultResult MachineSimulator::injectFault(const FaultRequest& request, const can
                   ? can::InjectedFault::kDriveFault
                   : (request.kind == FaultKind::kDriveSilence ? can::InjectedFault::kSilence
                                                               : can::InjectedFault::kHeartbeatLoss);
-          drive.injectFault(fault, request.duration_s, time_s_, sink);
+          drive.injectFault(fault, request.duration_s, drive_time_s_, sink);
         }
         break;
       }

@@ -79,6 +79,13 @@ struct FaultResult
   std::string message;
 };
 
+/// The drives' motor angles at one step time (what the plant turns its winches with).
+struct DriveSample
+{
+  double time_s = 0.0;
+  CableArray motor_angles_rad{};
+};
+
 struct MachineStepResult
 {
   PlantStepStatus plant;
@@ -97,19 +104,27 @@ public:
   /// Throws std::runtime_error when the plant cannot hold that pose.
   void start(const can::FrameSink& sink);
 
-  /// A frame from the bus, handled at the current simulated time.
+  /// A frame from the bus, handled at the drives' current time.
   void handleFrame(const can::Frame& frame, const can::FrameSink& sink);
 
-  /// Advances everything by config.step_s: drives to the new time (motor angles), then the
-  /// plant with those angles, then the sensors with the plant's state.
+  /// Advances everything by config.step_s: step() = stepPlant(advanceDrives()). The two
+  /// halves touch disjoint state, so a bus thread may run the drives (answering every SYNC
+  /// at once, timers on time) while another thread steps the plant and sensors from the
+  /// samples, in order.
   MachineStepResult step(const can::FrameSink& sink);
+  /// Drives only: their clock advances by one step; returns their motor angles then.
+  DriveSample advanceDrives(const can::FrameSink& sink);
+  /// Plant and sensors only, to the sample's time (one step after the previous sample).
+  MachineStepResult stepPlant(const DriveSample& sample);
 
   FaultResult injectFault(const FaultRequest& request, const can::FrameSink& sink);
 
   void setValveOpening(double opening);
   void refill() { plant_.refill(); }
 
+  /// Time of the plant and sensors (what is published); the drives may be ahead.
   double time() const { return time_s_; }
+  double driveTime() const { return drive_time_s_; }
   const Plant& plant() const { return plant_; }
   Plant& plant() { return plant_; }
   const DrumSensors& sensors() const { return sensors_; }
@@ -135,6 +150,7 @@ private:
   std::array<LaserScanData, kNumLidars> scans_;
   DrumKinematics kinematics_;
   double time_s_ = 0.0;
+  double drive_time_s_ = 0.0;
   double valve_opening_ = 0.0;
   double deposited_kg_ = 0.0;
   bool light_barrier_ = false;
