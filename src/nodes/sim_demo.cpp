@@ -172,13 +172,14 @@ private:
       if (!enable_requested_ && msg->safety == cdpr_printer::WinchState::SAFETY_READY)
       {
         enable_requested_ = true;
-        enable_thread_ = std::thread(
+        // Not from this callback: the service call waits for the driver's answer.
+        std::thread(
             []
             {
               std_srvs::Trigger enable;
               ::ros::service::call("winch/enable", enable);
-            });
-        enable_thread_.detach();
+            })
+            .detach();
       }
       return;
     }
@@ -307,7 +308,6 @@ private:
   ::ros::Publisher command_pub_, result_pub_;
   ::ros::Subscriber truth_sub_, state_sub_;
   std::mutex mutex_;
-  std::thread enable_thread_;
   cdpr_printer::SimTruth truth_;
   bool have_truth_ = false;
   bool enable_requested_ = false;

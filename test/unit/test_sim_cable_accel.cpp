@@ -16,11 +16,6 @@ using Eigen::Vector3d;
 
 namespace
 {
-core::Geometry geometry()
-{
-  return test::referenceGeometry();
-}
-
 CableAccelConfig quiet()
 {
   CableAccelConfig c;
@@ -39,7 +34,7 @@ Vector3d tangent(double gamma_deg, double azimuth_deg)
 
 TEST(CableAccel, RecoversTheCableAngleAtZeroNoise)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   CableAccelConfig c = quiet();
   c.roll_deg = {0.0, 30.0, -45.0, 90.0};  // the roll about the cable must not matter
   CableAccelSim sim(c, g, 1);
@@ -70,7 +65,7 @@ TEST(CableAccel, RecoversTheCableAngleAtZeroNoise)
 
 TEST(CableAccel, VibratesAtTheNaturalFrequency)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   CableAccelConfig c = quiet();
   c.rate_hz = 1000.0;
   c.vibration_amplitude_m = 5e-5;
@@ -116,7 +111,7 @@ TEST(CableAccel, VibratesAtTheNaturalFrequency)
 
 TEST(CableAccel, BadTangentAndFailure)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   CableAccelSim sim(quiet(), g, 1);
   DrumKinematics kin;
   kin.cables[0].tangent_world = Vector3d(NAN, 0, 0);

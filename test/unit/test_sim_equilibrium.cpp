@@ -6,6 +6,8 @@
 #include "cdpr_printer/sim/plant_config.h"
 
 #include <gtest/gtest.h>
+
+#include "test_support.h"
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -20,13 +22,6 @@ using cdpr_printer::sim::EquilibriumSolver;
 
 namespace
 {
-const cdpr_printer::core::Geometry& geometry()
-{
-  static const cdpr_printer::core::Geometry g =
-      cdpr_printer::core::loadGeometryFile(std::string(CDPR_REFERENCE_DIR) + "/geometry.yaml");
-  return g;
-}
-
 std::vector<nlohmann::json> vectors(const std::string& op)
 {
   std::ifstream in(std::string(CDPR_REFERENCE_DIR) + "/kinematics_vectors.jsonl");
@@ -103,7 +98,7 @@ TEST(SimEquilibrium, MatchesReferenceForwardKinematics)
 {
   const auto cases = vectors("fk");
   ASSERT_GE(cases.size(), 5u);
-  EquilibriumSolver solver(geometry(), chainConfig(20));
+  EquilibriumSolver solver(cdpr_printer::test::referenceGeometry(), chainConfig(20));
   for (const auto& c : cases)
   {
     const auto& rq = c["request"];
@@ -129,7 +124,9 @@ TEST(SimEquilibrium, MatchesReferenceForwardKinematics)
     {
       sum += solver.cable(i).force_world;
     }
-    EXPECT_NEAR(sum.z(), -rq["mass"].get<double>() * geometry().gravity_m_per_s2, 1e-3);
+    EXPECT_NEAR(
+        sum.z(),
+        -rq["mass"].get<double>() * cdpr_printer::test::referenceGeometry().gravity_m_per_s2, 1e-3);
     EXPECT_NEAR(sum.x(), 0.0, 1e-3);
     EXPECT_NEAR(sum.y(), 0.0, 1e-3);
   }
@@ -167,7 +164,7 @@ TEST(SimEquilibrium, ConvergesWithNumberOfSegments)
   double force_error[3], pose_error[3];
   for (int k = 0; k < 3; ++k)
   {
-    EquilibriumSolver solver(geometry(), chainConfig(counts[k]));
+    EquilibriumSolver solver(cdpr_printer::test::referenceGeometry(), chainConfig(counts[k]));
     const auto r =
         solver.solveFreeSpans(toArray(rq["L0"]), rq["mass"].get<double>(), toVector(rq["guess"]));
     ASSERT_TRUE(r.ok()) << r.message;
@@ -188,7 +185,7 @@ TEST(SimEquilibrium, PayoutModeIsConsistentWithFreeSpanMode)
   const auto cases = vectors("fk");
   ASSERT_FALSE(cases.empty());
   const auto& rq = cases[0]["request"];
-  EquilibriumSolver a(geometry(), chainConfig(20));
+  EquilibriumSolver a(cdpr_printer::test::referenceGeometry(), chainConfig(20));
   const auto ra =
       a.solveFreeSpans(toArray(rq["L0"]), rq["mass"].get<double>(), toVector(rq["guess"]));
   ASSERT_TRUE(ra.ok());
@@ -199,9 +196,9 @@ TEST(SimEquilibrium, PayoutModeIsConsistentWithFreeSpanMode)
     // Pay-out = free span + wrap + vertical run (3.8 m): hand check of the wrap bound.
     const double rest = payout[i] - a.cable(i).free_length_m;
     EXPECT_GT(rest, 3.8 * (1 - 1e-3));
-    EXPECT_LT(rest, 3.8 + M_PI * geometry().pulley_radius_m);
+    EXPECT_LT(rest, 3.8 + M_PI * cdpr_printer::test::referenceGeometry().pulley_radius_m);
   }
-  EquilibriumSolver b(geometry(), chainConfig(20));
+  EquilibriumSolver b(cdpr_printer::test::referenceGeometry(), chainConfig(20));
   const auto rb = b.solvePayouts(payout, rq["mass"].get<double>(), toVector(rq["guess"]));
   ASSERT_TRUE(rb.ok()) << rb.message;
   // Both stop when U and L0 settle to pulley_tolerance_m (1e-7 m): agreement to 1e-6 m.
@@ -232,7 +229,7 @@ TEST(SimEquilibrium, HandlesSlackCablesOfAnySlackness)
   }
   const double mass = rq["mass"];
   const CableArray base = toArray(rq["L0"]);
-  EquilibriumSolver solver(geometry(), chainConfig(20));
+  EquilibriumSolver solver(cdpr_printer::test::referenceGeometry(), chainConfig(20));
   // Reference: the slack cable made 5 m longer carries only a few N of its own weight.
   CableArray very_long = base;
   very_long[slack] += 5.0;
@@ -274,11 +271,11 @@ TEST(SimEquilibrium, CablePointAtSensorDistance)
 {
   const auto cases = vectors("fk");
   const auto& rq = cases[1]["request"];
-  EquilibriumSolver solver(geometry(), chainConfig(20));
+  EquilibriumSolver solver(cdpr_printer::test::referenceGeometry(), chainConfig(20));
   ASSERT_TRUE(
       solver.solveFreeSpans(toArray(rq["L0"]), rq["mass"].get<double>(), toVector(rq["guess"]))
           .ok());
-  const double w = geometry().cable.weight_per_length_n_per_m;
+  const double w = cdpr_printer::test::referenceGeometry().cable.weight_per_length_n_per_m;
   for (int i = 0; i < 4; ++i)
   {
     const auto& chain = solver.chain(i);
@@ -303,7 +300,7 @@ TEST(SimEquilibrium, CablePointAtSensorDistance)
 
 TEST(SimEquilibrium, RejectsBadInput)
 {
-  EquilibriumSolver solver(geometry(), chainConfig(20));
+  EquilibriumSolver solver(cdpr_printer::test::referenceGeometry(), chainConfig(20));
   CableArray l0{5.0, 5.0, 5.0, std::nan("")};
   const auto r = solver.solveFreeSpans(l0, 30.0, Eigen::Vector3d(0, 0, 1));
   EXPECT_EQ(r.status, cdpr_printer::sim::EquilibriumStatus::kInvalidInput);
@@ -321,8 +318,8 @@ TEST(SimEquilibrium, RejectsBadInput)
 // noise) and 1e-5 m (slack). The continuum limit of dE/dL0 is -T_U - T_U^2 / 2 EA + w z_U.
 TEST(SimCableChain, LengthDerivativesMatchFiniteDifferences)
 {
-  const double ea = geometry().cable.axial_stiffness_n;
-  const double w = geometry().cable.weight_per_length_n_per_m;
+  const double ea = cdpr_printer::test::referenceGeometry().cable.axial_stiffness_n;
+  const double w = cdpr_printer::test::referenceGeometry().cable.weight_per_length_n_per_m;
   const Eigen::Vector3d u(2.4, 2.9, 4.2);
   const Eigen::Vector3d b(0.3, 0.5, 1.0);
   const double chord = (u - b).norm();
@@ -367,7 +364,7 @@ TEST(SimCableChain, LengthDerivativesMatchFiniteDifferences)
 // continuous over the pulley, the run carrying its weight), and the net force is ~1e-6 N.
 TEST(SimEquilibrium, PayoutSplitWithFourTautCables)
 {
-  const auto& g = geometry();
+  const auto& g = cdpr_printer::test::referenceGeometry();
   EquilibriumSolver solver(g, chainConfig(20));
   // Free spans of a pose, all four shortened by 1 mm from their straight chords: all taut.
   const Eigen::Vector3d pose(0.03, 0.3, 0.98);

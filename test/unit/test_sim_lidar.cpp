@@ -19,11 +19,6 @@ using Eigen::Vector3d;
 
 namespace
 {
-core::Geometry geometry()
-{
-  return test::referenceGeometry();
-}
-
 LidarConfig exact(LidarConfig c)
 {
   c.range_sigma_abs_m = 0.0;
@@ -51,7 +46,7 @@ double northRange(double x0, double y0, double th)
 
 TEST(Lidar, RplidarLayout)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   LidarSim lidar(defaultSensorsConfig(g).lidar_north, 1);
   const Room room(g, test::emptyRoom(), 1);
   LaserScanData scan;
@@ -74,7 +69,7 @@ TEST(Lidar, RplidarLayout)
 
 TEST(Lidar, HorizontalScanSeesTheNorthWall)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   LidarSim lidar(exact(defaultSensorsConfig(g).lidar_north), 1);
   const Room room(g, test::emptyRoom(), 1);
   const Vector3d b(0.3, 0.5, 1.2);
@@ -113,7 +108,7 @@ TEST(Lidar, HorizontalScanSeesTheNorthWall)
 
 TEST(Lidar, PointsAreStampedAlongTheRevolution)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   LidarSim lidar(exact(defaultSensorsConfig(g).lidar_north), 1);
   const Room room(g, test::emptyRoom(), 1);
   const Vector3d b(0.0, 0.0, 1.2);
@@ -168,7 +163,7 @@ TEST(Lidar, PointsAreStampedAlongTheRevolution)
 
 TEST(Lidar, DropoutsAndRangeLimits)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   const Room room(g, test::emptyRoom(), 1);
   LidarConfig c = exact(defaultSensorsConfig(g).lidar_north);
   c.dropout_probability = 0.2;
@@ -206,7 +201,7 @@ TEST(Lidar, DropoutsAndRangeLimits)
 
 TEST(Lidar, DrumMasksTheView)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   const Room room(g, test::emptyRoom(), 1);
   const SensorsConfig sc = defaultSensorsConfig(g);
   LidarSim north(exact(sc.lidar_north), 1);
@@ -243,7 +238,7 @@ TEST(Lidar, DrumMasksTheView)
 
 TEST(Lidar, VerticalLidarSeesTheHeap)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   Room room(g, test::emptyRoom(), 1);
   HeightMap map(-1.0, -1.0, 1.0, 1.0, 0.01, 22.0);
   // A 30 cm column under the vertical lidar (world x = 0.22).
@@ -259,7 +254,7 @@ TEST(Lidar, VerticalLidarSeesTheHeap)
 
 TEST(Lidar, DeterministicForASeedAndNoisy)
 {
-  const core::Geometry g = geometry();
+  const core::Geometry g = test::referenceGeometry();
   SensorsConfig c = defaultSensorsConfig(g);
   c.seed = 11;
   DrumSensors a(g, c), b(g, c);

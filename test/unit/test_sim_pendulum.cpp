@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.h"
+
 #include <cmath>
 #include <string>
 #include <vector>
@@ -15,13 +17,6 @@ using cdpr_printer::sim::DrumPendulum;
 
 namespace
 {
-const cdpr_printer::core::Geometry& geometry()
-{
-  static const cdpr_printer::core::Geometry g =
-      cdpr_printer::core::loadGeometryFile(std::string(CDPR_REFERENCE_DIR) + "/geometry.yaml");
-  return g;
-}
-
 DrumDynamicsConfig quietDrum()
 {
   DrumDynamicsConfig c;
@@ -54,15 +49,15 @@ std::vector<double> crossings(DrumPendulum* p, double duration_s, double dt)
 // I_B / m = (3 R^2 + H^2) / 12 + (H/2)^2 = 0.050833 + 0.1225 = 0.173333 m^2, l = 0.35 m.
 TEST(SimDrumPendulum, MassPropertiesByHand)
 {
-  const DrumMassProperties e =
-      cdpr_printer::sim::drumMassProperties(geometry().platform, 0.0, 1500.0);
+  const DrumMassProperties e = cdpr_printer::sim::drumMassProperties(
+      cdpr_printer::test::referenceGeometry().platform, 0.0, 1500.0);
   EXPECT_NEAR(e.mass_kg, 10.0, 1e-12);
   EXPECT_NEAR(e.com_below_pivot_m, 0.35, 1e-12);
   EXPECT_NEAR(e.inertia_transverse_kg_m2, 1.733333333333, 1e-9);
   EXPECT_NEAR(e.inertia_axial_kg_m2, 0.5 * 10.0 * 0.04, 1e-12);
   // 50 kg of powder: column 50 / (1500 pi 0.04) = 0.26526 m, centre 0.70 - 0.13263 below B.
-  const DrumMassProperties f =
-      cdpr_printer::sim::drumMassProperties(geometry().platform, 50.0, 1500.0);
+  const DrumMassProperties f = cdpr_printer::sim::drumMassProperties(
+      cdpr_printer::test::referenceGeometry().platform, 50.0, 1500.0);
   const double hp = 50.0 / (1500.0 * M_PI * 0.04);
   EXPECT_NEAR(f.com_below_pivot_m, (10.0 * 0.35 + 50.0 * (0.7 - 0.5 * hp)) / 60.0, 1e-12);
 }
@@ -74,9 +69,9 @@ TEST(SimDrumPendulum, SmallOscillationPeriod)
 {
   for (double powder : {0.0, 30.0})
   {
-    DrumPendulum p(quietDrum(), geometry().gravity_m_per_s2, 1);
-    const DrumMassProperties m =
-        cdpr_printer::sim::drumMassProperties(geometry().platform, powder, 1500.0);
+    DrumPendulum p(quietDrum(), cdpr_printer::test::referenceGeometry().gravity_m_per_s2, 1);
+    const DrumMassProperties m = cdpr_printer::sim::drumMassProperties(
+        cdpr_printer::test::referenceGeometry().platform, powder, 1500.0);
     p.setMassProperties(m);
     p.reset(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitY())),
             Eigen::Vector3d::Zero());
@@ -101,8 +96,9 @@ TEST(SimDrumPendulum, DampingRatio)
 {
   DrumDynamicsConfig c = quietDrum();
   c.swing_damping_ratio = 0.05;
-  DrumPendulum p(c, geometry().gravity_m_per_s2, 1);
-  p.setMassProperties(cdpr_printer::sim::drumMassProperties(geometry().platform, 0.0, 1500.0));
+  DrumPendulum p(c, cdpr_printer::test::referenceGeometry().gravity_m_per_s2, 1);
+  p.setMassProperties(cdpr_printer::sim::drumMassProperties(
+      cdpr_printer::test::referenceGeometry().platform, 0.0, 1500.0));
   p.reset(Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY())),
           Eigen::Vector3d::Zero());
   // Record successive maxima of the x tilt component.
@@ -130,8 +126,9 @@ TEST(SimDrumPendulum, TiltsUnderConstantAcceleration)
 {
   DrumDynamicsConfig c = quietDrum();
   c.swing_damping_ratio = 0.5;
-  DrumPendulum p(c, geometry().gravity_m_per_s2, 1);
-  p.setMassProperties(cdpr_printer::sim::drumMassProperties(geometry().platform, 20.0, 1500.0));
+  DrumPendulum p(c, cdpr_printer::test::referenceGeometry().gravity_m_per_s2, 1);
+  p.setMassProperties(cdpr_printer::sim::drumMassProperties(
+      cdpr_printer::test::referenceGeometry().platform, 20.0, 1500.0));
   p.reset(Eigen::Quaterniond::Identity(), Eigen::Vector3d::Zero());
   const Eigen::Vector3d acc(0.3, 0.0, 0.0);
   for (double t = 0.0; t < 20.0; t += 0.01)
@@ -150,8 +147,9 @@ TEST(SimDrumPendulum, YawIsBoundedAndSlow)
   c.yaw_amplitude_rad = 3.0 * M_PI / 180.0;
   c.yaw_period_s = 60.0;
   c.integrator_step_s = 0.01;
-  DrumPendulum p(c, geometry().gravity_m_per_s2, 42);
-  p.setMassProperties(cdpr_printer::sim::drumMassProperties(geometry().platform, 20.0, 1500.0));
+  DrumPendulum p(c, cdpr_printer::test::referenceGeometry().gravity_m_per_s2, 42);
+  p.setMassProperties(cdpr_printer::sim::drumMassProperties(
+      cdpr_printer::test::referenceGeometry().platform, 20.0, 1500.0));
   p.reset(Eigen::Quaterniond(Eigen::AngleAxisd(p.yawTarget(0.0), Eigen::Vector3d::UnitZ())),
           Eigen::Vector3d(0.0, 0.0, p.yawTargetRate(0.0)));
   double lo = 1.0, hi = -1.0, max_rate = 0.0;

@@ -17,17 +17,6 @@ using cdpr_printer::sim::PlantConfig;
 
 namespace
 {
-const cdpr_printer::core::Geometry& geometry()
-{
-  static const cdpr_printer::core::Geometry g = cdpr_printer::test::referenceGeometry();
-  return g;
-}
-
-PlantConfig config()
-{
-  return cdpr_printer::test::shippedPlantConfig();
-}
-
 // B inside the triangle of cables 0, 1, 2 (NW, NE, SE): cable 3 (SW) may be slack.
 const Eigen::Vector3d kStart(0.8, 0.5, 1.0);
 const CableArray kMotorZero{100.0, -50.0, 0.0, 25.0};
@@ -35,7 +24,7 @@ const CableArray kMotorZero{100.0, -50.0, 0.0, 25.0};
 
 TEST(SimPlant, ResetAtPoseHoldsThePose)
 {
-  Plant plant(geometry(), config());
+  Plant plant(cdpr_printer::test::referenceGeometry(), cdpr_printer::test::shippedPlantConfig());
   const auto r = plant.resetAtPose(kStart, 3, 0.02, kMotorZero);
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_LT((plant.position() - kStart).norm(), 1e-8);
@@ -54,9 +43,10 @@ TEST(SimPlant, ResetAtPoseHoldsThePose)
   {
     fz += plant.cable(i).force_world.z();
   }
-  EXPECT_NEAR(fz, -plant.loadMass() * geometry().gravity_m_per_s2, 1e-3);
+  EXPECT_NEAR(fz, -plant.loadMass() * cdpr_printer::test::referenceGeometry().gravity_m_per_s2,
+              1e-3);
   // Unreachable with that triplet: B outside the triangle of cables 1, 2, 3.
-  Plant other(geometry(), config());
+  Plant other(cdpr_printer::test::referenceGeometry(), cdpr_printer::test::shippedPlantConfig());
   EXPECT_FALSE(other.resetAtPose(Eigen::Vector3d(-1.5, 2.0, 1.0), 0, 0.02, kMotorZero).ok());
 }
 
@@ -64,9 +54,9 @@ TEST(SimPlant, ResetAtPoseHoldsThePose)
 // with the winch pay-outs (free span + wrap + vertical run), and the drum barely swings.
 TEST(SimPlant, WinchMotionMovesB)
 {
-  Plant plant(geometry(), config());
+  Plant plant(cdpr_printer::test::referenceGeometry(), cdpr_printer::test::shippedPlantConfig());
   ASSERT_TRUE(plant.resetAtPose(kStart, 3, 0.02, kMotorZero).ok());
-  const double red = geometry().winch.reduction;
+  const double red = cdpr_printer::test::referenceGeometry().winch.reduction;
   CableArray motors = kMotorZero;
   // 2 cm of cable per second on each winch, for 2 s at 100 Hz.
   for (int k = 0; k < 200; ++k)
@@ -93,7 +83,8 @@ TEST(SimPlant, WinchMotionMovesB)
   // Slow motion: the pendulum stays within a fraction of a degree of the vertical.
   EXPECT_LT(plant.drumTilt(), 0.5 * M_PI / 180.0);
   // A fresh free-span equilibrium at the plant's free spans gives the same B.
-  cdpr_printer::sim::EquilibriumSolver check(geometry(), config().chain);
+  cdpr_printer::sim::EquilibriumSolver check(cdpr_printer::test::referenceGeometry(),
+                                             cdpr_printer::test::shippedPlantConfig().chain);
   CableArray l0{};
   for (int i = 0; i < 4; ++i)
   {
@@ -117,8 +108,8 @@ TEST(SimPlant, WinchMotionMovesB)
 // refill restores the capacity.
 TEST(SimPlant, PowderFlowAndRefill)
 {
-  const PlantConfig c = config();
-  Plant plant(geometry(), c);
+  const PlantConfig c = cdpr_printer::test::shippedPlantConfig();
+  Plant plant(cdpr_printer::test::referenceGeometry(), c);
   ASSERT_TRUE(plant.resetAtPose(kStart, 3, 0.02, kMotorZero).ok());
   const double m0 = plant.powderMass();
   const double z0 = plant.position().z();
@@ -136,7 +127,8 @@ TEST(SimPlant, PowderFlowAndRefill)
   // stiffness ~1e5 N/m; 0.1 kg -> ~1e-5 m).
   EXPECT_GT(plant.position().z(), z0 + 1e-7);
   plant.refill();
-  EXPECT_DOUBLE_EQ(plant.powderMass(), geometry().platform.powder_capacity_kg);
+  EXPECT_DOUBLE_EQ(plant.powderMass(),
+                   cdpr_printer::test::referenceGeometry().platform.powder_capacity_kg);
   plant.refill(12.5);
   EXPECT_DOUBLE_EQ(plant.powderMass(), 12.5);
   // Empty drum: the mass stops at zero.
@@ -146,16 +138,17 @@ TEST(SimPlant, PowderFlowAndRefill)
     plant.step(0.01, kMotorZero, 1.0);
   }
   EXPECT_EQ(plant.powderMass(), 0.0);
-  EXPECT_DOUBLE_EQ(plant.loadMass(), geometry().platform.empty_mass_kg);
+  EXPECT_DOUBLE_EQ(plant.loadMass(),
+                   cdpr_printer::test::referenceGeometry().platform.empty_mass_kg);
 }
 
 TEST(SimPlant, DeterministicForASeed)
 {
   auto run = [](std::uint64_t seed, Eigen::Vector3d* b, Eigen::Quaterniond* q, double* radius)
   {
-    PlantConfig c = config();
+    PlantConfig c = cdpr_printer::test::shippedPlantConfig();
     c.seed = seed;
-    Plant plant(geometry(), c);
+    Plant plant(cdpr_printer::test::referenceGeometry(), c);
     ASSERT_TRUE(plant.resetAtPose(kStart, 3, 0.02, kMotorZero).ok());
     CableArray motors = kMotorZero;
     for (int k = 0; k < 300; ++k)
@@ -185,7 +178,7 @@ TEST(SimPlant, DeterministicForASeed)
 
 TEST(SimPlant, RejectsBadInput)
 {
-  Plant plant(geometry(), config());
+  Plant plant(cdpr_printer::test::referenceGeometry(), cdpr_printer::test::shippedPlantConfig());
   EXPECT_FALSE(plant.step(0.01, kMotorZero, 0.0).ok);  // not reset
   ASSERT_TRUE(plant.resetAtPose(kStart, 3, 0.02, kMotorZero).ok());
   const Eigen::Vector3d b = plant.position();
@@ -213,7 +206,10 @@ TEST(SimPlantConfig, RejectsBadValues)
       "  powder: {flow_rate: 0.01, initial_mass: 50}\n"
       "  equilibrium_every_n_steps: 1\n  motion_filter_time_constant_s: 0.03\n";
   auto load = [](const std::string& text)
-  { return cdpr_printer::sim::loadPlantConfigString(text, "t.yaml", geometry()); };
+  {
+    return cdpr_printer::sim::loadPlantConfigString(text, "t.yaml",
+                                                    cdpr_printer::test::referenceGeometry());
+  };
   EXPECT_NO_THROW(load(good));
   auto with = [&](const std::string& from, const std::string& to)
   {

@@ -21,17 +21,6 @@ using cdpr_printer::sim::PlantConfig;
 
 namespace
 {
-const cdpr_printer::core::Geometry& geometry()
-{
-  static const cdpr_printer::core::Geometry g = cdpr_printer::test::referenceGeometry();
-  return g;
-}
-
-PlantConfig config()
-{
-  return cdpr_printer::test::shippedPlantConfig();
-}
-
 struct Sine
 {
   double amplitude, frequency_hz, phase;
@@ -116,7 +105,7 @@ struct RunStats
 RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
 {
   RunStats stats;
-  Plant plant(geometry(), config());
+  Plant plant(cdpr_printer::test::referenceGeometry(), cdpr_printer::test::shippedPlantConfig());
   CableArray motors{0.0, 0.0, 0.0, 0.0};
   bool reset = false;
   for (int slack = 0; slack < 4 && !reset; ++slack)
@@ -132,12 +121,15 @@ RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
   for (int i = 0; i < 4; ++i)
   {
     payout0[i] = plant.payout(i);
-    chord0[i] = (scenario.b(0.0) - geometry().cables[i].pulley_axis_point).norm();
+    chord0[i] =
+        (scenario.b(0.0) - cdpr_printer::test::referenceGeometry().cables[i].pulley_axis_point)
+            .norm();
   }
   const double dt = 0.01;
   const double max_speed = max_rpm / 60.0 * 2.0 * M_PI;
-  const auto& ws = geometry().workspace;
-  cdpr_printer::sim::EquilibriumSolver fresh(geometry(), config().chain);
+  const auto& ws = cdpr_printer::test::referenceGeometry().workspace;
+  cdpr_printer::sim::EquilibriumSolver fresh(cdpr_printer::test::referenceGeometry(),
+                                             cdpr_printer::test::shippedPlantConfig().chain);
   int slackest = plant.slackestCable();
   stats.steps = static_cast<int>(std::lround(duration_s / dt));
   for (int k = 1; k <= stats.steps; ++k)
@@ -146,9 +138,11 @@ RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
     const Eigen::Vector3d ref = scenario.b(t);
     for (int i = 0; i < 4; ++i)
     {
-      const double target = payout0[i] +
-                            ((ref - geometry().cables[i].pulley_axis_point).norm() - chord0[i]) +
-                            scenario.perturbation(i, t) - scenario.perturbation(i, 0.0);
+      const double target =
+          payout0[i] +
+          ((ref - cdpr_printer::test::referenceGeometry().cables[i].pulley_axis_point).norm() -
+           chord0[i]) +
+          scenario.perturbation(i, t) - scenario.perturbation(i, 0.0);
       const double wanted = plant.winch(i).motorAngleForPayout(target);
       const double speed = std::max(-max_speed, std::min(max_speed, (wanted - motors[i]) / dt));
       stats.max_speed_rpm = std::max(stats.max_speed_rpm, std::abs(speed) * 60.0 / (2.0 * M_PI));
@@ -163,7 +157,8 @@ RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
     }
     stats.recovered += status.substeps > 0 ? 1 : 0;
     // Net force on B from the reported cable forces, independently of the solver's residual.
-    Eigen::Vector3d net(0.0, 0.0, -plant.loadMass() * geometry().gravity_m_per_s2);
+    Eigen::Vector3d net(
+        0.0, 0.0, -plant.loadMass() * cdpr_printer::test::referenceGeometry().gravity_m_per_s2);
     int taut = 0;
     for (int i = 0; i < 4; ++i)
     {

@@ -16,16 +16,11 @@ using Eigen::Vector3d;
 
 namespace
 {
-core::Geometry geometry()
-{
-  return test::referenceGeometry();
-}
-
 }  // namespace
 
 TEST(Room, NorthWallRangeAtAnAngle)
 {
-  const Room room(geometry(), test::emptyRoom(), 1);
+  const Room room(test::referenceGeometry(), test::emptyRoom(), 1);
   // NORTH: 0.0025 x - y = -3.15 (file values). From (x0, y0) at azimuth th from +x:
   // t = (3.15 + 0.0025 x0 - y0) / (sin th - 0.0025 cos th).
   const double x0 = 0.3, y0 = 0.62;
@@ -41,7 +36,7 @@ TEST(Room, NorthWallRangeAtAnAngle)
 
 TEST(Room, EastWindowRecessAndJamb)
 {
-  const Room room(geometry(), test::emptyRoom(), 1);
+  const Room room(test::referenceGeometry(), test::emptyRoom(), 1);
   // EAST: -x + 0.002 y = -2.62; the recess back is 5 cm (along the unit normal) behind.
   const double norm = std::sqrt(1.0 + 0.002 * 0.002);
   RayHit hit = room.castRay(Ray{Vector3d(0.0, 0.2, 1.5), Vector3d::UnitX()}, 12.0);
@@ -64,7 +59,7 @@ TEST(Room, EastWindowRecessAndJamb)
 
 TEST(Room, FloorCeilingOpenSouthAndHeap)
 {
-  core::Geometry g = geometry();
+  core::Geometry g = test::referenceGeometry();
   Room room(g, test::emptyRoom(), 1);
   const Vector3d o(0.0, 0.0, 1.0);
   RayHit hit = room.castRay(Ray{o, Vector3d(1, 0, -1).normalized()}, 12.0);
@@ -89,7 +84,7 @@ TEST(Room, IntruderSeenAndTriggersTheBarrier)
 {
   RoomConfig c = test::emptyRoom();
   c.intrusions.push_back(Intrusion{10.0, 4.0, 0.0, 0.8});
-  Room room(geometry(), c, 7);
+  Room room(test::referenceGeometry(), c, 7);
   // Path: y from -2.9 (zone edge) to barrier + depth = -1.5 and back over 4 s. The cylinder
   // (r 0.2) cuts the barrier plane y = -2.3 while its centre is within [-2.5, -2.1]:
   // s = (y + 2.9) / 1.4 in [0.2857, 0.5714], i.e. t - 10 in [0.571, 1.143] and [2.857, 3.429].
@@ -120,7 +115,8 @@ TEST(Room, VisitorsStayInThePublicZoneDeterministically)
 {
   RoomConfig c;
   c.people_count = 6;
-  Room a(geometry(), c, 3), b(geometry(), c, 3), other(geometry(), c, 4);
+  Room a(test::referenceGeometry(), c, 3), b(test::referenceGeometry(), c, 3),
+      other(test::referenceGeometry(), c, 4);
   bool differs = false;
   for (int k = 0; k <= 60000; ++k)  // 10 min at 100 Hz
   {

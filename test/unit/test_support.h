@@ -18,10 +18,12 @@ inline std::string shippedConfig(const std::string& relative)
   return std::string(CDPR_CONFIG_DIR) + "/" + relative;
 }
 
-/// The reference machine (config/geometry/reference.yaml).
-inline core::Geometry referenceGeometry()
+/// The reference machine (config/geometry/reference.yaml), read once per test binary.
+inline const core::Geometry& referenceGeometry()
 {
-  return core::loadGeometryFile(shippedConfig("geometry/reference.yaml"));
+  static const core::Geometry geometry =
+      core::loadGeometryFile(shippedConfig("geometry/reference.yaml"));
+  return geometry;
 }
 
 /// The shipped plant parameters (config/sim/plant.yaml) for the reference machine.
