@@ -182,17 +182,15 @@ double YamlReader::number(const std::string& key) const
     fail(key, "must be a number");
   }
   double value = 0.0;
-  const std::string& text = child.Scalar();
-  // yaml-cpp accepts ".nan"/".inf" as doubles: reject them explicitly.
   if (!YAML::convert<double>::decode(child, value))
   {
     fail(key, "must be a number");
   }
+  // yaml-cpp reads ".nan" and ".inf" as doubles: reject them here.
   if (!std::isfinite(value))
   {
     fail(key, "must be finite");
   }
-  (void)text;
   return value;
 }
 
