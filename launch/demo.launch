@@ -5,7 +5,7 @@
 <launch>
   <arg name="speedup" default="5.0"/>
   <arg name="laps" default="1.0"/>
-  <arg name="bus_path" default="/tmp/cdpr_demo_can.sock"/>
+  <arg name="bus_path" default="$(optenv CDPR_SOCKET_DIR /tmp)/cdpr_demo_can.sock"/>
   <include file="$(find cdpr_printer)/launch/sim.launch">
     <arg name="speedup" value="$(arg speedup)"/>
     <arg name="bus_path" value="$(arg bus_path)"/>

@@ -13,6 +13,8 @@ set +u
 # shellcheck disable=SC1091
 source "$build/devel/setup.bash"
 set -u
+# Sockets of the virtual CAN buses live in the build tree: two checkouts never share one.
+export CDPR_SOCKET_DIR=${CDPR_SOCKET_DIR:-$build}
 export ROS_HOME=${ROS_HOME:-$build/ros_home}
 log="$build/main_job.log"
 roslaunch cdpr_printer demo.launch "$@" 2>&1 | tee "$log"

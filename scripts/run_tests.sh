@@ -8,6 +8,8 @@ build=${CDPR_BUILD_DIR:-$top/build}
 bash "$top/scripts/build.sh" all tests
 
 rm -rf "$build/test_results"
+# Sockets of the virtual CAN buses live in the build tree: two checkouts never share one.
+export CDPR_SOCKET_DIR=${CDPR_SOCKET_DIR:-$build}
 export ROS_HOME="$build/ros_home"
 # Test targets run one at a time: rostests start their own master and simulated buses.
 make -C "$build" -j1 -k run_tests > "$build/run_tests.log" 2>&1 || true
