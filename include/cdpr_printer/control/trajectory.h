@@ -1,0 +1,143 @@
+// The printed curve: a closed x-y curve through the artist's points, the periodic cubic
+// spline parameterised by cumulative chord length (what scipy's
+// CubicSpline(t, points, bc_type="periodic") gives for the same points), so that anyone can
+// recompute the distance from B to it. Heights come from the layer number.
+#ifndef CDPR_PRINTER_CONTROL_TRAJECTORY_H
+#define CDPR_PRINTER_CONTROL_TRAJECTORY_H
+
+#include "cdpr_printer/core/config.h"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace cdpr_printer
+{
+namespace control
+{
+/// Periodic cubic spline through p_0 .. p_{n-1} (and back to p_0), knots at the cumulative
+/// chord lengths: C2 everywhere, period = perimeter of the polygon.
+class PeriodicSpline
+{
+public:
+  /// At least 3 distinct successive points (std::invalid_argument otherwise).
+  explicit PeriodicSpline(const std::vector<Eigen::Vector2d>& points);
+
+  double period() const { return knots_.back(); }
+  int segments() const { return static_cast<int>(coefficients_.size()); }
+  /// Parameter wrapped into [0, period).
+  double wrap(double t) const;
+  Eigen::Vector2d position(double t) const;
+  Eigen::Vector2d derivative(double t) const;
+  Eigen::Vector2d secondDerivative(double t) const;
+  const std::vector<double>& knots() const { return knots_; }
+
+private:
+  struct Segment
+  {
+    // p(u) = a + b u + c u^2 + d u^3, u = t - knot of the segment.
+    Eigen::Vector2d a, b, c, d;
+  };
+  int segmentOf(double t) const;
+  std::vector<double> knots_;
+  std::vector<Segment> coefficients_;
+};
+
+/// What the controller needs of the curve, by arc length s (wrapped into [0, length)).
+class Trajectory
+{
+public:
+  explicit Trajectory(const std::vector<Eigen::Vector2d>& points);
+
+  double length_m() const { return length_m_; }
+  const PeriodicSpline& spline() const { return spline_; }
+  /// Arc length of spline parameter t, and its inverse (tables + Newton, no allocation).
+  double arcLength(double t) const;
+  double parameterAt(double s) const;
+  Eigen::Vector2d point(double s) const;
+  /// Unit tangent and signed curvature (1/m, positive turning left) at arc length s.
+  Eigen::Vector2d tangent(double s) const;
+  double curvature(double s) const;
+  /// The curve sampled every `step_m` of arc length (closed: the first point is not repeated).
+  std::vector<Eigen::Vector2d> sample(double step_m) const;
+  /// Proper crossings of the curve with itself.
+  int selfIntersections() const;
+  double minRadiusOfCurvature_m() const;
+  /// Smallest |dp/dt| over the spline (chord parameterisation: ~1; near 0 at a cusp).
+  double minParametricSpeed() const;
+
+private:
+  PeriodicSpline spline_;
+  // Arc length at regularly spaced parameter values (table_step_ apart).
+  std::vector<double> arc_table_;
+  double table_step_ = 0.0;
+  double length_m_ = 0.0;
+};
+
+/// Follows the closest point of the curve by tracking the arc length: each update searches
+/// only near the previous one, so that at a self-intersection the tracker stays on its
+/// branch (a global search would jump to the other one).
+class ClosestPointTracker
+{
+public:
+  /// `window_m`: how far along the curve an update may move (both ways).
+  ClosestPointTracker(const Trajectory& trajectory, double window_m);
+  /// Starts at the closest point over the whole curve (before the first motion only).
+  void resetGlobal(const Eigen::Vector2d& p);
+  /// Starts at a given arc length.
+  void reset(double s_m);
+  /// Closest point near the last one; returns its arc length (unwrapped: laps add up).
+  double update(const Eigen::Vector2d& p);
+  /// Unwrapped arc length (laps * length + s).
+  double unwrappedS_m() const { return s_unwrapped_m_; }
+  double s_m() const;
+  /// Signed distance from the last p to the curve, positive to the left of the direction.
+  double lateralError_m() const { return lateral_error_m_; }
+  double distance_m() const;
+
+private:
+  const Trajectory& trajectory_;
+  double window_m_;
+  double s_unwrapped_m_ = 0.0;
+  double lateral_error_m_ = 0.0;
+};
+
+/// A trajectory file (config/trajectories/*.yaml), validated on load.
+struct TrajectoryConfig
+{
+  std::string name;
+  std::vector<Eigen::Vector2d> points;
+  double speed_m_s = 0.03;
+  int layers = 1;
+  double first_layer_height_m = 1.0;
+  double layer_rise_m = 0.0;
+  std::string source;
+  /// Nominal height of B on layer k (1-based).
+  double layerHeight_m(int layer) const
+  {
+    return first_layer_height_m + (layer - 1) * layer_rise_m;
+  }
+};
+
+/// How strict the load is. The defaults are the artist's constraints.
+struct TrajectoryChecks
+{
+  double workspace_margin_m = 0.05;
+  int min_self_intersections = 2;
+  /// Tighter turns than this are a cusp for a drum hanging on cables.
+  double min_radius_of_curvature_m = 0.10;
+};
+
+/// Reads `trajectory:` (name, points, speed, layers, first_layer_height, layer_rise) and
+/// checks it against the machine: core::ConfigError naming file, key, value and reason.
+TrajectoryConfig loadTrajectoryFile(const std::string& path, const core::Geometry& geometry,
+                                    const TrajectoryChecks& checks = TrajectoryChecks());
+TrajectoryConfig loadTrajectoryString(const std::string& text, const std::string& source_name,
+                                      const core::Geometry& geometry,
+                                      const TrajectoryChecks& checks = TrajectoryChecks());
+
+}  // namespace control
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_CONTROL_TRAJECTORY_H

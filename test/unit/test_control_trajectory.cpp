@@ -1,0 +1,211 @@
+// The printed curve: the spline against scipy's, arc length, closest-point tracking at the
+// self-intersections, and the validation of trajectory files.
+#include "cdpr_printer/control/trajectory.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+
+using cdpr_printer::control::ClosestPointTracker;
+using cdpr_printer::control::loadTrajectoryFile;
+using cdpr_printer::control::loadTrajectoryString;
+using cdpr_printer::control::Trajectory;
+using cdpr_printer::control::TrajectoryChecks;
+using cdpr_printer::control::TrajectoryConfig;
+using cdpr_printer::core::ConfigError;
+namespace test = cdpr_printer::test;
+
+namespace
+{
+const TrajectoryConfig& defaultTrajectory()
+{
+  static const TrajectoryConfig config =
+      loadTrajectoryFile(test::shippedConfig("trajectories/default.yaml"), test::referenceGeometry());
+  return config;
+}
+
+std::string fileWithPoints(const std::string& points, const std::string& extra = "")
+{
+  return "trajectory:\n  name: \"t\"\n  points: " + points +
+         "\n  speed: 0.03\n  layers: 2\n  first_layer_height: 1.0\n  layer_rise: 0.0\n" + extra;
+}
+
+std::string circlePoints(double r, int n, double cx = 0.0, double cy = 0.2)
+{
+  std::string s = "[";
+  for (int i = 0; i < n; ++i)
+  {
+    const double a = 2.0 * M_PI * i / n;
+    s += (i ? ", [" : "[") + std::to_string(cx + r * std::cos(a)) + ", " +
+         std::to_string(cy + r * std::sin(a)) + "]";
+  }
+  return s + "]";
+}
+}  // namespace
+
+TEST(Trajectory, SplineMatchesScipyPeriodicCubicSpline)
+{
+  std::ifstream in(std::string(CDPR_TEST_DATA_DIR) + "/default_trajectory_scipy.json");
+  ASSERT_TRUE(in.good());
+  const nlohmann::json expected = nlohmann::json::parse(in);
+  const Trajectory curve(defaultTrajectory().points);
+  EXPECT_NEAR(curve.spline().period(), expected["period"].get<double>(), 1e-12);
+  EXPECT_NEAR(curve.length_m(), expected["length"].get<double>(), 1e-6);
+  for (const auto& sample : expected["samples"])
+  {
+    const double t = sample["t"];
+    for (int k = 0; k < 2; ++k)
+    {
+      EXPECT_NEAR(curve.spline().position(t)[k], sample["p"][k].get<double>(), 1e-12) << t;
+      EXPECT_NEAR(curve.spline().derivative(t)[k], sample["dp"][k].get<double>(), 1e-10) << t;
+      EXPECT_NEAR(curve.spline().secondDerivative(t)[k], sample["ddp"][k].get<double>(), 1e-9)
+          << t;
+    }
+  }
+}
+
+TEST(Trajectory, CircleArcLengthCurvatureAndInverse)
+{
+  // 64 points on a circle: the spline is a circle within micrometres.
+  std::vector<Eigen::Vector2d> points;
+  const double r = 1.2;
+  for (int i = 0; i < 64; ++i)
+  {
+    const double a = 2.0 * M_PI * i / 64;
+    points.emplace_back(r * std::cos(a), r * std::sin(a));
+  }
+  const Trajectory curve(points);
+  EXPECT_NEAR(curve.length_m(), 2.0 * M_PI * r, 1e-5);
+  for (double s = 0.0; s < curve.length_m(); s += 0.37)
+  {
+    EXPECT_NEAR(curve.arcLength(curve.parameterAt(s)), s, 1e-9);
+    EXPECT_NEAR(curve.point(s).norm(), r, 1e-5);
+    EXPECT_NEAR(curve.curvature(s), 1.0 / r, 2e-3);  // counter-clockwise: positive
+    EXPECT_NEAR(curve.point(s).dot(curve.tangent(s)), 0.0, 1e-5);
+  }
+  EXPECT_EQ(curve.selfIntersections(), 0);
+  EXPECT_NEAR(curve.minRadiusOfCurvature_m(), r, 0.01);
+}
+
+TEST(Trajectory, DefaultFileIsAbout28MetresAndCrossesItself)
+{
+  const TrajectoryConfig& c = defaultTrajectory();
+  const Trajectory curve(c.points);
+  EXPECT_NEAR(curve.length_m(), 28.0, 1.0);
+  EXPECT_GE(curve.selfIntersections(), 2);
+  EXPECT_DOUBLE_EQ(c.speed_m_s, 0.03);
+  EXPECT_EQ(c.layers, 146);
+  EXPECT_DOUBLE_EQ(c.layerHeight_m(1), 1.0);
+}
+
+TEST(ClosestPointTracker, StaysOnItsBranchThroughEverySelfIntersection)
+{
+  const Trajectory curve(defaultTrajectory().points);
+  ClosestPointTracker tracker(curve, 0.15);
+  tracker.reset(0.0);
+  // Walk the curve at 3 cm/s sampled at 100 Hz with a 1 cm lateral offset: the tracked arc
+  // length must advance with the walk, also where another branch passes within millimetres.
+  const double step = 0.0003;
+  double s = 0.0;
+  double worst = 0.0;
+  for (int i = 0; i < static_cast<int>(curve.length_m() / step) + 10; ++i)
+  {
+    s += step;
+    const Eigen::Vector2d t = curve.tangent(s);
+    const Eigen::Vector2d normal(-t.y(), t.x());
+    const Eigen::Vector2d p = curve.point(s) + 0.01 * normal;
+    tracker.update(p);
+    worst = std::max(worst, std::abs(tracker.unwrappedS_m() - s));
+    EXPECT_NEAR(tracker.lateralError_m(), 0.01, 1e-4) << "at s = " << s;
+  }
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_GT(tracker.unwrappedS_m(), curve.length_m());  // a lap counts up, no wrap back
+}
+
+TEST(ClosestPointTracker, GlobalSearchWouldJumpAtACrossingTheTrackerDoesNot)
+{
+  const Trajectory curve(defaultTrajectory().points);
+  // Find a crossing: two arc lengths far apart on the curve with nearly the same point.
+  const std::vector<Eigen::Vector2d> p = curve.sample(0.005);
+  const double ds = curve.length_m() / p.size();
+  int a = -1, b = -1;
+  for (int i = 0; i < static_cast<int>(p.size()) && a < 0; ++i)
+  {
+    for (int j = i + 400; j < static_cast<int>(p.size()); ++j)
+    {
+      if ((p[i] - p[j]).norm() < 0.004 && (j - i) * ds < curve.length_m() - 2.0)
+      {
+        a = i;
+        b = j;
+        break;
+      }
+    }
+  }
+  ASSERT_GE(a, 0);
+  ClosestPointTracker tracker(curve, 0.15);
+  tracker.reset(a * ds - 0.05);
+  // Step onto the other branch's point: the tracker must stay on branch a.
+  tracker.update(p[b]);
+  EXPECT_NEAR(tracker.s_m(), a * ds, 0.02);
+}
+
+TEST(TrajectoryFile, RejectsBadFilesWithFileKeyValueAndReason)
+{
+  const auto& g = test::referenceGeometry();
+  TrajectoryChecks relaxed;
+  relaxed.min_self_intersections = 0;
+  // A circle is a valid curve when crossings are not required.
+  EXPECT_NO_THROW(loadTrajectoryString(fileWithPoints(circlePoints(1.0, 12)), "c.yaml", g, relaxed));
+  auto expectError = [&](const std::string& text, const std::string& key, const std::string& why,
+                         const TrajectoryChecks& checks)
+  {
+    try
+    {
+      loadTrajectoryString(text, "bad.yaml", g, checks);
+      ADD_FAILURE() << "accepted: " << text;
+    }
+    catch (const ConfigError& e)
+    {
+      EXPECT_EQ(e.file(), "bad.yaml");
+      EXPECT_NE(e.key().find(key), std::string::npos) << e.what();
+      EXPECT_NE(e.reason().find(why), std::string::npos) << e.what();
+    }
+  };
+  expectError(fileWithPoints("[[0,0],[1,0],[0,1]]"), "trajectory.points", "at least 4",
+              relaxed);
+  expectError(fileWithPoints("[[0,0],[1,0],[1,1],[0,\"a\"]]"), "trajectory.points[3]",
+              "two finite numbers", relaxed);
+  expectError(fileWithPoints("[[0,0],[1,0],[1,0],[0,1]]"), "trajectory.points[2]", "coincides",
+              relaxed);
+  expectError(fileWithPoints(circlePoints(1.9, 12)), "trajectory.points", "leaves the workspace",
+              relaxed);
+  // The circle crosses itself 0 times: refused by the artist's constraint.
+  expectError(fileWithPoints(circlePoints(1.0, 12)), "trajectory.points", "cross itself",
+              TrajectoryChecks());
+  // A hairpin: radius of curvature of a centimetre.
+  expectError(fileWithPoints("[[0,0],[1,0],[1.02,0.01],[1,0.02],[0,1]]"), "trajectory.points",
+              "cusp", relaxed);
+  expectError("trajectory:\n  name: t\n  points: [[0,0],[1,0],[1,1],[0,1]]\n  speed: 0.03\n",
+              "trajectory.layers", "missing", relaxed);
+  expectError(fileWithPoints(circlePoints(1.0, 12)).replace(
+                  fileWithPoints(circlePoints(1.0, 12)).find("speed: 0.03"), 11, "speed: -1"),
+              "trajectory.speed", "must be in", relaxed);
+  expectError(fileWithPoints(circlePoints(1.0, 12)).replace(
+                  fileWithPoints(circlePoints(1.0, 12)).find("first_layer_height: 1.0"), 23,
+                  "first_layer_height: 3.0"),
+              "trajectory.first_layer_height", "workspace.z", relaxed);
+}
+
+TEST(TrajectoryFile, OtherKeysAreAllowed)
+{
+  TrajectoryChecks relaxed;
+  relaxed.min_self_intersections = 0;
+  const TrajectoryConfig c =
+      loadTrajectoryString(fileWithPoints(circlePoints(1.0, 12), "  artist: \"someone\"\n"),
+                           "c.yaml", test::referenceGeometry(), relaxed);
+  EXPECT_EQ(c.points.size(), 12u);
+}
