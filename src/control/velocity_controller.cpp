@@ -81,6 +81,31 @@ ControlOutput VelocityController::update(const ControlInput& input, double speed
   }
   Eigen::Vector3d velocity = correction;
   velocity.head<2>() += speed_m_s * tangent;
+  command(input, velocity, dt_s, out);
+  return out;
+}
+
+ControlOutput VelocityController::updateToPoint(const ControlInput& input,
+                                                const Eigen::Vector3d& target_m, double speed_m_s,
+                                                double dt_s)
+{
+  ControlOutput out;
+  const Eigen::Vector3d offset = target_m - input.b_m;
+  out.height_error_m = -offset.z();
+  out.lateral_error_m = offset.head<2>().norm();
+  // Proportional near the target, at most the given speed further away.
+  Eigen::Vector3d velocity = config_.lateral_gain_per_s * offset;
+  if (velocity.norm() > speed_m_s)
+  {
+    velocity *= speed_m_s / velocity.norm();
+  }
+  command(input, velocity, dt_s, out);
+  return out;
+}
+
+void VelocityController::command(const ControlInput& input, const Eigen::Vector3d& velocity,
+                                 double dt_s, ControlOutput& out)
+{
 
   const Eigen::Matrix<double, core::kNumCables, 1> l0_rate = input.inverse_jacobian * velocity;
   double slack_rate = 0.0;
@@ -111,7 +136,6 @@ ControlOutput VelocityController::update(const ControlInput& input, double speed
   }
   out.velocity_m_s = out.limit_scale * velocity;
   last_motor_rad_s_ = out.motor_rad_s;
-  return out;
 }
 
 }  // namespace control

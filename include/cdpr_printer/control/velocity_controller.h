@@ -78,6 +78,10 @@ public:
   /// One period. `speed_m_s` along the curve (the set speed, or less while ramping or
   /// pausing), `height_m` the height B must hold, `dt_s` since the last command.
   ControlOutput update(const ControlInput& input, double speed_m_s, double height_m, double dt_s);
+  /// Straight towards `target_m` at up to `speed_m_s` (moving to the start of the curve);
+  /// the curve's tracker is not moved.
+  ControlOutput updateToPoint(const ControlInput& input, const Eigen::Vector3d& target_m,
+                              double speed_m_s, double dt_s);
   /// Zero speed now (a stop): the next update's acceleration limit starts from zero.
   void resetMotion();
 
@@ -85,6 +89,9 @@ public:
   double maxMotorSpeed_rad_s() const { return max_motor_rad_s_; }
 
 private:
+  /// J^-1 V, the slack term, motor speeds and limits; fills `out`.
+  void command(const ControlInput& input, const Eigen::Vector3d& velocity_m_s, double dt_s,
+               ControlOutput& out);
   VelocityControllerConfig config_;
   double reduction_;
   double max_motor_rad_s_;

@@ -1,0 +1,263 @@
+// The print state machine and every safety reaction.
+#include "cdpr_printer/control/print_supervisor.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+using namespace cdpr_printer;
+using control::PrintPhase;
+using control::StopReason;
+namespace test = cdpr_printer::test;
+
+namespace
+{
+control::TrajectoryConfig twoLayers()
+{
+  control::TrajectoryConfig t;
+  t.name = "square";
+  t.points = {{-0.5, -0.5}, {0.5, -0.5}, {0.5, 0.5}, {-0.5, 0.5}};
+  t.speed_m_s = 0.03;
+  t.layers = 2;
+  t.first_layer_height_m = 1.0;
+  t.layer_rise_m = 0.01;
+  return t;
+}
+
+struct Fixture
+{
+  control::SupervisorConfig config;
+  control::SupervisorInput in;
+  double length = 4.0;
+
+  Fixture()
+  {
+    config.between_layers_s = 2.0;
+    config.light_barrier_hold_s = 3.0;
+    config.ramp_s = 1.0;
+    in.have_state = true;
+    in.state_valid = true;
+    in.fk_certified = true;
+    in.b_m = Eigen::Vector3d(0.0, 0.0, 1.0);
+    in.free_length_m.fill(3.0);
+  }
+  control::PrintSupervisor make(double powder_kg = 40.0)
+  {
+    return control::PrintSupervisor(config, test::referenceGeometry(), twoLayers(), length,
+                                    Eigen::Vector2d(-0.5, -0.5), powder_kg);
+  }
+  control::SupervisorOutput at(control::PrintSupervisor& s, double t)
+  {
+    in.now_s = t;
+    in.state_stamp_s = t - 0.005;
+    return s.step(in);
+  }
+};
+
+/// Runs the supervisor to the printing phase (start point reached at t = 1 s).
+control::SupervisorOutput printing(Fixture& f, control::PrintSupervisor& s)
+{
+  std::string why;
+  EXPECT_TRUE(s.start(&why));
+  f.at(s, 0.0);
+  EXPECT_EQ(s.phase(), PrintPhase::kWaitingForPose);
+  f.at(s, 0.01);
+  EXPECT_EQ(s.phase(), PrintPhase::kWaitingForPose);  // not confirmed yet
+  f.in.pose_confirmed = true;
+  control::SupervisorOutput out = f.at(s, 0.02);
+  EXPECT_EQ(out.phase, PrintPhase::kMovingToStart);
+  out = f.at(s, 0.5);
+  EXPECT_TRUE(out.move);
+  EXPECT_FALSE(out.follow_curve);
+  EXPECT_EQ(out.valve_opening, 0.0);
+  EXPECT_NEAR(out.target_m.x(), -0.5, 1e-12);
+  EXPECT_NEAR(out.target_m.z(), 1.0, 1e-12);
+  f.in.b_m = Eigen::Vector3d(-0.5, -0.498, 1.0);
+  out = f.at(s, 1.0);
+  EXPECT_TRUE(out.start_curve);
+  EXPECT_EQ(out.phase, PrintPhase::kPrinting);
+  return out;
+}
+}  // namespace
+
+TEST(PrintSupervisor, PrintsEveryLayerThenFinishes)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.in.s_m = 0.0;
+  control::SupervisorOutput out = f.at(s, 1.5);
+  EXPECT_EQ(out.layer, 1);
+  EXPECT_EQ(out.valve_opening, 1.0);
+  EXPECT_NEAR(out.speed_m_s, 0.015, 1e-9);  // half-way up the 1 s ramp
+  out = f.at(s, 3.0);
+  EXPECT_NEAR(out.speed_m_s, 0.03, 1e-12);
+  f.in.s_m = 4.0;  // one lap
+  out = f.at(s, 140.0);
+  EXPECT_EQ(out.phase, PrintPhase::kBetweenLayers);
+  EXPECT_EQ(out.valve_opening, 0.0);
+  out = f.at(s, 141.0);
+  EXPECT_EQ(out.speed_m_s, 0.0);
+  out = f.at(s, 142.1);
+  EXPECT_EQ(out.phase, PrintPhase::kPrinting);
+  EXPECT_EQ(out.layer, 2);
+  out = f.at(s, 143.0);
+  EXPECT_NEAR(out.height_m, 1.01, 1e-12);  // layer rise
+  f.in.s_m = 8.0;
+  out = f.at(s, 280.0);
+  EXPECT_EQ(out.phase, PrintPhase::kFinished);
+  EXPECT_FALSE(out.move);
+  EXPECT_EQ(out.valve_opening, 0.0);
+}
+
+TEST(PrintSupervisor, FictiveHeightRaisesTheTarget)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.in.fictive_height_m = 0.04;
+  EXPECT_NEAR(f.at(s, 2.0).height_m, 1.04, 1e-12);
+}
+
+TEST(PrintSupervisor, LightBarrierStopsAtOnceAndResumesAfterTheHold)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.at(s, 5.0);
+  f.in.light_barrier_interrupted = true;
+  control::SupervisorOutput out = f.at(s, 5.01);
+  EXPECT_EQ(out.phase, PrintPhase::kStopped);
+  EXPECT_EQ(out.stop_reason, StopReason::kLightBarrier);
+  EXPECT_FALSE(out.move);  // zero speed in this very period
+  EXPECT_EQ(out.valve_opening, 0.0);
+  f.in.light_barrier_interrupted = false;
+  EXPECT_EQ(f.at(s, 6.0).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 8.9).phase, PrintPhase::kStopped);
+  f.in.light_barrier_interrupted = true;  // crossed again: the hold restarts
+  EXPECT_EQ(f.at(s, 9.0).phase, PrintPhase::kStopped);
+  f.in.light_barrier_interrupted = false;
+  EXPECT_EQ(f.at(s, 9.5).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 12.4).phase, PrintPhase::kStopped);
+  out = f.at(s, 12.6);
+  EXPECT_EQ(out.phase, PrintPhase::kPrinting);
+  EXPECT_EQ(out.last_stop_reason, StopReason::kLightBarrier);
+  EXPECT_LT(out.speed_m_s, 0.03);  // ramping up again
+}
+
+TEST(PrintSupervisor, LightBarrierWaitsForTheOperatorWhenConfigured)
+{
+  Fixture f;
+  f.config.light_barrier_auto_resume = false;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.in.light_barrier_interrupted = true;
+  f.at(s, 2.0);
+  f.in.light_barrier_interrupted = false;
+  EXPECT_EQ(f.at(s, 100.0).phase, PrintPhase::kStopped);
+  std::string why;
+  ASSERT_TRUE(s.resume(&why));
+  EXPECT_EQ(f.at(s, 100.01).phase, PrintPhase::kPrinting);
+}
+
+TEST(PrintSupervisor, EverySafetyCheckStopsWithItsReason)
+{
+  struct Case
+  {
+    const char* name;
+    std::function<void(control::SupervisorInput&)> spoil;
+    StopReason reason;
+    const char* text;
+  };
+  const std::vector<Case> cases = {
+      {"driver", [](control::SupervisorInput& in) { in.driver_stopped = true; },
+       StopReason::kDriver, "winch driver"},
+      {"invalid", [](control::SupervisorInput& in) { in.state_valid = false; },
+       StopReason::kInvalidState, "invalid"},
+      {"uncertified", [](control::SupervisorInput& in) { in.fk_certified = false; },
+       StopReason::kFkNotCertified, "certify"},
+      {"workspace", [](control::SupervisorInput& in) { in.b_m.z() = 0.55; },
+       StopReason::kOutsideWorkspace, "z = 0.550"},
+      {"length", [](control::SupervisorInput& in) { in.free_length_m[2] = 9.0; },
+       StopReason::kCableLength, "cable 2"},
+      {"nan", [](control::SupervisorInput& in) { in.b_m.x() = std::nan(""); },
+       StopReason::kOutsideWorkspace, "x = nan"},
+  };
+  for (const Case& c : cases)
+  {
+    Fixture f;
+    control::PrintSupervisor s = f.make();
+    printing(f, s);
+    c.spoil(f.in);
+    const control::SupervisorOutput out = f.at(s, 2.0);
+    EXPECT_EQ(out.phase, PrintPhase::kStopped) << c.name;
+    EXPECT_EQ(out.stop_reason, c.reason) << c.name;
+    EXPECT_FALSE(out.move) << c.name;
+    EXPECT_NE(s.stopText().find(c.text), std::string::npos) << c.name << ": " << s.stopText();
+    // Resume is refused while the cause is still there.
+    std::string why;
+    EXPECT_TRUE(s.resume(&why));
+    EXPECT_EQ(f.at(s, 2.01).phase, PrintPhase::kStopped) << c.name;
+  }
+}
+
+TEST(PrintSupervisor, StaleStateStops)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.in.now_s = 2.0;
+  f.in.state_stamp_s = 1.94;  // 60 ms old
+  const control::SupervisorOutput out = s.step(f.in);
+  EXPECT_EQ(out.stop_reason, StopReason::kStaleState);
+  EXPECT_NE(s.stopText().find("0.060 s old"), std::string::npos) << s.stopText();
+  // Fresh again, the operator resumes.
+  std::string why;
+  ASSERT_TRUE(s.resume(&why));
+  EXPECT_EQ(f.at(s, 2.1).phase, PrintPhase::kPrinting);
+}
+
+TEST(PrintSupervisor, PauseResumeAndOperatorStop)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  std::string why;
+  EXPECT_FALSE(s.pause(&why));
+  EXPECT_NE(why.find("nothing to pause"), std::string::npos);
+  printing(f, s);
+  ASSERT_TRUE(s.pause(&why));
+  control::SupervisorOutput out = f.at(s, 2.0);
+  EXPECT_EQ(out.phase, PrintPhase::kPaused);
+  EXPECT_EQ(out.speed_m_s, 0.0);
+  EXPECT_EQ(out.valve_opening, 0.0);
+  EXPECT_TRUE(out.move);  // holds its place on the curve
+  ASSERT_TRUE(s.resume(&why));
+  EXPECT_EQ(f.at(s, 3.0).phase, PrintPhase::kPrinting);
+  s.stop();
+  out = f.at(s, 4.0);
+  EXPECT_EQ(out.stop_reason, StopReason::kOperator);
+  EXPECT_FALSE(out.move);
+  ASSERT_TRUE(s.resume(&why));
+  EXPECT_EQ(f.at(s, 5.0).phase, PrintPhase::kPrinting);
+  EXPECT_FALSE(s.start(&why));
+}
+
+TEST(PrintSupervisor, EmptyDrumPausesForARefill)
+{
+  Fixture f;
+  f.config.powder_flow_kg_s = 0.1;
+  f.config.refill_below_kg = 1.0;
+  control::PrintSupervisor s = f.make(1.5);
+  printing(f, s);
+  control::SupervisorOutput out = f.at(s, 3.0);
+  EXPECT_EQ(out.phase, PrintPhase::kPrinting);
+  out = f.at(s, 7.0);  // 0.4 kg more
+  EXPECT_EQ(out.phase, PrintPhase::kRefilling);
+  EXPECT_TRUE(out.request_refill);
+  EXPECT_EQ(out.valve_opening, 0.0);
+  EXPECT_FALSE(f.at(s, 8.0).request_refill);  // asked once
+  s.refilled(50.0);
+  out = f.at(s, 9.0);
+  EXPECT_EQ(out.phase, PrintPhase::kPrinting);
+  EXPECT_NEAR(out.powder_kg, 50.0, 1e-9);
+}
