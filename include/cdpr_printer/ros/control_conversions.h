@@ -1,0 +1,29 @@
+// velocity_controller messages <-> the ROS-free control types.
+#ifndef CDPR_PRINTER_ROS_CONTROL_CONVERSIONS_H
+#define CDPR_PRINTER_ROS_CONTROL_CONVERSIONS_H
+
+#include <cdpr_printer/CdprState.h>
+#include <cdpr_printer/ControllerStatus.h>
+#include <cdpr_printer/WinchCommand.h>
+#include <ros/time.h>
+
+#include "cdpr_printer/control/print_controller.h"
+
+namespace cdpr_printer
+{
+namespace ros_io
+{
+/// The controller's view of a /cdpr/state (stamp in seconds of the ROS clock).
+control::StateSample fromMessage(const CdprState& msg);
+/// PrintPhase -> ControllerStatus::PHASE_*.
+uint8_t toPhaseConstant(control::PrintPhase phase);
+/// Status of one period; `layers` and `curve_length_m` from the controller.
+void toMessage(const control::ControllerCommand& command, int layers, double curve_length_m,
+               const std::string& stop_text, ControllerStatus& msg);
+void toMessage(const control::ControllerCommand& command, const ::ros::Time& stamp,
+               WinchCommand& msg);
+
+}  // namespace ros_io
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_ROS_CONTROL_CONVERSIONS_H

@@ -1,0 +1,87 @@
+#include "cdpr_printer/ros/control_conversions.h"
+
+namespace cdpr_printer
+{
+namespace ros_io
+{
+control::StateSample fromMessage(const CdprState& msg)
+{
+  control::StateSample s;
+  s.stamp_s = msg.header.stamp.toSec();
+  s.valid = msg.valid && msg.status != CdprState::STATUS_INVALID;
+  s.fk_certified = msg.fk_certified;
+  s.b_m = Eigen::Vector3d(msg.b.x, msg.b.y, msg.b.z);
+  for (int i = 0; i < core::kNumCables; ++i)
+  {
+    s.free_length_m[i] = msg.free_length_m[i];
+    s.drum_radius_m[i] = msg.drum_radius_m[i];
+    for (int k = 0; k < 3; ++k)
+    {
+      s.inverse_jacobian(i, k) = msg.inverse_jacobian[3 * i + k];
+    }
+  }
+  s.slack_cable = msg.slack_cable;
+  return s;
+}
+
+uint8_t toPhaseConstant(control::PrintPhase phase)
+{
+  switch (phase)
+  {
+    case control::PrintPhase::kIdle:
+      return ControllerStatus::PHASE_IDLE;
+    case control::PrintPhase::kWaitingForPose:
+      return ControllerStatus::PHASE_WAITING_FOR_POSE;
+    case control::PrintPhase::kMovingToStart:
+      return ControllerStatus::PHASE_MOVING_TO_START;
+    case control::PrintPhase::kPrinting:
+      return ControllerStatus::PHASE_PRINTING;
+    case control::PrintPhase::kBetweenLayers:
+      return ControllerStatus::PHASE_BETWEEN_LAYERS;
+    case control::PrintPhase::kRefilling:
+      return ControllerStatus::PHASE_REFILLING;
+    case control::PrintPhase::kPaused:
+      return ControllerStatus::PHASE_PAUSED;
+    case control::PrintPhase::kStopped:
+      return ControllerStatus::PHASE_STOPPED;
+    case control::PrintPhase::kFinished:
+      return ControllerStatus::PHASE_FINISHED;
+  }
+  return ControllerStatus::PHASE_IDLE;
+}
+
+void toMessage(const control::ControllerCommand& command, int layers, double curve_length_m,
+               const std::string& stop_text, ControllerStatus& msg)
+{
+  const control::SupervisorOutput& s = command.status;
+  msg.phase = toPhaseConstant(s.phase);
+  msg.state = control::toString(s.phase);
+  msg.layer = s.layer;
+  msg.layers = layers;
+  msg.arc_length_m = s.layer_progress_m;
+  msg.curve_length_m = curve_length_m;
+  msg.distance_to_curve_m = command.control.lateral_error_m;
+  msg.height_error_m = command.control.height_error_m;
+  msg.speed_m_s = s.speed_m_s;
+  msg.limit_scale = command.control.limit_scale;
+  msg.valve_opening = command.valve_opening;
+  msg.powder_kg = s.powder_kg;
+  msg.stop_reason = s.stop_reason == control::StopReason::kNone ? "" : control::toString(s.stop_reason);
+  msg.last_stop_reason =
+      s.last_stop_reason == control::StopReason::kNone ? "" : control::toString(s.last_stop_reason);
+  msg.stop_text = s.last_stop_reason == control::StopReason::kNone ? "" : stop_text;
+}
+
+void toMessage(const control::ControllerCommand& command, const ::ros::Time& stamp,
+               WinchCommand& msg)
+{
+  msg.header.stamp = stamp;
+  msg.enable = command.enable;
+  for (int i = 0; i < core::kNumCables; ++i)
+  {
+    msg.motor_velocity_rad_s[i] = command.enable ? command.motor_rad_s[i] : 0.0;
+  }
+}
+
+}  // namespace ros_io
+}  // namespace cdpr_printer
