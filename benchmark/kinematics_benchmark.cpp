@@ -1,6 +1,6 @@
 // Google Benchmark of the kinematics core on the reference geometry.
 //   kinematics_benchmark [--benchmark_repetitions=N ...]
-// Goals (issue 2): certified FK warm-started from the previous 10 ms state <= 30 us mean,
+// Goals: certified FK warm-started from the previous 10 ms state <= 30 us mean,
 // IK of all triplets <= 100 us.
 #include "cdpr_printer/core/catenary.h"
 #include "cdpr_printer/core/certificate.h"

@@ -118,12 +118,6 @@ double catenaryTangentAngle(double fx_n, double fz_n, double l0_m, double s_m,
   return std::atan2(fz_n - cable.weight_per_length_n_per_m * (l0_m - s_m), fx_n);
 }
 
-double catenaryTension(double fx_n, double fz_n, double l0_m, double s_m,
-                       const CableParameters& cable)
-{
-  return std::hypot(fx_n, fz_n - cable.weight_per_length_n_per_m * (l0_m - s_m));
-}
-
 Eigen::Vector2d catenaryInitialGuess(double span_x_m, double span_z_m, double l0_m,
                                      const CableParameters& cable)
 {
@@ -256,7 +250,6 @@ CatenarySolution newtonTwoPoint(double span_x, double span_z, double l0,
       break;
     }
   }
-  catenaryEnd(fx, fz, l0, cable, &jac);
   sol.fx_n = fx;
   sol.fz_n = fz;
   if (finite(norm) && norm <= 1e-10 * std::max(chord, 1.0))

@@ -99,6 +99,7 @@ Geometry readGeometry(const YamlReader& root)
   g.cable.axial_stiffness_n =
       g.cable.young_modulus_pa * M_PI * g.cable.diameter_m * g.cable.diameter_m / 4.0;
   g.cable.weight_per_length_n_per_m = g.cable.linear_density_kg_per_m * g.gravity_m_per_s2;
+  g.cable.max_tension_n = cable.inRange("max_tension", 1.0, 1e6, kDefaultMaxTensionN);
 
   g.pulley_radius_m = root.child("pulley").inRange("radius", 1e-3, 0.5);
 
@@ -123,6 +124,31 @@ Geometry readGeometry(const YamlReader& root)
     {
       throw ConfigError(root.file(), cables[i].keyPath("A"), vectorText(anchor.pulley_axis_point),
                         "pulley must be above its winch A0 " + vectorText(anchor.winch_point));
+    }
+    // The swivel pulley turns about a vertical axis fed from below: the winch-side run is
+    // modelled vertical, so A0 must be under A.
+    const double offset =
+        (anchor.winch_point.head<2>() - anchor.pulley_axis_point.head<2>()).norm();
+    if (offset > kMaxWinchAxisOffsetM)
+    {
+      throw ConfigError(root.file(), cables[i].keyPath("A0"), vectorText(anchor.winch_point),
+                        "must be directly below A " + vectorText(anchor.pulley_axis_point) +
+                            " (horizontal offset " + formatNumber(offset) + " m > " +
+                            formatNumber(kMaxWinchAxisOffsetM) +
+                            " m): the cable runs up the pulley's swivel axis");
+    }
+    for (int j = 0; j < i; ++j)
+    {
+      const double apart =
+          (anchor.pulley_axis_point.head<2>() - g.cables[j].pulley_axis_point.head<2>()).norm();
+      if (apart < 2.0 * g.pulley_radius_m)
+      {
+        throw ConfigError(root.file(), cables[i].keyPath("A"),
+                          vectorText(anchor.pulley_axis_point),
+                          "swivel axis " + formatNumber(apart) + " m from the one of " +
+                              g.cables[j].name + ": two pulleys cannot share a place (need >= " +
+                              formatNumber(2.0 * g.pulley_radius_m) + " m, 2 pulley radii)");
+      }
     }
   }
 
@@ -154,6 +180,18 @@ Geometry readGeometry(const YamlReader& root)
                   "the valve is at the bottom of the drum: must be >= drum_height");
   }
   g.platform.cable_sensor_distance_m = platform.inRange("cable_sensor_distance", 0.0, 2.0);
+  g.platform.min_load_mass_kg = g.platform.empty_mass_kg;
+  g.platform.max_load_mass_kg = g.platform.empty_mass_kg + g.platform.powder_capacity_kg;
+  if (platform.has("mass_range"))
+  {
+    const Eigen::Vector2d range = platform.interval("mass_range");
+    if (!(range[0] > 0.0) || range[1] > 1e4)
+    {
+      platform.fail("mass_range", "must be [min, max] kg with 0 < min < max <= 10000");
+    }
+    g.platform.min_load_mass_kg = range[0];
+    g.platform.max_load_mass_kg = range[1];
+  }
   const double reach = std::hypot(g.platform.drum_radius_m + 0.2, g.platform.valve_below_b_m);
   g.platform.lidar_north = readLidar(platform, "lidar_north", reach);
   g.platform.lidar_south = readLidar(platform, "lidar_south", reach);
@@ -195,6 +233,7 @@ Geometry readGeometry(const YamlReader& root)
   {
     workspace.fail("z", wz[0], "B must stay above the floor (z > 0)");
   }
+  root.rejectUnknownKeys();
   return g;
 }
 }  // namespace
@@ -202,6 +241,30 @@ Geometry readGeometry(const YamlReader& root)
 void validateGeometry(const Geometry& g)
 {
   const std::string& file = g.source.empty() ? std::string("(geometry)") : g.source;
+  // Pulleys and winches hang on the walls, inside the room: a point behind a wall plane is
+  // a sign error or a typo in the survey.
+  for (int i = 0; i < kNumCables; ++i)
+  {
+    const CableAnchor& anchor = g.cables[i];
+    const std::string key = "cables[" + std::to_string(i) + "]";
+    for (const WallPlane* wall : {&g.walls.west, &g.walls.east, &g.walls.north})
+    {
+      const double pulley_clearance = wall->signedDistance(anchor.pulley_axis_point);
+      if (pulley_clearance < g.pulley_radius_m)
+      {
+        throw ConfigError(file, key + ".A", vectorText(anchor.pulley_axis_point),
+                          "pulley outside the " + wall->name + " wall plane (wheel " +
+                              formatNumber(pulley_clearance) + " m inside it, needs >= " +
+                              formatNumber(g.pulley_radius_m) + " m, the pulley radius)");
+      }
+      if (wall->signedDistance(anchor.winch_point) < 0.0)
+      {
+        throw ConfigError(file, key + ".A0", vectorText(anchor.winch_point),
+                          "winch outside the " + wall->name + " wall plane (" +
+                              formatNumber(wall->signedDistance(anchor.winch_point)) + " m)");
+      }
+    }
+  }
   // Every corner of the workspace must be inside the room, under the pulleys, and inside the
   // anchors' horizontal hull: a suspended robot cannot hold B anywhere else.
   for (int corner = 0; corner < 8; ++corner)
@@ -223,14 +286,35 @@ void validateGeometry(const Geometry& g)
       throw ConfigError(file, "workspace", "corner " + vectorText(p),
                         "outside the horizontal hull of the pulley axes");
     }
-    for (const CableAnchor& anchor : g.cables)
+    for (int i = 0; i < kNumCables; ++i)
     {
+      const CableAnchor& anchor = g.cables[i];
       if (p.z() >= anchor.pulley_axis_point.z() - g.pulley_radius_m)
       {
         throw ConfigError(file, "workspace", "corner " + vectorText(p),
                           "not below the pulley of " + anchor.name);
       }
+      // The pay-out is largest at a corner (distance is convex); the straight chord from A
+      // plus a full half wrap and the winch-side run bounds it (the sag adds < 0.1 %).
+      const double payout = (p - anchor.pulley_axis_point).norm() + M_PI * g.pulley_radius_m +
+                            (anchor.pulley_axis_point.z() - anchor.winch_point.z());
+      if (payout > g.winch.capacity_m)
+      {
+        throw ConfigError(file, "cables[" + std::to_string(i) + "].A",
+                          vectorText(anchor.pulley_axis_point),
+                          "pay-out up to " + formatNumber(payout) + " m at workspace corner " +
+                              vectorText(p) + " exceeds winch.capacity (" +
+                              formatNumber(g.winch.capacity_m) + " m)");
+      }
     }
+  }
+  if (!(g.cable.max_tension_n > 0.0) ||
+      !(g.platform.min_load_mass_kg > 0.0 &&
+        g.platform.min_load_mass_kg < g.platform.max_load_mass_kg))
+  {
+    throw ConfigError(file, "cable.max_tension / platform.mass_range",
+                      formatNumber(g.cable.max_tension_n),
+                      "max tension must be > 0 and the mass range 0 < min < max");
   }
 }
 

@@ -115,8 +115,10 @@ Eigen::Matrix<bool, 3 + 2 * N, 1> positiveMask()
   return m;
 }
 
-bool validInputs(const CableArray& l0, double mass, const char** message)
+bool validInputs(const KinematicsModel& model, const CableArray& l0, double mass,
+                 FkResult* result)
 {
+  const char** message = &result->message;
   for (double l : l0)
   {
     if (!std::isfinite(l))
@@ -133,6 +135,12 @@ bool validInputs(const CableArray& l0, double mass, const char** message)
   if (!std::isfinite(mass) || !(mass > 0.0))
   {
     *message = "mass must be finite and > 0";
+    return false;
+  }
+  if (!model.massInRange(mass))
+  {
+    result->status = KinematicsStatus::kBeyondLimits;
+    *message = "mass outside the platform's mass range";
     return false;
   }
   return true;
@@ -153,15 +161,35 @@ void finish(const KinematicsModel& model, const CableArray& l0, double mass,
       result->slack_cable = i;
     }
   }
+  double max_tension = 0.0;
+  for (int i = 0; i < kNumCables; ++i)
+  {
+    max_tension = std::max(max_tension, std::hypot(result->state.fx_n[i], result->state.fz_n[i]));
+    max_tension = std::max(max_tension,
+                           std::hypot(result->state.fx_n[i],
+                                      result->state.fz_n[i] -
+                                          model.cable.weight_per_length_n_per_m * l0[i]));
+  }
+  const bool over_limit = max_tension > model.max_tension_n;
   if (!options.certify)
   {
     result->status =
         result->in_workspace ? KinematicsStatus::kOk : KinematicsStatus::kOutsideWorkspace;
     result->message = "converged (not certified: certificate not requested)";
+    if (over_limit)
+    {
+      result->status = KinematicsStatus::kBeyondLimits;
+      result->message = "a cable tension is above the cable's working limit";
+    }
     return;
   }
   result->certificate = certifyFk(model, l0, mass, result->state);
-  if (result->certificate.certified && !result->in_workspace)
+  if (over_limit)
+  {
+    result->status = KinematicsStatus::kBeyondLimits;
+    result->message = "a cable tension is above the cable's working limit";
+  }
+  else if (result->certificate.certified && !result->in_workspace)
   {
     result->status = KinematicsStatus::kOutsideWorkspace;
     result->message = "certified, but B is outside the workspace";
@@ -246,7 +274,7 @@ FkResult solveFkFromPose(const KinematicsModel& model, const CableArray& l0_m, d
 {
   FkResult result;
   result.state.b_m = guess_b;
-  if (!validInputs(l0_m, mass_kg, &result.message))
+  if (!validInputs(model, l0_m, mass_kg, &result))
   {
     return result;
   }
@@ -353,7 +381,7 @@ FkResult solveFk(const KinematicsModel& model, const CableArray& l0_m, double ma
 {
   FkResult result;
   result.state = guess;
-  if (!validInputs(l0_m, mass_kg, &result.message))
+  if (!validInputs(model, l0_m, mass_kg, &result))
   {
     return result;
   }

@@ -194,6 +194,11 @@ IkResult solveIkAnywhere(const KinematicsModel& model, const Eigen::Vector3d& b,
   return result;
 }
 
+double maxCableTension(const CableState& cable)
+{
+  return std::max(cable.tension_b_n, cable.tension_u_n);
+}
+
 IkResult solveIk(const KinematicsModel& model, const Eigen::Vector3d& b, double mass_kg)
 {
   if (finiteVector(b) && !model.inWorkspace(b))
@@ -203,7 +208,47 @@ IkResult solveIk(const KinematicsModel& model, const Eigen::Vector3d& b, double 
     result.message = "B is outside the workspace";
     return result;
   }
-  return solveIkAnywhere(model, b, mass_kg);
+  if (std::isfinite(mass_kg) && mass_kg > 0.0 && !model.massInRange(mass_kg))
+  {
+    IkResult result;
+    result.status = KinematicsStatus::kBeyondLimits;
+    result.message = "mass outside the platform's mass range";
+    return result;
+  }
+  IkResult result = solveIkAnywhere(model, b, mass_kg);
+  if (!result.ok())
+  {
+    return result;
+  }
+  int kept = 0;
+  for (int s = 0; s < result.count; ++s)
+  {
+    bool within = true;
+    for (int k = 0; k < 3; ++k)
+    {
+      const double t = maxCableTension(result.solutions[s].cables[k]);
+      if (t > model.max_tension_n)
+      {
+        within = false;
+        if (t > result.over_limit_tension_n)
+        {
+          result.over_limit_tension_n = t;
+          result.over_limit_cable = result.solutions[s].taut[k];
+        }
+      }
+    }
+    if (within)
+    {
+      result.solutions[kept++] = result.solutions[s];
+    }
+  }
+  result.count = kept;
+  if (kept == 0)
+  {
+    result.status = KinematicsStatus::kBeyondLimits;
+    result.message = "every triplet that holds B needs a tension above the cable's working limit";
+  }
+  return result;
 }
 
 }  // namespace core

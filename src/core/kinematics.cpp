@@ -22,7 +22,28 @@ KinematicsModel KinematicsModel::fromGeometry(const Geometry& geometry)
   model.sensor_distance_m = geometry.platform.cable_sensor_distance_m;
   model.workspace_min_m = geometry.workspace.min_m;
   model.workspace_max_m = geometry.workspace.max_m;
+  model.max_tension_n = geometry.cable.max_tension_n;
+  model.min_mass_kg = geometry.platform.min_load_mass_kg;
+  model.max_mass_kg = geometry.platform.max_load_mass_kg;
   return model;
+}
+
+int KinematicsModel::workspaceViolation(const Eigen::Vector3d& b, double* limit) const
+{
+  for (int axis = 0; axis < 3; ++axis)
+  {
+    if (!(b[axis] >= workspace_min_m[axis]))
+    {
+      *limit = workspace_min_m[axis];
+      return axis;
+    }
+    if (!(b[axis] <= workspace_max_m[axis]))
+    {
+      *limit = workspace_max_m[axis];
+      return axis;
+    }
+  }
+  return -1;
 }
 
 bool KinematicsModel::inWorkspace(const Eigen::Vector3d& b) const
@@ -47,6 +68,8 @@ const char* toString(KinematicsStatus status)
       return "no convergence";
     case KinematicsStatus::kNotCertified:
       return "not certified";
+    case KinematicsStatus::kBeyondLimits:
+      return "beyond limits";
   }
   return "unknown";
 }

@@ -1,7 +1,10 @@
 #include "cdpr_printer/core/yaml_reader.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <sstream>
 
 namespace cdpr_printer
@@ -24,18 +27,94 @@ std::string quote(const YAML::Node& node)
   out << YAML::Flow << node;
   return out.c_str();
 }
+
+std::string joinPath(const std::string& path, const std::string& key)
+{
+  if (path.empty())
+  {
+    return key;
+  }
+  if (!key.empty() && key[0] == '[')
+  {
+    return path + key;
+  }
+  return path + "." + key;
+}
+
+// yaml-cpp tags a quoted scalar "!" and a plain one "?": "9.81" in quotes is a string.
+bool quoted(const YAML::Node& node)
+{
+  return node.IsScalar() && node.Tag() == "!";
+}
+
+// yaml-cpp keeps every duplicate key of a map and answers lookups with the first: a second
+// value would be silently ignored.
+void rejectDuplicateKeys(const YAML::Node& node, const std::string& file, const std::string& path)
+{
+  if (node.IsMap())
+  {
+    std::vector<std::pair<std::string, int>> seen;
+    for (const auto& item : node)
+    {
+      const std::string key = item.first.IsScalar() ? item.first.Scalar() : quote(item.first);
+      const int line = item.first.Mark().line + 1;
+      for (const auto& previous : seen)
+      {
+        if (previous.first == key)
+        {
+          throw ConfigError(file, joinPath(path, key), "line " + std::to_string(line),
+                            "duplicate key (first at line " + std::to_string(previous.second) +
+                                ")");
+        }
+      }
+      seen.emplace_back(key, line);
+      rejectDuplicateKeys(item.second, file, joinPath(path, key));
+    }
+  }
+  else if (node.IsSequence())
+  {
+    for (std::size_t i = 0; i < node.size(); ++i)
+    {
+      rejectDuplicateKeys(node[i], file, path + "[" + std::to_string(i) + "]");
+    }
+  }
+}
+
+std::size_t editDistance(const std::string& a, const std::string& b)
+{
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j)
+  {
+    row[j] = j;
+  }
+  for (std::size_t i = 1; i <= a.size(); ++i)
+  {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+    {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
 }  // namespace
 
 std::string formatNumber(double value)
 {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%.17g", value);
-  // Prefer the short form when it reads back exactly.
+  // Prefer the short form when it reads back exactly, without an exponent for ordinary
+  // magnitudes ("10", not "1e+01").
+  const bool ordinary = std::abs(value) >= 1e-4 && std::abs(value) < 1e15;
   for (int precision = 1; precision < 17; ++precision)
   {
     char shorter[32];
     std::snprintf(shorter, sizeof(shorter), "%.*g", precision, value);
-    if (std::strtod(shorter, nullptr) == value)
+    if (std::strtod(shorter, nullptr) == value &&
+        !(ordinary && std::strchr(shorter, 'e') != nullptr))
     {
       return shorter;
     }
@@ -54,15 +133,37 @@ ConfigError::ConfigError(const std::string& file, const std::string& key, const 
 }
 
 YamlReader::YamlReader(YAML::Node node, std::string file, std::string path)
-  : node_(std::move(node)), file_(std::move(file)), path_(std::move(path))
+  : YamlReader(std::move(node), std::move(file), std::move(path),
+               std::make_shared<std::set<std::string>>())
 {
+}
+
+YamlReader::YamlReader(YAML::Node node, std::string file, std::string path,
+                       std::shared_ptr<std::set<std::string>> asked)
+  : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)), asked_(std::move(asked))
+{
+}
+
+YamlReader YamlReader::derived(YAML::Node node, const std::string& path) const
+{
+  return YamlReader(std::move(node), file_, path, asked_);
 }
 
 YamlReader YamlReader::fromFile(const std::string& path)
 {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error))
+  {
+    throw ConfigError(path, "(file)", path, "is a directory, not a configuration file");
+  }
+  if (!std::filesystem::exists(path, error))
+  {
+    throw ConfigError(path, "(file)", path, "cannot be opened: no such file");
+  }
+  YAML::Node root;
   try
   {
-    return YamlReader(YAML::LoadFile(path), path);
+    root = YAML::LoadFile(path);
   }
   catch (const YAML::BadFile&)
   {
@@ -73,36 +174,108 @@ YamlReader YamlReader::fromFile(const std::string& path)
     throw ConfigError(path, "(file)", "line " + std::to_string(e.mark.line + 1),
                       "YAML syntax error: " + e.msg);
   }
+  catch (const std::exception& e)
+  {
+    throw ConfigError(path, "(file)", path, std::string("cannot be read: ") + e.what());
+  }
+  rejectDuplicateKeys(root, path, "");
+  return YamlReader(root, path);
 }
 
 YamlReader YamlReader::fromString(const std::string& text, const std::string& source_name)
 {
+  YAML::Node root;
   try
   {
-    return YamlReader(YAML::Load(text), source_name);
+    root = YAML::Load(text);
   }
   catch (const YAML::Exception& e)
   {
     throw ConfigError(source_name, "(file)", "line " + std::to_string(e.mark.line + 1),
                       "YAML syntax error: " + e.msg);
   }
+  rejectDuplicateKeys(root, source_name, "");
+  return YamlReader(root, source_name);
 }
 
 std::string YamlReader::keyPath(const std::string& key) const
 {
-  if (path_.empty())
+  return joinPath(path_, key);
+}
+
+void YamlReader::markAsked(const std::string& key) const
+{
+  asked_->insert(keyPath(key));
+}
+
+void YamlReader::rejectUnknownKeys() const
+{
+  rejectUnknownBelow(node_, path_);
+}
+
+void YamlReader::rejectUnknownBelow(const YAML::Node& node, const std::string& path) const
+{
+  if (node.IsSequence())
   {
-    return key;
+    for (std::size_t i = 0; i < node.size(); ++i)
+    {
+      rejectUnknownBelow(node[i], path + "[" + std::to_string(i) + "]");
+    }
+    return;
   }
-  if (!key.empty() && key[0] == '[')
+  if (!node.IsMap())
   {
-    return path_ + key;
+    return;
   }
-  return path_ + "." + key;
+  for (const auto& item : node)
+  {
+    const std::string key = item.first.IsScalar() ? item.first.Scalar() : quote(item.first);
+    const std::string full = joinPath(path, key);
+    if (asked_->count(full) != 0)
+    {
+      rejectUnknownBelow(item.second, full);
+      continue;
+    }
+    // The keys this loader knows at the same level, for a hint.
+    const std::string prefix = path.empty() ? std::string() : path + ".";
+    std::string best;
+    std::string known;
+    std::size_t best_distance = 3;
+    for (const std::string& asked : *asked_)
+    {
+      if (asked.compare(0, prefix.size(), prefix) != 0)
+      {
+        continue;
+      }
+      const std::string name = asked.substr(prefix.size());
+      if (name.find_first_of(".[") != std::string::npos)
+      {
+        continue;
+      }
+      known += (known.empty() ? "" : ", ") + name;
+      const std::size_t d = editDistance(key, name);
+      if (d < best_distance)
+      {
+        best_distance = d;
+        best = name;
+      }
+    }
+    std::string reason = "unknown key";
+    if (!best.empty())
+    {
+      reason += " (did you mean \"" + best + "\"?)";
+    }
+    else if (!known.empty())
+    {
+      reason += " (known here: " + known + ")";
+    }
+    throw ConfigError(file_, full, quote(item.second), reason);
+  }
 }
 
 YAML::Node YamlReader::get(const std::string& key) const
 {
+  markAsked(key);
   if (!node_.IsMap())
   {
     throw ConfigError(file_, path_.empty() ? "(root)" : path_, quote(node_), "must be a map");
@@ -117,6 +290,7 @@ YAML::Node YamlReader::get(const std::string& key) const
 
 bool YamlReader::has(const std::string& key) const
 {
+  markAsked(key);
   if (!node_.IsMap())
   {
     return false;
@@ -132,7 +306,7 @@ YamlReader YamlReader::child(const std::string& key) const
   {
     fail(key, "must be a map or a sequence");
   }
-  return YamlReader(child, file_, keyPath(key));
+  return derived(child, keyPath(key));
 }
 
 std::vector<YamlReader> YamlReader::sequence(const std::string& key) const
@@ -145,22 +319,9 @@ std::vector<YamlReader> YamlReader::sequence(const std::string& key) const
   std::vector<YamlReader> items;
   for (std::size_t i = 0; i < child.size(); ++i)
   {
-    items.emplace_back(child[i], file_, keyPath(key) + "[" + std::to_string(i) + "]");
+    items.push_back(derived(child[i], keyPath(key) + "[" + std::to_string(i) + "]"));
   }
   return items;
-}
-
-std::vector<std::string> YamlReader::keys() const
-{
-  std::vector<std::string> names;
-  if (node_.IsMap())
-  {
-    for (const auto& item : node_)
-    {
-      names.push_back(item.first.as<std::string>());
-    }
-  }
-  return names;
 }
 
 void YamlReader::fail(const std::string& key, const std::string& reason) const
@@ -180,6 +341,10 @@ double YamlReader::number(const std::string& key) const
   if (!child.IsScalar())
   {
     fail(key, "must be a number");
+  }
+  if (quoted(child))
+  {
+    fail(key, "must be a number, not a quoted string");
   }
   double value = 0.0;
   if (!YAML::convert<double>::decode(child, value))
@@ -257,9 +422,9 @@ bool YamlReader::boolean(const std::string& key) const
 {
   YAML::Node child = get(key);
   bool value = false;
-  if (!child.IsScalar() || !YAML::convert<bool>::decode(child, value))
+  if (!child.IsScalar() || quoted(child) || !YAML::convert<bool>::decode(child, value))
   {
-    fail(key, "must be true or false");
+    fail(key, "must be true or false (unquoted)");
   }
   return value;
 }
@@ -298,6 +463,10 @@ Eigen::VectorXd YamlReader::vector(const std::string& key, int n) const
     if (!child[i].IsScalar() || !YAML::convert<double>::decode(child[i], value))
     {
       fail(key, "element " + std::to_string(i) + " must be a number");
+    }
+    if (quoted(child[i]))
+    {
+      fail(key, "element " + std::to_string(i) + " must be a number, not a quoted string");
     }
     if (!std::isfinite(value))
     {

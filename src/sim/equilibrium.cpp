@@ -510,7 +510,7 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
   extrapolate_alpha_ = mode == Mode::kPayout && pulley_converged && points_ok;
   pose_ = b;
   have_solution_ = true;
-  updateCableStates(mode);
+  updateCableStates();
   result.pose = b;
   result.residual_force_n = grad.norm();
   result.pulley_iterations = round;
@@ -538,9 +538,8 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
   return result;
 }
 
-void EquilibriumSolver::updateCableStates(Mode mode)
+void EquilibriumSolver::updateCableStates()
 {
-  (void)mode;
   const double w = geometry_.cable.weight_per_length_n_per_m;
   for (int i = 0; i < kNumCables; ++i)
   {

@@ -49,14 +49,6 @@ void Plant::updateMassProperties()
                                                  config_.drum.powder_bulk_density_kg_per_m3));
 }
 
-EquilibriumResult Plant::resetFromFreeSpans(const CableArray& free_length_m,
-                                            const Eigen::Vector3d& guess,
-                                            const CableArray& motor_angles_rad)
-{
-  solver_.resetWarmStart();
-  return finishReset(solver_.solveFreeSpans(free_length_m, loadMass(), guess), motor_angles_rad);
-}
-
 EquilibriumResult Plant::resetAtPose(const Eigen::Vector3d& b, int slack_cable,
                                      double slack_extra_m, const CableArray& motor_angles_rad)
 {

@@ -69,6 +69,7 @@ PlantConfig readPlantConfig(const core::YamlReader& root, const core::Geometry& 
 
   c.equilibrium_every_n_steps = static_cast<int>(p.integer("equilibrium_every_n_steps", 1, 100));
   c.motion_filter_time_constant_s = p.inRange("motion_filter_time_constant_s", 0.0, 10.0);
+  root.rejectUnknownKeys();
   return c;
 }
 }  // namespace

@@ -15,23 +15,6 @@ using core::YamlReader;
 
 namespace
 {
-// A misspelt key would silently keep a default: reject keys we do not know.
-void onlyKeys(const YamlReader& r, std::initializer_list<const char*> allowed)
-{
-  for (const std::string& key : r.keys())
-  {
-    bool known = false;
-    for (const char* a : allowed)
-    {
-      known = known || key == a;
-    }
-    if (!known)
-    {
-      r.fail(key, "unknown key");
-    }
-  }
-}
-
 Eigen::Quaterniond fromRpyDeg(const Eigen::Vector3d& rpy_deg)
 {
   const Eigen::Vector3d r = rpy_deg * M_PI / 180.0;
@@ -52,13 +35,11 @@ Eigen::Vector2d intervalIn(const YamlReader& r, const std::string& key, double l
 
 void readRoom(const YamlReader& r, const core::Geometry& g, RoomConfig* c)
 {
-  onlyKeys(r, {"ceiling_height", "south_end_y", "people", "light_barrier", "intrusions"});
   c->ceiling_height_m = r.inRange("ceiling_height", 2.0, 30.0, c->ceiling_height_m);
   c->south_end_y_m = r.inRange("south_end_y", -100.0, g.workspace.min_m.y(), c->south_end_y_m);
   if (r.has("people"))
   {
     const YamlReader p = r.child("people");
-    onlyKeys(p, {"count", "radius", "height", "zone_x", "zone_y", "speed", "pause"});
     c->people_count = static_cast<int>(p.integer("count", 0, 100, c->people_count));
     c->person_radius_m = p.inRange("radius", 0.05, 1.0, c->person_radius_m);
     c->person_height_m = p.inRange("height", 0.3, 2.5, c->person_height_m);
@@ -82,7 +63,6 @@ void readRoom(const YamlReader& r, const core::Geometry& g, RoomConfig* c)
   if (r.has("light_barrier"))
   {
     const YamlReader b = r.child("light_barrier");
-    onlyKeys(b, {"y", "x", "height"});
     c->barrier_y_m = b.number("y", c->barrier_y_m);
     // The drum itself must never cut the barrier: it lies south of the drum's reach.
     const double reach = g.workspace.min_m.y() - g.platform.drum_radius_m;
@@ -108,7 +88,6 @@ void readRoom(const YamlReader& r, const core::Geometry& g, RoomConfig* c)
   {
     for (const YamlReader& e : r.sequence("intrusions"))
     {
-      onlyKeys(e, {"start", "duration", "x", "depth"});
       Intrusion in;
       in.start_s = e.nonNegative("start");
       in.duration_s = e.inRange("duration", 0.1, 600.0);
@@ -122,9 +101,6 @@ void readRoom(const YamlReader& r, const core::Geometry& g, RoomConfig* c)
 void readLidarCommon(const YamlReader& r, const core::Geometry& g, LidarConfig* c,
                      double* core_radius, double* valve_radius)
 {
-  onlyKeys(r, {"points_per_revolution", "rate", "range", "range_sigma_abs", "range_sigma_rel",
-               "range_quantum", "dropout_probability", "grazing_angle_deg", "clockwise",
-               "drum_core_radius", "valve_radius"});
   c->points_per_revolution =
       static_cast<int>(r.integer("points_per_revolution", 8, 8192, c->points_per_revolution));
   c->rate_hz = r.inRange("rate", 0.1, 20.0, c->rate_hz);
@@ -146,7 +122,6 @@ void readLidarCommon(const YamlReader& r, const core::Geometry& g, LidarConfig* 
 
 void readLidarMount(const YamlReader& r, LidarConfig* c)
 {
-  onlyKeys(r, {"rpy_deg", "phase"});
   if (r.has("rpy_deg"))
   {
     const Eigen::Vector3d rpy = r.vector3("rpy_deg");
@@ -161,9 +136,6 @@ void readLidarMount(const YamlReader& r, LidarConfig* c)
 
 void readImu(const YamlReader& r, ImuConfig* c)
 {
-  onlyKeys(r, {"rate", "position", "rpy_deg", "accel_noise_density", "gyro_noise_density",
-               "accel_bias_random_walk", "gyro_bias_random_walk", "accel_bias", "gyro_bias",
-               "accel_range", "gyro_range", "orientation_sigma"});
   c->rate_hz = r.inRange("rate", 1.0, 2000.0, c->rate_hz);
   if (r.has("position"))
   {
@@ -205,8 +177,6 @@ void readImu(const YamlReader& r, ImuConfig* c)
 
 void readCableAccel(const YamlReader& r, CableAccelConfig* c)
 {
-  onlyKeys(r, {"rate", "noise_density", "bias_sigma", "vibration_amplitude",
-               "vibration_modulation_sigma", "vibration_modulation_tau", "low_pass", "roll_deg"});
   c->rate_hz = r.inRange("rate", 1.0, 4000.0, c->rate_hz);
   c->noise_density = r.inRange("noise_density", 0.0, 1.0, c->noise_density);
   c->bias_sigma = r.inRange("bias_sigma", 0.0, 2.0, c->bias_sigma);
@@ -228,7 +198,6 @@ void readCableAccel(const YamlReader& r, CableAccelConfig* c)
 
 void readDistance(const YamlReader& r, DistanceSensorConfig* c)
 {
-  onlyKeys(r, {"rate", "range", "sigma_abs", "sigma_rel", "dropout_probability"});
   c->rate_hz = r.inRange("rate", 0.1, 1000.0, c->rate_hz);
   if (r.has("range"))
   {
@@ -243,12 +212,10 @@ void readDistance(const YamlReader& r, DistanceSensorConfig* c)
 
 void readEnvironment(const YamlReader& r, EnvironmentConfig* c)
 {
-  onlyKeys(r, {"rate", "temperature", "humidity"});
   c->rate_hz = r.inRange("rate", 0.001, 100.0, c->rate_hz);
   if (r.has("temperature"))
   {
     const YamlReader t = r.child("temperature");
-    onlyKeys(t, {"mean", "drift_sigma", "drift_tau", "noise"});
     c->temperature_mean_c = t.inRange("mean", -20.0, 60.0, c->temperature_mean_c);
     c->temperature_drift_sigma_c =
         t.inRange("drift_sigma", 0.0, 20.0, c->temperature_drift_sigma_c);
@@ -258,7 +225,6 @@ void readEnvironment(const YamlReader& r, EnvironmentConfig* c)
   if (r.has("humidity"))
   {
     const YamlReader h = r.child("humidity");
-    onlyKeys(h, {"mean", "drift_sigma", "drift_tau", "noise"});
     c->humidity_mean_percent = h.inRange("mean", 0.0, 100.0, c->humidity_mean_percent);
     c->humidity_drift_sigma_percent =
         h.inRange("drift_sigma", 0.0, 50.0, c->humidity_drift_sigma_percent);
@@ -270,8 +236,6 @@ void readEnvironment(const YamlReader& r, EnvironmentConfig* c)
 void readDeposition(const YamlReader& r, DepositionConfig* c)
 {
   // The valve flow is the plant's (plant.yaml powder.flow_rate): one value, one place.
-  onlyKeys(r, {"cell_size", "margin", "bulk_density", "repose_angle_deg", "relax_budget_per_step",
-               "relax_tolerance"});
   c->cell_size_m = r.inRange("cell_size", 0.002, 0.1, c->cell_size_m);
   c->margin_m = r.inRange("margin", 0.0, 5.0, c->margin_m);
   c->bulk_density_kg_per_m3 = r.inRange("bulk_density", 100.0, 20000.0, c->bulk_density_kg_per_m3);
@@ -339,8 +303,6 @@ SensorsConfig load(const YamlReader& root, const std::string& source_name,
                    const core::Geometry& geometry)
 {
   const YamlReader s = root.child("sensors");
-  onlyKeys(s, {"seed", "room", "lidar", "lidar_north", "lidar_south", "lidar_vertical", "imu",
-               "cable_accel", "distance", "environment", "deposition"});
   SensorsConfig c = defaultSensorsConfig(geometry);
   c.source = source_name;
   c.seed = static_cast<std::uint64_t>(s.integer("seed", 0, 2147483647L, 1));
@@ -397,6 +359,8 @@ SensorsConfig load(const YamlReader& root, const std::string& source_name,
   {
     readDeposition(s.child("deposition"), &c.deposition);
   }
+  // A misspelt key would silently keep a default.
+  root.rejectUnknownKeys();
   return c;
 }
 

@@ -168,6 +168,156 @@ TEST(GeometryConfig, MissingFileAndSyntaxErrorAreReported)
   EXPECT_NE(e.reason().find("syntax"), std::string::npos);
 }
 
+TEST(GeometryConfig, ReferenceFileGetsTheDefaultLimits)
+{
+  const Geometry g = loadGeometryFile(kReferencePath);
+  EXPECT_DOUBLE_EQ(g.cable.max_tension_n, kDefaultMaxTensionN);
+  EXPECT_DOUBLE_EQ(g.platform.min_load_mass_kg, 10.0);
+  EXPECT_DOUBLE_EQ(g.platform.max_load_mass_kg, 60.0);
+}
+
+TEST(GeometryConfig, OptionalLimitsAreReadAndChecked)
+{
+  const Geometry g = loadGeometryString(
+      edited("  linear_density: 6.8e-3    # kg/m",
+             "  linear_density: 6.8e-3\n  max_tension: 1500") +
+          "",
+      "limits.yaml");
+  EXPECT_DOUBLE_EQ(g.cable.max_tension_n, 1500.0);
+  const Geometry m = loadGeometryString(
+      edited("  empty_mass: 10.0          # kg", "  empty_mass: 10.0\n  mass_range: [5, 80]"),
+      "mass.yaml");
+  EXPECT_DOUBLE_EQ(m.platform.min_load_mass_kg, 5.0);
+  EXPECT_DOUBLE_EQ(m.platform.max_load_mass_kg, 80.0);
+  EXPECT_EQ(expectRejected(edited("  linear_density: 6.8e-3    # kg/m",
+                                  "  linear_density: 6.8e-3\n  max_tension: -1"))
+                .key(),
+            "cable.max_tension");
+  EXPECT_EQ(expectRejected(edited("  empty_mass: 10.0          # kg",
+                                  "  empty_mass: 10.0\n  mass_range: [0, 80]"))
+                .key(),
+            "platform.mass_range");
+}
+
+TEST(GeometryConfig, UnknownKeyIsRejectedWithAHint)
+{
+  const ConfigError e = expectRejected("gravty: 9.81\n" + readFile(kReferencePath));
+  EXPECT_EQ(e.key(), "gravty");
+  EXPECT_EQ(e.value(), "9.81");
+  EXPECT_NE(e.reason().find("unknown key"), std::string::npos);
+  EXPECT_NE(e.reason().find("did you mean \"gravity\""), std::string::npos);
+  const ConfigError nested =
+      expectRejected(edited("  drum_width: 0.060", "  drum_widht: 0.060\n  drum_width: 0.060"));
+  EXPECT_EQ(nested.key(), "winch.drum_widht");
+  const ConfigError in_sequence = expectRejected(
+      edited("{name: cable1,", "{name: cable1, colour: red,"));
+  EXPECT_EQ(in_sequence.key(), "cables[0].colour");
+}
+
+TEST(GeometryConfig, DuplicateKeyIsRejected)
+{
+  const ConfigError e = expectRejected(edited("gravity: 9.81", "gravity: 9.81\ngravity: 9.78"));
+  EXPECT_EQ(e.key(), "gravity");
+  EXPECT_NE(e.reason().find("duplicate key"), std::string::npos);
+  EXPECT_NE(e.value().find("line"), std::string::npos);
+  const ConfigError nested =
+      expectRejected(edited("radius: 0.0375", "radius: 0.0375\n  radius: 0.05"));
+  EXPECT_EQ(nested.key(), "pulley.radius");
+}
+
+TEST(GeometryConfig, QuotedNumberIsRejected)
+{
+  const ConfigError e = expectRejected(edited("gravity: 9.81", "gravity: \"9.81\""));
+  EXPECT_EQ(e.key(), "gravity");
+  EXPECT_NE(e.reason().find("quoted"), std::string::npos);
+  const ConfigError in_vector =
+      expectRejected(edited("A: [-2.40,  2.90, 4.20]", "A: [-2.40,  '2.90', 4.20]"));
+  EXPECT_EQ(in_vector.key(), "cables[0].A");
+  EXPECT_NE(in_vector.reason().find("quoted"), std::string::npos);
+}
+
+TEST(GeometryConfig, TwoCablesOnOnePulleyAreRejected)
+{
+  const ConfigError e =
+      expectRejected(edited("{name: cable2, A: [ 2.40,  2.90, 4.20], A0: [ 2.40,  2.90, 0.40]}",
+                            "{name: cable2, A: [-2.40,  2.90, 4.20], A0: [-2.40,  2.90, 0.40]}"));
+  EXPECT_EQ(e.key(), "cables[1].A");
+  EXPECT_NE(e.reason().find("cable1"), std::string::npos);
+}
+
+TEST(GeometryConfig, WinchNotBelowItsPulleyIsRejected)
+{
+  const ConfigError e =
+      expectRejected(edited("A0: [-2.40,  2.90, 0.40]", "A0: [-2.30,  2.90, 0.40]"));
+  EXPECT_EQ(e.key(), "cables[0].A0");
+  EXPECT_NE(e.reason().find("directly below A"), std::string::npos);
+  // Within the tolerance the file loads.
+  EXPECT_NO_THROW(loadGeometryString(
+      edited("A0: [-2.40,  2.90, 0.40]", "A0: [-2.399,  2.90, 0.40]"),
+                                     "ok.yaml"));
+}
+
+TEST(GeometryConfig, PulleyOutsideTheWallsIsRejected)
+{
+  const ConfigError e =
+      expectRejected(edited("A: [-2.40,  2.90, 4.20], A0: [-2.40,  2.90, 0.40]",
+                            "A: [-99.40,  2.90, 4.20], A0: [-99.40,  2.90, 0.40]"));
+  EXPECT_EQ(e.key(), "cables[0].A");
+  EXPECT_NE(e.reason().find("WEST"), std::string::npos);
+  const ConfigError north =
+      expectRejected(edited("A: [ 2.40,  2.90, 4.20], A0: [ 2.40,  2.90, 0.40]",
+                            "A: [ 2.40,  3.14, 4.20], A0: [ 2.40,  3.14, 0.40]"));
+  EXPECT_EQ(north.key(), "cables[1].A");
+  EXPECT_NE(north.reason().find("NORTH"), std::string::npos);
+}
+
+TEST(GeometryConfig, PayoutBeyondDrumCapacityIsRejected)
+{
+  const ConfigError e =
+      expectRejected(edited("A: [-2.40,  2.90, 4.20]", "A: [-2.40,  2.90, 1000]"));
+  EXPECT_EQ(e.key(), "cables[0].A");
+  EXPECT_NE(e.reason().find("winch.capacity"), std::string::npos);
+  EXPECT_NE(e.reason().find("pay-out up to 199"), std::string::npos);
+}
+
+TEST(GeometryConfig, DirectoryAsFileNamesThePath)
+{
+  try
+  {
+    loadGeometryFile(CDPR_CONFIG_DIR);
+    ADD_FAILURE() << "a directory was accepted";
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_EQ(e.file(), CDPR_CONFIG_DIR);
+    EXPECT_NE(std::string(e.what()).find(CDPR_CONFIG_DIR), std::string::npos);
+    EXPECT_NE(e.reason().find("directory"), std::string::npos);
+  }
+}
+
+TEST(YamlReader, UnknownKeysOfOtherLoaders)
+{
+  const YamlReader r =
+      YamlReader::fromString("a: 1\nsub: {b: 2, c: 3}\nlist: [{d: 4}]\n", "t.yaml");
+  EXPECT_EQ(r.number("a"), 1.0);
+  EXPECT_EQ(r.child("sub").number("b"), 2.0);
+  EXPECT_FALSE(r.child("sub").has("e"));
+  EXPECT_EQ(r.sequence("list")[0].number("d"), 4.0);
+  try
+  {
+    r.rejectUnknownKeys();
+    ADD_FAILURE() << "sub.c was not reported";
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "sub.c");
+    EXPECT_EQ(e.value(), "3");
+  }
+  EXPECT_EQ(r.child("sub").number("c"), 3.0);
+  EXPECT_NO_THROW(r.rejectUnknownKeys());
+  EXPECT_THROW(YamlReader::fromString("a: 1\nb: {x: 1, x: 2}\n", "t.yaml"), ConfigError);
+}
+
 TEST(YamlReader, IntegerAndDefaults)
 {
   const YamlReader r = YamlReader::fromString("a: 3\nb: 2.5\nc: true\n", "t.yaml");
@@ -179,6 +329,11 @@ TEST(YamlReader, IntegerAndDefaults)
   EXPECT_TRUE(r.boolean("c"));
   EXPECT_THROW(r.boolean("a"), ConfigError);
   EXPECT_EQ(formatNumber(0.1), "0.1");
+  EXPECT_EQ(formatNumber(10.0), "10");
+  EXPECT_EQ(formatNumber(3000.0), "3000");
+  EXPECT_EQ(formatNumber(-250.0), "-250");
+  EXPECT_EQ(formatNumber(1e-7), "1e-07");
+  EXPECT_EQ(formatNumber(1e20), "1e+20");
 }
 
 }  // namespace

@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
+
 #include "test_support.h"
 
 #include <cmath>
@@ -231,4 +234,47 @@ TEST(SimPlantConfig, RejectsBadValues)
   {
     EXPECT_NE(std::string(e.what()).find("plant.powder.flow_rate"), std::string::npos) << e.what();
   }
+}
+
+TEST(SimPlantConfig, RejectsUnknownAndDuplicateKeys)
+{
+  const std::string shipped = cdpr_printer::test::shippedConfig("sim/plant.yaml");
+  std::ifstream in(shipped);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string good = buffer.str();
+  auto load = [](const std::string& text)
+  {
+    return cdpr_printer::sim::loadPlantConfigString(text, "t.yaml",
+                                                    cdpr_printer::test::referenceGeometry());
+  };
+  auto with = [&](const std::string& from, const std::string& to)
+  {
+    std::string s = good;
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  using cdpr_printer::core::ConfigError;
+  EXPECT_NO_THROW(load(good));
+  try
+  {
+    load(with("    climb_turns:", "    climb_turn: 2\n    climb_turns:"));
+    FAIL() << "misspelt key accepted";
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "plant.coiling.climb_turn");
+    EXPECT_NE(e.reason().find("did you mean \"climb_turns\""), std::string::npos) << e.what();
+  }
+  try
+  {
+    load(with("    layer_fill: 0.40", "    layer_fill: 0.40\n    layer_fill: 0.9"));
+    FAIL() << "duplicate key accepted";
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "plant.coiling.layer_fill");
+    EXPECT_NE(e.reason().find("duplicate"), std::string::npos);
+  }
+  EXPECT_THROW(load(with("  seed: 20240611", "  seed: \"20240611\"")), ConfigError);
 }

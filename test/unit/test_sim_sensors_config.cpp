@@ -91,6 +91,32 @@ TEST(SensorsConfig, BadValueNamesFileKeyValueReason)
   EXPECT_THROW(loadSensorsConfigFile("/nonexistent/sensors.yaml", g), core::ConfigError);
 }
 
+TEST(SensorsConfig, UnknownKeysAnywhereAndDuplicatesAreRejected)
+{
+  const core::Geometry g = geometry();
+  try
+  {
+    loadSensorsConfigString(replaced(shipped(), "range_quantum:", "range_quantun:"), "x.yaml", g);
+    FAIL() << "misspelt key accepted";
+  }
+  catch (const core::ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "sensors.lidar.range_quantun");
+    EXPECT_NE(e.reason().find("did you mean \"range_quantum\""), std::string::npos) << e.what();
+  }
+  try
+  {
+    loadSensorsConfigString(shipped() + "extra_top_level: 1\n", "x.yaml", g);
+    FAIL() << "unknown top-level key accepted";
+  }
+  catch (const core::ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "extra_top_level");
+  }
+  EXPECT_THROW(loadSensorsConfigString(shipped() + "sensors: {}\n", "x.yaml", g),
+               core::ConfigError);
+}
+
 TEST(DrumSensorsSuite, DeterministicForASeedAndEverySensorAtItsRate)
 {
   const core::Geometry g = geometry();

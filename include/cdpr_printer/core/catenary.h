@@ -47,10 +47,6 @@ Eigen::Vector2d catenaryEnd(double fx_n, double fz_n, double l0_m, const CablePa
 double catenaryTangentAngle(double fx_n, double fz_n, double l0_m, double s_m,
                             const CableParameters& cable);
 
-/// Tension at arc length s.
-double catenaryTension(double fx_n, double fz_n, double l0_m, double s_m,
-                       const CableParameters& cable);
-
 enum class CatenaryStatus
 {
   kOk,

@@ -27,7 +27,13 @@ struct CableProperties
   double axial_stiffness_n;
   /// Derived: linear density * gravity (N/m).
   double weight_per_length_n_per_m;
+  /// Working limit of the tension anywhere in a cable (N); an answer that needs more is not
+  /// a state of the machine. Optional key cable.max_tension, default kDefaultMaxTensionN.
+  double max_tension_n;
 };
+
+/// A third of the breaking load of the 3 mm Dyneema cable (about 9 kN).
+constexpr double kDefaultMaxTensionN = 3000.0;
 
 struct CableAnchor
 {
@@ -68,6 +74,10 @@ struct PlatformConfig
   double drum_height_m;
   double valve_below_b_m;
   double cable_sensor_distance_m;
+  /// Load masses the kinematics accept (kg): optional key platform.mass_range [min, max],
+  /// default [empty_mass, empty_mass + powder_capacity] (the drum cannot weigh anything else).
+  double min_load_mass_kg;
+  double max_load_mass_kg;
   LidarMount lidar_north;
   LidarMount lidar_south;
   LidarMount lidar_vertical;
@@ -142,7 +152,12 @@ private:
   std::string file_, key_, value_, reason_;
 };
 
-/// Reads and validates a geometry file. Throws ConfigError.
+/// Largest horizontal offset of a winch point A0 from its pulley's swivel axis (m): the
+/// cable must come up along the axis for the pulley model to hold.
+constexpr double kMaxWinchAxisOffsetM = 0.005;
+
+/// Reads and validates a geometry file. Throws ConfigError. Unknown and duplicate keys are
+/// errors; cable.max_tension and platform.mass_range are optional.
 Geometry loadGeometryFile(const std::string& path);
 /// Same, from YAML text; `source_name` is used in messages.
 Geometry loadGeometryString(const std::string& yaml_text, const std::string& source_name);

@@ -34,8 +34,15 @@ struct IkResult
   /// Valid solutions in solutions[0 .. count-1], triplets in lexicographic order.
   int count = 0;
   std::array<TripletIkSolution, 4> solutions;
+  /// Triplets that hold B but need more than max_tension_n somewhere (solveIk drops them):
+  /// the largest such tension and its cable, -1 when none.
+  int over_limit_cable = -1;
+  double over_limit_tension_n = 0.0;
   bool ok() const { return status == KinematicsStatus::kOk; }
 };
+
+/// Largest tension of the cable (at U: the top of the free span carries its weight too).
+double maxCableTension(const CableState& cable);
 
 /// True iff the triplet can hold B with all horizontal forces > 0 (B's xy strictly inside
 /// the triangle of the three axes). `margin` > 0 demands min c_i / max c_i >= margin.
@@ -48,11 +55,13 @@ KinematicsStatus solveTripletIk(const KinematicsModel& model, const Eigen::Vecto
                                 double mass_kg, const Triplet& triplet, TripletIkSolution* out,
                                 const char** message);
 
-/// IK of the robot: every triplet whose tensions are all positive (usually two).
-/// Errors: non-finite input, mass <= 0, B outside the workspace, no feasible triplet.
+/// IK of the robot: every triplet whose tensions are all positive and within the model's
+/// max_tension_n (usually two). Errors: non-finite input, mass <= 0, B outside the
+/// workspace, no feasible triplet, mass outside the model's range or every triplet over the
+/// tension limit (kBeyondLimits).
 IkResult solveIk(const KinematicsModel& model, const Eigen::Vector3d& b, double mass_kg);
 
-/// Same without the workspace check (used for FK guesses and the simulator's plant).
+/// Same without the workspace and limit checks (used for FK guesses and the simulator's plant).
 IkResult solveIkAnywhere(const KinematicsModel& model, const Eigen::Vector3d& b, double mass_kg);
 
 }  // namespace core

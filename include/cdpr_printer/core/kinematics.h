@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 
 namespace cdpr_printer
 {
@@ -31,9 +32,20 @@ struct KinematicsModel
   double sensor_distance_m;
   Eigen::Vector3d workspace_min_m;
   Eigen::Vector3d workspace_max_m;
+  /// Working limits (cable.max_tension, platform.mass_range of the geometry).
+  double max_tension_n = kDefaultMaxTensionN;
+  double min_mass_kg = 0.0;
+  double max_mass_kg = HUGE_VAL;
 
   static KinematicsModel fromGeometry(const Geometry& geometry);
   bool inWorkspace(const Eigen::Vector3d& b) const;
+  bool massInRange(double mass_kg) const
+  {
+    return mass_kg >= min_mass_kg && mass_kg <= max_mass_kg;
+  }
+  /// First axis (0 x, 1 y, 2 z) on which b leaves the workspace box, -1 if inside; `limit`
+  /// gets the bound it crosses.
+  int workspaceViolation(const Eigen::Vector3d& b, double* limit) const;
 };
 
 enum class KinematicsStatus
@@ -43,7 +55,8 @@ enum class KinematicsStatus
   kOutsideWorkspace,  // B outside the workspace box (IK)
   kInfeasible,        // no triplet with all tensions positive
   kNoConvergence,     // Newton (and its fallbacks) failed
-  kNotCertified       // a solution was found but the Kantorovich test failed
+  kNotCertified,      // a solution was found but the Kantorovich test failed
+  kBeyondLimits       // mass outside platform.mass_range or a tension above cable.max_tension
 };
 const char* toString(KinematicsStatus status);
 

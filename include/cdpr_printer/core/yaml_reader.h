@@ -1,6 +1,8 @@
 // Checked access to YAML configuration files. Every loader of the project
 // (geometry, driver, simulator) reads through this, so every bad value is
-// reported the same way: file, key, value, reason (ConfigError).
+// reported the same way: file, key, value, reason (ConfigError). Parsing rejects duplicate
+// keys; rejectUnknownKeys() rejects every key that no accessor asked for (a misspelt key
+// would otherwise silently leave a default in place).
 #ifndef CDPR_PRINTER_CORE_YAML_READER_H
 #define CDPR_PRINTER_CORE_YAML_READER_H
 
@@ -10,6 +12,8 @@
 #include <yaml-cpp/yaml.h>
 
 #include <functional>
+#include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -23,7 +27,8 @@ class YamlReader
 public:
   YamlReader(YAML::Node node, std::string file, std::string path = "");
 
-  /// Parses a file / a string (ConfigError on I/O or syntax errors).
+  /// Parses a file / a string (ConfigError on I/O or syntax errors, a directory, duplicate
+  /// keys in a map).
   static YamlReader fromFile(const std::string& path);
   static YamlReader fromString(const std::string& text, const std::string& source_name);
 
@@ -32,10 +37,9 @@ public:
   YamlReader child(const std::string& key) const;
   /// Elements of a sequence child.
   std::vector<YamlReader> sequence(const std::string& key) const;
-  /// Keys of a map child, in file order.
-  std::vector<std::string> keys() const;
 
-  /// Finite double. Missing key, wrong type, NaN or inf: ConfigError.
+  /// Finite double. Missing key, wrong type (a quoted "1.0" is a string), NaN or inf:
+  /// ConfigError.
   double number(const std::string& key) const;
   double number(const std::string& key, double default_value) const;
   /// number() > 0, >= 0, in [lo, hi].
@@ -56,6 +60,11 @@ public:
   /// [lo, hi] with lo < hi.
   Eigen::Vector2d interval(const std::string& key) const;
 
+  /// ConfigError for the first key below this node (depth first, file order) that no
+  /// accessor of this reader or of a reader derived from it has asked for (has() counts).
+  /// Call it on the root once a loader has read everything it knows.
+  void rejectUnknownKeys() const;
+
   /// ConfigError for `key` of this node with the value as written in the file.
   [[noreturn]] void fail(const std::string& key, const std::string& reason) const;
   /// Same, for a value computed from the file (no node to quote).
@@ -67,10 +76,17 @@ public:
   const YAML::Node& node() const { return node_; }
 
 private:
+  YamlReader(YAML::Node node, std::string file, std::string path,
+             std::shared_ptr<std::set<std::string>> asked);
   YAML::Node get(const std::string& key) const;
+  void markAsked(const std::string& key) const;
+  void rejectUnknownBelow(const YAML::Node& node, const std::string& path) const;
+  YamlReader derived(YAML::Node node, const std::string& path) const;
   YAML::Node node_;
   std::string file_;
   std::string path_;
+  /// Key paths asked for, shared by every reader derived from the same root.
+  std::shared_ptr<std::set<std::string>> asked_;
 };
 
 /// Shortest text that reads back as the same double (for messages).

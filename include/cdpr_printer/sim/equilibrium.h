@@ -153,7 +153,7 @@ private:
   bool solvePayoutSplit(int i, const Eigen::Vector3d& b, double* energy_j);
   static double energyCallback(unsigned n, const double* x, double* grad, void* data);
   double energy(const Eigen::Vector3d& b, Eigen::Vector3d* grad);
-  void updateCableStates(Mode mode);
+  void updateCableStates();
 
   core::Geometry geometry_;
   ChainConfig config_;

@@ -46,15 +46,12 @@ class Plant
 public:
   Plant(const core::Geometry& geometry, const PlantConfig& config);
 
-  /// Starts at the equilibrium of the given free spans (guess within a few cm), the drum
-  /// hanging still and vertical; each winch is referenced so that the current pay-out
-  /// corresponds to `motor_angles_rad` (the drives' initial positions). Time restarts at 0.
-  EquilibriumResult resetFromFreeSpans(const CableArray& free_length_m,
-                                       const Eigen::Vector3d& guess,
-                                       const CableArray& motor_angles_rad);
-  /// Same, at pose `b`: the three other cables are taut (their free spans found by Newton on
-  /// this plant's own equilibrium), cable `slack_cable` gets its chord |U B| plus
-  /// `slack_extra_m`. Fails (kInvalidInput/kNotConverged) if that triplet cannot hold B.
+  /// Starts at the equilibrium at pose `b`, the drum hanging still and vertical: the three
+  /// other cables are taut (their free spans found by Newton on this plant's own
+  /// equilibrium), cable `slack_cable` gets its chord |U B| plus `slack_extra_m`. Each winch
+  /// is referenced so that the current pay-out corresponds to `motor_angles_rad` (the drives'
+  /// initial positions). Time restarts at 0. Fails (kInvalidInput/kNotConverged) if that
+  /// triplet cannot hold B.
   EquilibriumResult resetAtPose(const Eigen::Vector3d& b, int slack_cable, double slack_extra_m,
                                 const CableArray& motor_angles_rad);
 
