@@ -60,7 +60,6 @@ include(cmake/core.cmake)
 include(cmake/can.cmake OPTIONAL)
 include(cmake/sim.cmake OPTIONAL)
 include(cmake/ros.cmake)
-include(cmake/tools.cmake OPTIONAL)
-include(cmake/tests.cmake OPTIONAL)
+include(cmake/tools.cmake)
 
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

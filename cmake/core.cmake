@@ -29,31 +29,10 @@ endfunction()
 
 cdpr_add_unit_tests(core cdpr_core)
 
-# ---- Kinematics (issue 2): certificate flags, CLI, request handling, benchmark ----
 # The interval code of the Kantorovich certificate runs with the FPU rounding upward: the
 # compiler must not assume round-to-nearest there (it would fold -(-a*b) into a*b).
 set_source_files_properties(${PROJECT_SOURCE_DIR}/src/core/certificate.cpp
   PROPERTIES COMPILE_OPTIONS "-frounding-math")
-
-# JSON request handling shared by the CLI and its unit test (keeps nlohmann out of core).
-add_library(cdpr_kinematics_requests STATIC ${PROJECT_SOURCE_DIR}/src/tools/kinematics_requests.cpp)
-target_include_directories(cdpr_kinematics_requests PUBLIC ${PROJECT_SOURCE_DIR}/src/tools)
-target_link_libraries(cdpr_kinematics_requests PUBLIC cdpr_core nlohmann_json::nlohmann_json)
-
-add_executable(cdpr_kinematics ${PROJECT_SOURCE_DIR}/src/tools/cdpr_kinematics.cpp)
-target_link_libraries(cdpr_kinematics cdpr_kinematics_requests)
-set_target_properties(cdpr_kinematics PROPERTIES
-  RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS cdpr_kinematics RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-
-foreach(kin_test test_core_reference_vectors test_core_kinematics_cli)
-  if(TARGET ${kin_test})
-    target_link_libraries(${kin_test} cdpr_kinematics_requests nlohmann_json::nlohmann_json)
-    target_compile_definitions(${kin_test} PRIVATE
-      CDPR_KINEMATICS_CLI="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/cdpr_kinematics")
-    add_dependencies(${kin_test} cdpr_kinematics)
-  endif()
-endforeach()
 
 # Google Benchmark programs: benchmark/<name>.cpp -> executable <name> in the devel bin
 # directory (rosrun finds it), linked with the given libraries; skipped without the library.

@@ -17,14 +17,6 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
 endif()
 
-# JSON-lines command line access to the plant's equilibrium (like cdpr_kinematics).
-add_executable(cdpr_plant ${PROJECT_SOURCE_DIR}/src/tools/cdpr_plant.cpp)
-target_link_libraries(cdpr_plant cdpr_sim cdpr_core nlohmann_json::nlohmann_json
-  Boost::program_options)
-set_target_properties(cdpr_plant PROPERTIES
-  RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS cdpr_plant RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-
 cdpr_add_benchmark(sim_benchmark cdpr_sim cdpr_core)
 cdpr_add_benchmark(sensors_benchmark cdpr_sim cdpr_core)
 cdpr_add_benchmark(machine_benchmark cdpr_sim cdpr_can cdpr_core)

@@ -4,11 +4,12 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
+#include <iostream>
 #include <string>
 
 #include "cdpr_printer/can/can_bus.h"
 #include "cdpr_printer/can/can_hub.h"
+#include "tool_options.h"
 
 using namespace cdpr_printer;
 
@@ -24,62 +25,36 @@ void onSignal(int)
   }
 }
 
-int usage(const char* why)
-{
-  std::fprintf(stderr,
-               "cdpr_can_hub: %s\nusage: cdpr_can_hub --bus unix:///PATH [--drop-rate P] "
-               "[--delay-ms MS] [--seed N]\n",
-               why);
-  return 2;
-}
 }  // namespace
 
 int main(int argc, char** argv)
 {
+  tools::ToolOptions options("cdpr_can_hub", "--bus unix:///PATH [options]",
+                             "The virtual CAN bus (control commands: see doc/can_protocol.md)");
+  options.value("bus", "unix:///PATH of the bus socket (required)")
+      .value("drop-rate", "0", "probability in [0, 1] of dropping each relayed frame")
+      .value("delay-ms", "0", "delay of every relayed frame, ms (0 .. 10000)")
+      .value("seed", "1", "seed of the drop decisions (0 .. 4294967295)");
+  const auto outcome = options.parse(argc, argv, std::cout, std::cerr);
+  if (outcome != tools::ToolOptions::Outcome::kRun)
+  {
+    return tools::ToolOptions::exitStatus(outcome);
+  }
   std::string url;
   can::HubFaults faults;
   unsigned seed = 1;
-  for (int i = 1; i < argc; ++i)
+  try
   {
-    const std::string a = argv[i];
-    // roslaunch appends __name:=..., __log:=... and remappings: not ours.
-    if (a.find(":=") != std::string::npos)
-    {
-      continue;
-    }
-    auto value = [&](const char* name) -> const char*
-    {
-      if (i + 1 >= argc)
-      {
-        std::fprintf(stderr, "cdpr_can_hub: %s needs a value\n", name);
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--bus")
-      url = value("--bus");
-    else if (a == "--drop-rate")
-      faults.drop_rate = std::atof(value("--drop-rate"));
-    else if (a == "--delay-ms")
-      faults.delay_ns = static_cast<int64_t>(std::atof(value("--delay-ms")) * 1e6);
-    else if (a == "--seed")
-      seed = static_cast<unsigned>(std::strtoul(value("--seed"), nullptr, 10));
-    else if (a == "-h" || a == "--help")
-    {
-      usage("the virtual CAN bus (control commands: see doc/can_protocol.md)");
-      return 0;
-    }
-    else
-      return usage(("unknown argument " + a).c_str());
+    url = options.text("bus");
+    faults.drop_rate = options.number("drop-rate", 0.0, 1.0);
+    faults.delay_ns = static_cast<int64_t>(options.number("delay-ms", 0.0, 10000.0) * 1e6);
+    seed = static_cast<unsigned>(options.integer("seed", 0, 4294967295L));
   }
-  if (url.empty())
+  catch (const tools::OptionError& e)
   {
-    return usage("--bus is required");
+    return options.fail(e.what(), std::cerr);
   }
-  if (!(faults.drop_rate >= 0.0 && faults.drop_rate <= 1.0) || faults.delay_ns < 0)
-  {
-    return usage("--drop-rate must be in [0, 1] and --delay-ms >= 0");
-  }
+  auto usage = [&](const std::string& why) { return options.fail(why, std::cerr); };
   try
   {
     const can::BusUrl parsed = can::parseBusUrl(url);

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <iostream>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -23,6 +24,7 @@
 #include "cdpr_printer/can/canopen_winch_master.h"
 #include "cdpr_printer/can/drive_simulator.h"
 #include "cdpr_printer/core/config.h"
+#include "tool_options.h"
 
 using namespace cdpr_printer;
 using can::detail::monotonicNowNs;
@@ -51,35 +53,37 @@ void printStats(const char* name, std::vector<double> v_us)
 
 int main(int argc, char** argv)
 {
+  tools::ToolOptions options("cdpr_can_latency", "[options]",
+                             "Latency and jitter of the winch driver's CAN code path");
+  options.value("seconds", "10", "measurement length, s (0.5 .. 86400)")
+      .value("bus", "bus URL (default: its own hub and four simulated drives)")
+      .value("fifo", "SCHED_FIFO priority of the SYNC thread (1..99)")
+      .flag("lock-memory", "mlockall");
+  const auto outcome = options.parse(argc, argv, std::cout, std::cerr);
+  if (outcome != tools::ToolOptions::Outcome::kRun)
+  {
+    return tools::ToolOptions::exitStatus(outcome);
+  }
   double seconds = 10.0;
   std::string url;
   can::RealtimeRequest rt;
-  for (int i = 1; i < argc; ++i)
+  try
   {
-    const std::string a = argv[i];
-    if (a == "--seconds" && i + 1 < argc)
-      seconds = std::atof(argv[++i]);
-    else if (a == "--bus" && i + 1 < argc)
-      url = argv[++i];
-    else if (a == "--fifo" && i + 1 < argc)
+    seconds = options.number("seconds", 0.5, 86400.0);
+    if (options.given("bus"))
+    {
+      url = options.text("bus");
+    }
+    if (options.given("fifo"))
     {
       rt.sched_fifo = true;
-      rt.priority = std::atoi(argv[++i]);
+      rt.priority = static_cast<int>(options.integer("fifo", 1, 99));
     }
-    else if (a == "--lock-memory")
-      rt.lock_memory = true;
-    else
-    {
-      std::fprintf(stderr,
-                   "usage: cdpr_can_latency [--seconds N] [--fifo PRIO] [--lock-memory] "
-                   "[--bus unix:///PATH]\n");
-      return 2;
-    }
+    rt.lock_memory = options.flagSet("lock-memory");
   }
-  if (!(seconds > 0.5))
+  catch (const tools::OptionError& e)
   {
-    std::fprintf(stderr, "--seconds must be > 0.5\n");
-    return 2;
+    return options.fail(e.what(), std::cerr);
   }
   try
   {

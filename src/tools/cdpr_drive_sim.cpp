@@ -6,96 +6,71 @@
 
 #include <csignal>
 #include <cstdio>
-#include <cstdlib>
-#include <sstream>
+#include <iostream>
 #include <string>
 #include <vector>
 
 #include "cdpr_printer/can/can_bus.h"
 #include "cdpr_printer/can/drive_simulator.h"
 #include "cdpr_printer/core/config.h"
+#include "tool_options.h"
 
 using namespace cdpr_printer;
 
-namespace
-{
-int usage(const char* why)
-{
-  std::fprintf(stderr,
-               "cdpr_drive_sim: %s\nusage: cdpr_drive_sim --bus URL --nodes 1,2,3,4 "
-               "[--config GEOMETRY.yaml] [--time-constant S] [--heartbeat-ms MS]\n",
-               why);
-  return 2;
-}
-}  // namespace
-
 int main(int argc, char** argv)
 {
+  tools::ToolOptions options("cdpr_drive_sim", "--bus URL [options]",
+                             "Simulated CiA 402 drives on one bus connection, in real time");
+  options.value("bus", "bus URL, e.g. unix:///tmp/cdpr_can.sock (required)")
+      .value("nodes", "1,2,3,4", "distinct CANopen node IDs 1..127, comma-separated")
+      .value("config", "geometry file (default: the shipped reference machine)")
+      .value("time-constant", "velocity loop time constant, s (> 0, <= 10; default: the model's)")
+      .value("heartbeat-ms", "heartbeat period written at reset (0x1017), ms (0 .. 65535)");
+  const auto outcome = options.parse(argc, argv, std::cout, std::cerr);
+  if (outcome != tools::ToolOptions::Outcome::kRun)
+  {
+    return tools::ToolOptions::exitStatus(outcome);
+  }
   std::string url;
-  std::string nodes_text = "1,2,3,4";
-  std::string geometry_path;
-  double time_constant_s = -1.0;
-  long heartbeat_ms = -1;
-  for (int i = 1; i < argc; ++i)
-  {
-    const std::string a = argv[i];
-    if (a.find(":=") != std::string::npos)
-    {
-      continue;  // roslaunch arguments (__name:=, __log:=)
-    }
-    if (i + 1 >= argc && a.rfind("--", 0) == 0)
-    {
-      return usage((a + " needs a value").c_str());
-    }
-    if (a == "--bus")
-      url = argv[++i];
-    else if (a == "--nodes")
-      nodes_text = argv[++i];
-    else if (a == "--config")
-      geometry_path = argv[++i];
-    else if (a == "--time-constant")
-      time_constant_s = std::atof(argv[++i]);
-    else if (a == "--heartbeat-ms")
-      heartbeat_ms = std::strtol(argv[++i], nullptr, 10);
-    else
-      return usage(("unknown argument " + a).c_str());
-  }
-  if (url.empty())
-  {
-    return usage("--bus is required");
-  }
   std::vector<uint8_t> nodes;
+  std::string geometry_path = core::defaultGeometryPath();
+  double time_constant_s = 0.0;
+  long heartbeat_ms = -1;
+  try
   {
-    std::stringstream in(nodes_text);
-    std::string item;
-    while (std::getline(in, item, ','))
+    url = options.text("bus");
+    for (long id : options.integerList("nodes", 1, 127))
     {
-      char* end = nullptr;
-      const long id = std::strtol(item.c_str(), &end, 10);
-      if (end == item.c_str() || *end != '\0' || !can::canopen::validNodeId(id))
-      {
-        return usage(("--nodes: '" + item + "' is not a node ID 1..127").c_str());
-      }
       nodes.push_back(static_cast<uint8_t>(id));
     }
+    if (options.given("config"))
+    {
+      geometry_path = options.text("config");
+    }
+    if (options.given("time-constant"))
+    {
+      time_constant_s = options.number("time-constant", 1e-6, 10.0);
+    }
+    if (options.given("heartbeat-ms"))
+    {
+      heartbeat_ms = options.integer("heartbeat-ms", 0, 65535);
+    }
   }
-  if (nodes.empty())
+  catch (const tools::OptionError& e)
   {
-    return usage("--nodes: at least one node ID");
+    return options.fail(e.what(), std::cerr);
   }
   try
   {
     const core::Geometry geometry =
-        core::loadGeometryFile(geometry_path.empty() ? core::defaultGeometryPath() : geometry_path);
+        core::loadGeometryFile(geometry_path);
     can::DriveModelParams params = can::driveModelFromGeometry(geometry);
     if (time_constant_s > 0.0)
+    {
       params.velocity_time_constant_s = time_constant_s;
-    else if (time_constant_s == 0.0 || time_constant_s < -1.0)
-      return usage("--time-constant must be > 0");
+    }
     if (heartbeat_ms >= 0)
     {
-      if (heartbeat_ms > 65535)
-        return usage("--heartbeat-ms must be 0..65535");
       params.default_heartbeat_ms = static_cast<uint16_t>(heartbeat_ms);
     }
     // Block the signals in every thread; main waits for them synchronously.

@@ -2,6 +2,7 @@
 //   cdpr_kinematics [--config FILE]   JSON requests on stdin, one answer per line on stdout
 //   cdpr_kinematics --demo            a short readable table of IK and FK at a few poses
 #include "kinematics_requests.h"
+#include "tool_options.h"
 
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/core/fk.h"
@@ -9,7 +10,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <iostream>
 #include <string>
 
@@ -17,19 +17,6 @@ using namespace cdpr_printer;
 
 namespace
 {
-void usage()
-{
-  std::printf(
-      "usage: cdpr_kinematics [--config FILE] [--demo]\n"
-      "  Reads JSON requests, one per line, on stdin and writes one JSON answer per line:\n"
-      "    {\"op\":\"cable\",\"span\":[X,Z],\"L0\":..,\"EA\":..,\"w\":..}\n"
-      "    {\"op\":\"ik\",\"pose\":[x,y,z],\"mass\":M}\n"
-      "    {\"op\":\"fk\",\"L0\":[4 values],\"mass\":M,\"guess\":[x,y,z]}\n"
-      "  --demo prints IK and FK at a few poses with timing and certificate.\n"
-      "  Default config: %s\n",
-      core::defaultGeometryPath().c_str());
-}
-
 template <class F>
 double meanMicroseconds(int repeats, F&& f)
 {
@@ -124,53 +111,34 @@ int demo(const core::KinematicsModel& model)
 
 int main(int argc, char** argv)
 {
-  std::string config = core::defaultGeometryPath();
-  bool run_demo = false;
-  for (int i = 1; i < argc; ++i)
+  tools::ToolOptions options(
+      "cdpr_kinematics", "[--config FILE] [--demo]",
+      "The kinematics core on JSON lines: one request per line on stdin, one answer per line:\n"
+      "  {\"op\":\"cable\",\"span\":[X,Z],\"L0\":..,\"EA\":..,\"w\":..}\n"
+      "  {\"op\":\"ik\",\"pose\":[x,y,z],\"mass\":M}\n"
+      "  {\"op\":\"fk\",\"L0\":[4 values],\"mass\":M,\"guess\":[x,y,z]}");
+  options.value("config", core::defaultGeometryPath(), "geometry file")
+      .flag("demo", "print IK and FK at a few poses with timing and certificate");
+  const auto outcome = options.parse(argc, argv, std::cout, std::cerr);
+  if (outcome != tools::ToolOptions::Outcome::kRun)
   {
-    if (std::strcmp(argv[i], "--config") == 0 && i + 1 < argc)
-    {
-      config = argv[++i];
-    }
-    else if (std::strcmp(argv[i], "--demo") == 0)
-    {
-      run_demo = true;
-    }
-    else if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0)
-    {
-      usage();
-      return 0;
-    }
-    else
-    {
-      std::fprintf(stderr, "cdpr_kinematics: unknown argument '%s'\n", argv[i]);
-      usage();
-      return 2;
-    }
+    return tools::ToolOptions::exitStatus(outcome);
   }
   core::KinematicsModel model;
   try
   {
-    model = core::KinematicsModel::fromGeometry(core::loadGeometryFile(config));
+    model = core::KinematicsModel::fromGeometry(core::loadGeometryFile(options.text("config")));
   }
   catch (const std::exception& e)
   {
-    std::fprintf(stderr, "cdpr_kinematics: %s\n", e.what());
+    std::cerr << "cdpr_kinematics: " << e.what() << std::endl;
     return 1;
   }
-  if (run_demo)
+  if (options.flagSet("demo"))
   {
     return demo(model);
   }
   std::ios::sync_with_stdio(false);
-  std::string line;
-  while (std::getline(std::cin, line))
-  {
-    if (line.find_first_not_of(" \t\r") == std::string::npos)
-    {
-      continue;
-    }
-    std::cout << tools::handleKinematicsLine(line, model) << '\n' << std::flush;
-  }
+  tools::kinematicsServer(model).run(std::cin, std::cout);
   return 0;
 }

@@ -3,6 +3,7 @@
 #include "cdpr_printer/core/catenary.h"
 #include "cdpr_printer/core/fk.h"
 #include "cdpr_printer/core/ik.h"
+#include "cdpr_printer/core/yaml_reader.h"
 
 #include <cmath>
 #include <stdexcept>
@@ -13,81 +14,62 @@ namespace tools
 {
 namespace
 {
+using core::formatNumber;
 using nlohmann::json;
 
-/// Thrown for a request that is well-formed JSON but not a valid request.
-struct RequestError : std::runtime_error
+std::string massLimitText(const core::KinematicsModel& model, double mass_kg)
 {
-  using std::runtime_error::runtime_error;
-};
-
-double number(const json& request, const char* key)
-{
-  if (!request.contains(key))
-  {
-    throw RequestError(std::string("missing \"") + key + "\"");
-  }
-  const json& v = request.at(key);
-  if (!v.is_number())
-  {
-    throw RequestError(std::string("\"") + key + "\" must be a number");
-  }
-  const double d = v.get<double>();
-  if (!std::isfinite(d))
-  {
-    throw RequestError(std::string("\"") + key + "\" must be finite");
-  }
-  return d;
+  return "mass " + formatNumber(mass_kg) + " kg is outside platform.mass_range [" +
+         formatNumber(model.min_mass_kg) + ", " + formatNumber(model.max_mass_kg) + "] kg";
 }
 
-template <size_t N>
-std::array<double, N> numbers(const json& request, const char* key)
+std::string tensionLimitText(const core::KinematicsModel& model, int cable, double tension_n)
 {
-  if (!request.contains(key))
-  {
-    throw RequestError(std::string("missing \"") + key + "\"");
-  }
-  const json& v = request.at(key);
-  if (!v.is_array() || v.size() != N)
-  {
-    throw RequestError(std::string("\"") + key + "\" must be an array of " + std::to_string(N) +
-                       " numbers");
-  }
-  std::array<double, N> out;
-  for (size_t i = 0; i < N; ++i)
-  {
-    if (!v[i].is_number() || !std::isfinite(v[i].get<double>()))
-    {
-      throw RequestError(std::string("\"") + key + "\" must contain finite numbers");
-    }
-    out[i] = v[i].get<double>();
-  }
-  return out;
+  return "cable " + std::to_string(cable) + " needs " + formatNumber(tension_n) +
+         " N, above cable.max_tension " + formatNumber(model.max_tension_n) + " N";
+}
+
+json statusError(core::KinematicsStatus status, const std::string& detail)
+{
+  return errorAnswer(std::string(core::toString(status)) + ": " + detail);
 }
 
 json cableRequest(const json& request)
 {
-  const std::array<double, 2> span = numbers<2>(request, "span");
+  const std::vector<double> span = requestNumbers(request, "span", 2);
   core::CableParameters cable;
-  cable.axial_stiffness_n = number(request, "EA");
-  cable.weight_per_length_n_per_m = number(request, "w");
+  cable.axial_stiffness_n = requestNumber(request, "EA");
+  cable.weight_per_length_n_per_m = requestNumber(request, "w");
   const core::CatenarySolution sol =
-      core::solveCatenaryTwoPoint(span[0], span[1], number(request, "L0"), cable);
+      core::solveCatenaryTwoPoint(span[0], span[1], requestNumber(request, "L0"), cable);
   if (!sol.ok())
   {
-    return json{{"error", sol.message}};
+    return errorAnswer(sol.message);
   }
   return json{{"Fx", sol.fx_n}, {"Fz", sol.fz_n}, {"iterations", sol.iterations}};
 }
 
 json ikRequest(const json& request, const core::KinematicsModel& model)
 {
-  const std::array<double, 3> pose = numbers<3>(request, "pose");
-  const core::IkResult ik =
-      core::solveIk(model, Eigen::Vector3d(pose[0], pose[1], pose[2]), number(request, "mass"));
+  const std::vector<double> pose = requestNumbers(request, "pose", 3);
+  const Eigen::Vector3d b(pose[0], pose[1], pose[2]);
+  const double mass = requestNumber(request, "mass");
+  const core::IkResult ik = core::solveIk(model, b, mass);
   if (!ik.ok())
   {
-    return json{{"error", std::string(core::toString(ik.status)) + ": " + ik.message}};
+    std::string detail = ik.message;
+    if (ik.status == core::KinematicsStatus::kOutsideWorkspace)
+    {
+      detail = workspaceViolationText(model, b);
+    }
+    else if (ik.status == core::KinematicsStatus::kBeyondLimits)
+    {
+      detail = model.massInRange(mass)
+                   ? "every triplet that holds B needs too much tension: " +
+                         tensionLimitText(model, ik.over_limit_cable, ik.over_limit_tension_n)
+                   : massLimitText(model, mass);
+    }
+    return statusError(ik.status, detail);
   }
   json solutions = json::array();
   for (int s = 0; s < ik.count; ++s)
@@ -115,15 +97,43 @@ json ikRequest(const json& request, const core::KinematicsModel& model)
 
 json fkRequest(const json& request, const core::KinematicsModel& model)
 {
-  const std::array<double, 4> l0 = numbers<4>(request, "L0");
-  const std::array<double, 3> guess = numbers<3>(request, "guess");
-  const double mass = number(request, "mass");
+  const std::vector<double> l0_values = requestNumbers(request, "L0", 4);
+  const std::vector<double> guess = requestNumbers(request, "guess", 3);
+  const double mass = requestNumber(request, "mass");
+  core::CableArray l0{};
+  std::copy(l0_values.begin(), l0_values.end(), l0.begin());
   const core::FkResult fk =
       core::solveFkFromPose(model, l0, mass, Eigen::Vector3d(guess[0], guess[1], guess[2]));
+  if (fk.status == core::KinematicsStatus::kBeyondLimits)
+  {
+    if (!model.massInRange(mass))
+    {
+      return statusError(fk.status, massLimitText(model, mass));
+    }
+    int cable = 0;
+    double tension = 0.0;
+    for (int i = 0; i < core::kNumCables; ++i)
+    {
+      const double t = std::max(
+          std::hypot(fk.state.fx_n[i], fk.state.fz_n[i]),
+          std::hypot(fk.state.fx_n[i],
+                     fk.state.fz_n[i] - model.cable.weight_per_length_n_per_m * l0[i]));
+      if (t > tension)
+      {
+        tension = t;
+        cable = i;
+      }
+    }
+    return statusError(fk.status, tensionLimitText(model, cable, tension));
+  }
+  if (fk.status == core::KinematicsStatus::kOutsideWorkspace)
+  {
+    return statusError(fk.status, workspaceViolationText(model, fk.state.b_m));
+  }
   if (fk.status != core::KinematicsStatus::kOk &&
       fk.status != core::KinematicsStatus::kNotCertified)
   {
-    return json{{"error", std::string(core::toString(fk.status)) + ": " + fk.message}};
+    return statusError(fk.status, fk.message);
   }
   json answer;
   answer["pose"] = {fk.state.b_m.x(), fk.state.b_m.y(), fk.state.b_m.z()};
@@ -142,57 +152,45 @@ json fkRequest(const json& request, const core::KinematicsModel& model)
   }
   return answer;
 }
+
+json dispatch(const std::string& op, const json& request, const core::KinematicsModel& model)
+{
+  if (op == "cable")
+  {
+    return cableRequest(request);
+  }
+  if (op == "ik")
+  {
+    return ikRequest(request, model);
+  }
+  return fkRequest(request, model);
+}
 }  // namespace
 
-nlohmann::json handleKinematicsRequest(const nlohmann::json& request,
-                                       const core::KinematicsModel& model)
+std::string workspaceViolationText(const core::KinematicsModel& model, const Eigen::Vector3d& b)
 {
-  try
+  double limit = 0.0;
+  const int axis = model.workspaceViolation(b, &limit);
+  if (axis < 0)
   {
-    if (!request.is_object())
-    {
-      return json{{"error", "request must be a JSON object"}};
-    }
-    if (!request.contains("op") || !request.at("op").is_string())
-    {
-      return json{{"error", "missing \"op\" (cable, ik or fk)"}};
-    }
-    const std::string op = request.at("op").get<std::string>();
-    if (op == "cable")
-    {
-      return cableRequest(request);
-    }
-    if (op == "ik")
-    {
-      return ikRequest(request, model);
-    }
-    if (op == "fk")
-    {
-      return fkRequest(request, model);
-    }
-    return json{{"error", "unknown op \"" + op + "\" (cable, ik or fk)"}};
+    return "";
   }
-  catch (const std::exception& e)
-  {
-    return json{{"error", e.what()}};
-  }
+  const char* names[] = {"x", "y", "z"};
+  const bool below = b[axis] < limit;
+  return std::string("B ") + names[axis] + " = " + formatNumber(b[axis]) + " m is " +
+         (below ? "below" : "above") + " the workspace's " + names[axis] +
+         (below ? " min " : " max ") + formatNumber(limit) + " m (workspace." + names[axis] + ")";
+}
+
+JsonLinesServer kinematicsServer(const core::KinematicsModel& model)
+{
+  return JsonLinesServer({"cable", "ik", "fk"}, [&model](const std::string& op, const json& request)
+                         { return dispatch(op, request, model); });
 }
 
 std::string handleKinematicsLine(const std::string& line, const core::KinematicsModel& model)
 {
-  json request;
-  try
-  {
-    request = json::parse(line);
-  }
-  catch (const std::exception& e)
-  {
-    return json{{"error", std::string("malformed JSON: ") + e.what()}}.dump(
-        -1, ' ', false, json::error_handler_t::replace);
-  }
-  // Invalid UTF-8 echoed in a message must not make dump() throw.
-  return handleKinematicsRequest(request, model)
-      .dump(-1, ' ', false, json::error_handler_t::replace);
+  return kinematicsServer(model).answerLine(line);
 }
 
 }  // namespace tools
