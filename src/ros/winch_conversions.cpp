@@ -3,6 +3,8 @@
 #include <cmath>
 
 #include "cdpr_printer/core/config.h"
+#include "cdpr_printer/core/yaml_reader.h"
+#include "cdpr_printer/ros/parameters.h"
 
 namespace cdpr_printer
 {
@@ -47,57 +49,6 @@ void toMessage(const can::CycleState& s, const ::ros::Time& stamp, WinchState& m
   }
 }
 
-bool fromMessage(const WinchState& msg, can::CycleState& s, std::string* error)
-{
-  if (msg.drives.size() > static_cast<std::size_t>(can::kMaxDrives) ||
-      msg.safety > static_cast<uint8_t>(can::SafetyState::kStopped))
-  {
-    if (error)
-    {
-      *error = "WinchState with " + std::to_string(msg.drives.size()) + " drives or safety " +
-               std::to_string(msg.safety) + " out of range";
-    }
-    return false;
-  }
-  s.sync_sequence = msg.sync_sequence;
-  s.sync_stamp_ns = static_cast<int64_t>(msg.header.stamp.toNSec());
-  s.complete = msg.complete;
-  s.reply_delay_s = msg.reply_delay_s;
-  s.safety = static_cast<can::SafetyState>(msg.safety);
-  s.enable_requested = msg.enable_requested;
-  s.command_timeout = msg.command_timeout;
-  s.bus_off = msg.bus_off;
-  s.bus_error_passive = msg.bus_error_passive;
-  std::snprintf(s.stop_reason.data(), s.stop_reason.size(), "%s", msg.stop_reason.c_str());
-  s.drive_count = static_cast<int>(msg.drives.size());
-  for (std::size_t i = 0; i < msg.drives.size(); ++i)
-  {
-    const WinchDriveState& m = msg.drives[i];
-    can::DriveStatus& d = s.drives[i];
-    d.node_id = m.node_id;
-    d.link = m.link <= static_cast<uint8_t>(can::DriveLink::kFailed)
-                 ? static_cast<can::DriveLink>(m.link)
-                 : can::DriveLink::kFailed;
-    d.nmt = static_cast<can::canopen::NmtState>(m.nmt_state);
-    d.state = m.cia402_state <= static_cast<uint8_t>(can::cia402::State::kFault)
-                  ? static_cast<can::cia402::State>(m.cia402_state)
-                  : can::cia402::State::kUnknown;
-    d.statusword = m.statusword;
-    d.encoder_count = m.encoder_count;
-    d.motor_angle_rad = m.motor_angle_rad;
-    d.velocity_rad_s = m.motor_velocity_rad_s;
-    d.commanded_rad_s = m.commanded_velocity_rad_s;
-    d.fresh = m.fresh;
-    d.fault = m.fault;
-    d.emcy_code = m.emcy_code;
-    std::snprintf(d.fault_text.data(), d.fault_text.size(), "%s", m.fault_text.c_str());
-    d.missed_syncs = m.missed_syncs;
-    d.rx_frames = m.rx_frames;
-    d.rejected_samples = m.rejected_samples;
-  }
-  return true;
-}
-
 CommandCheck checkCommand(const WinchCommand& msg, const ::ros::Time& now, double max_age_s)
 {
   CommandCheck c;
@@ -122,33 +73,24 @@ CommandCheck checkCommand(const WinchCommand& msg, const ::ros::Time& now, doubl
 
 can::WinchDriverConfig loadWinchDriverParameters(const ::ros::NodeHandle& nh)
 {
-  std::string config_path;
-  if (!nh.getParam("config", config_path) || config_path.empty())
+  const std::string config_path = stringParam(nh, "config", "");
+  if (config_path.empty())
   {
-    throw core::ConfigError(nh.getNamespace(), "~config", "",
-                            "parameter required: path of "
-                            "winch_driver.yaml");
+    throw core::ConfigError(nh.resolveName("config"), "~config", "(missing)",
+                            "parameter required: path of winch_driver.yaml");
   }
-  std::string geometry_path;
-  nh.param<std::string>("geometry", geometry_path, core::defaultGeometryPath());
-  const core::Geometry geometry = core::loadGeometryFile(geometry_path);
-  can::WinchDriverConfig config = can::loadWinchDriverConfig(config_path, geometry);
-  std::string bus;
-  if (nh.getParam("bus", bus))
+  const core::Geometry geometry = loadGeometryParam(nh);
+  const core::YamlReader file = core::YamlReader::fromFile(config_path);
+  can::WinchDriverConfig config = can::parseWinchDriverConfig(file, geometry);
+  file.rejectUnknownKeys();
+  if (nh.hasParam("bus"))
   {
-    config.bus_url = bus;
+    config.bus_url = stringParam(nh, "bus", config.bus_url);
     config.source = nh.getNamespace() + "/bus parameter";
   }
-  bool enable_on_start = false;
-  if (nh.getParam("enable_on_start", enable_on_start))
-  {
-    config.enable_on_start = enable_on_start;
-  }
-  double time_scale = 1.0;
-  if (nh.getParam("time_scale", time_scale))
-  {
-    config.time_scale = time_scale;
-  }
+  config.enable_on_start = boolParam(nh, "enable_on_start", config.enable_on_start);
+  // The range is the config file's; validateWinchDriverConfig says why a value is refused.
+  config.time_scale = doubleParam(nh, "time_scale", config.time_scale, 0.1, 100.0);
   can::validateWinchDriverConfig(config);
   return config;
 }
