@@ -61,7 +61,6 @@ include(cmake/can.cmake OPTIONAL)
 include(cmake/sim.cmake OPTIONAL)
 include(cmake/control.cmake)
 include(cmake/ros.cmake)
-include(cmake/tools.cmake OPTIONAL)
-include(cmake/tests.cmake OPTIONAL)
+include(cmake/tools.cmake)
 
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
