@@ -52,6 +52,7 @@ ControllerConfig loadControllerConfigFile(const std::string& path)
     s.layers = static_cast<int>(v.integer("layers", 0, 100000, s.layers));
   }
   c.initial_powder_kg = root.inRange("initial_powder_kg", 0.0, 1000.0, c.initial_powder_kg);
+  root.rejectUnknownKeys();
   return c;
 }
 

@@ -1,5 +1,9 @@
 #include "cdpr_printer/ros/control_conversions.h"
 
+#include <Eigen/Geometry>
+
+#include <cmath>
+
 namespace cdpr_printer
 {
 namespace ros_io
@@ -81,6 +85,46 @@ void toMessage(const control::ControllerCommand& command, const ::ros::Time& sta
   {
     msg.motor_velocity_rad_s[i] = command.enable ? command.motor_rad_s[i] : 0.0;
   }
+}
+
+double drumYaw(const geometry_msgs::Quaternion& q)
+{
+  const Eigen::Quaterniond r(q.w, q.x, q.y, q.z);
+  const Eigen::Vector3d x_axis = r.normalized() * Eigen::Vector3d::UnitX();
+  return std::atan2(x_axis.y(), x_axis.x());
+}
+
+control::TruthSample toTruthSample(const SimTruth& msg)
+{
+  control::TruthSample t;
+  t.stamp_s = msg.header.stamp.toSec();
+  t.b_m = Eigen::Vector3d(msg.b.x, msg.b.y, msg.b.z);
+  t.yaw_rad = drumYaw(msg.drum_orientation);
+  for (int i = 0; i < core::kNumCables; ++i)
+  {
+    t.free_length_m[i] = msg.free_length_m[i];
+    t.drum_radius_m[i] = msg.drum_radius_m[i];
+  }
+  t.slack_cable = msg.slack_cable;
+  t.load_mass_kg = msg.load_mass_kg;
+  t.deposited_kg = msg.deposited_mass_kg;
+  return t;
+}
+
+control::EstimateSample toEstimateSample(const CdprState& msg)
+{
+  control::EstimateSample e;
+  e.stamp_s = msg.header.stamp.toSec();
+  e.valid = msg.valid && msg.status != CdprState::STATUS_INVALID;
+  e.b_m = Eigen::Vector3d(msg.b.x, msg.b.y, msg.b.z);
+  for (int i = 0; i < core::kNumCables; ++i)
+  {
+    e.drum_radius_m[i] = msg.drum_radius_m[i];
+  }
+  e.slack_cable = msg.slack_cable;
+  e.fk_certified = msg.fk_certified;
+  e.fk_time_us = msg.fk_time_us;
+  return e;
 }
 
 }  // namespace ros_io

@@ -1,9 +1,13 @@
 // The print state machine and every safety reaction.
+#include "cdpr_printer/control/print_controller.h"
 #include "cdpr_printer/control/print_supervisor.h"
 
 #include "test_support.h"
 
 #include <gtest/gtest.h>
+
+#include <fstream>
+#include <functional>
 
 using namespace cdpr_printer;
 using control::PrintPhase;
@@ -260,4 +264,37 @@ TEST(PrintSupervisor, EmptyDrumPausesForARefill)
   out = f.at(s, 9.0);
   EXPECT_EQ(out.phase, PrintPhase::kPrinting);
   EXPECT_NEAR(out.powder_kg, 50.0, 1e-9);
+}
+
+TEST(ControllerConfig, ShippedFileLoadsAndBadValuesNameTheKey)
+{
+  const control::ControllerConfig c =
+      control::loadControllerConfigFile(test::shippedConfig("controller.yaml"));
+  EXPECT_DOUBLE_EQ(c.supervisor.stale_state_s, 0.05);
+  EXPECT_DOUBLE_EQ(c.law.slack_target_rad, 0.06);
+  const std::string dir = ::testing::TempDir();
+  auto write = [&](const std::string& text)
+  {
+    const std::string path = dir + "/controller_bad.yaml";
+    std::ofstream(path) << text;
+    return path;
+  };
+  try
+  {
+    control::loadControllerConfigFile(write("supervisor:\n  stale_state_s: -1\n"));
+    ADD_FAILURE();
+  }
+  catch (const core::ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "supervisor.stale_state_s");
+  }
+  try
+  {
+    control::loadControllerConfigFile(write("supervisor:\n  stale_state: 0.05\n"));
+    ADD_FAILURE();
+  }
+  catch (const core::ConfigError& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("stale_state"), std::string::npos) << e.what();
+  }
 }

@@ -4,10 +4,13 @@
 
 #include <cdpr_printer/CdprState.h>
 #include <cdpr_printer/ControllerStatus.h>
+#include <cdpr_printer/SimTruth.h>
 #include <cdpr_printer/WinchCommand.h>
+#include <geometry_msgs/Quaternion.h>
 #include <ros/time.h>
 
 #include "cdpr_printer/control/print_controller.h"
+#include "cdpr_printer/control/run_scorer.h"
 
 namespace cdpr_printer
 {
@@ -22,6 +25,13 @@ void toMessage(const control::ControllerCommand& command, int layers, double cur
                const std::string& stop_text, ControllerStatus& msg);
 void toMessage(const control::ControllerCommand& command, const ::ros::Time& stamp,
                WinchCommand& msg);
+
+/// For scoring only: the simulator's truth and the estimate, as the run scorer takes them.
+control::TruthSample toTruthSample(const SimTruth& msg);
+control::EstimateSample toEstimateSample(const CdprState& msg);
+/// Yaw of a drum orientation: angle about world z from world x to the horizontal
+/// projection of the drum's x axis.
+double drumYaw(const geometry_msgs::Quaternion& q);
 
 }  // namespace ros_io
 }  // namespace cdpr_printer

@@ -1,8 +1,8 @@
-<!-- The simulated machine on the virtual CAN bus: cdpr_can_hub (the bus), winch_sim (plant,
+<!-- The simulated machine alone on the virtual CAN bus: cdpr_can_hub (the bus), winch_sim (plant,
      drives, drum sensors, /clock) and winch_driver (the CANopen master), on simulated time.
      The master runs `speedup` times faster than the wall clock and winch_sim advances one
      10 ms step per SYNC, so every node sees the same machine time.
-     roslaunch cdpr_printer sim.launch [speedup:=5] [bus_path:=/tmp/cdpr_sim.sock] -->
+     roslaunch cdpr_printer machine_sim.launch [speedup:=5] [bus_path:=/tmp/cdpr_sim.sock] -->
 <launch>
   <arg name="speedup" default="1.0"/>
   <arg name="bus_path" default="/tmp/cdpr_sim_can.sock"/>

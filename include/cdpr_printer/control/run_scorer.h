@@ -1,0 +1,133 @@
+// Scores a print on the simulated machine against its ground truth: the numbers of the main
+// job's summary (and of the exhibition report). Truth is only ever read here, to score: no
+// part that steers sees it. ROS-free; fed sample by sample, paired by stamp.
+#ifndef CDPR_PRINTER_CONTROL_RUN_SCORER_H
+#define CDPR_PRINTER_CONTROL_RUN_SCORER_H
+
+#include "cdpr_printer/control/trajectory.h"
+#include "cdpr_printer/core/kinematics.h"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <deque>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace cdpr_printer
+{
+namespace control
+{
+/// Running mean, standard deviation, RMS and extremes of one quantity.
+class Statistic
+{
+public:
+  void add(double value);
+  long count() const { return n_; }
+  double mean() const { return n_ ? mean_ : 0.0; }
+  double stddev() const;
+  double rms() const;
+  double maxAbs() const { return max_abs_; }
+
+private:
+  long n_ = 0;
+  double mean_ = 0.0, m2_ = 0.0, sum_sq_ = 0.0, max_abs_ = 0.0;
+};
+
+struct TruthSample
+{
+  double stamp_s = 0.0;
+  Eigen::Vector3d b_m = Eigen::Vector3d::Zero();
+  double yaw_rad = 0.0;
+  core::CableArray free_length_m{};
+  core::CableArray drum_radius_m{};
+  int slack_cable = -1;
+  double load_mass_kg = 0.0;
+  double deposited_kg = 0.0;
+};
+
+struct EstimateSample
+{
+  double stamp_s = 0.0;
+  bool valid = false;
+  Eigen::Vector3d b_m = Eigen::Vector3d::Zero();
+  core::CableArray drum_radius_m{};
+  int slack_cable = -1;
+  bool fk_certified = false;
+  double fk_time_us = 0.0;
+};
+
+/// The goals every run is judged by (DESIGN.md and the controller's goals).
+struct ScoreGoals
+{
+  double tracking_mean_m = 0.002;
+  double tracking_max_m = 0.02;
+  double speed_tolerance = 0.003;  // relative, of the mean speed
+  double estimate_max_m = 0.01;
+  double slack_rate = 0.99;
+  double slack_min_extra_m = 0.005;
+  double localisation_rms_m = 0.005;
+  double localisation_max_m = 0.02;
+  double height_max_m = 0.005;
+};
+
+class RunScorer
+{
+public:
+  RunScorer(const core::KinematicsModel& model, const Trajectory& trajectory, double speed_m_s,
+            const ScoreGoals& goals = ScoreGoals());
+
+  void addTruth(const TruthSample& truth);
+  /// `printing`: the controller is on a layer at full speed (what tracking is judged on).
+  void setPrinting(bool printing, bool full_speed);
+  void addEstimate(const EstimateSample& estimate);
+  void addLidarFix(double stamp_s, double x_m, double y_m, double yaw_rad);
+  void addHeightFix(double stamp_s, double z_m);
+  void addStop(const std::string& reason);
+  void setLayers(int printed, int requested);
+
+  /// The summary, one quantity a line, ending with "result  PASS|FAIL".
+  std::string summary(double sim_s, double wall_s) const;
+  bool passed() const;
+  /// Key / value pairs of the summary (for a latched diagnostic).
+  std::vector<std::pair<std::string, double>> values() const;
+
+  const Statistic& tracking() const { return tracking_; }
+  const Statistic& estimateError() const { return estimate_error_; }
+  double slackRate() const { return slack_checked_ ? double(slack_right_) / slack_checked_ : 1.0; }
+
+private:
+  /// Truth at `stamp_s` (linear between the two samples around it); false when not held.
+  bool truthAt(double stamp_s, TruthSample* out) const;
+  /// Extra unstrained length of the slack cable over its taut length at true B.
+  double slackExtra(const TruthSample& truth) const;
+
+  core::KinematicsModel model_;
+  const Trajectory& trajectory_;
+  double speed_m_s_;
+  ScoreGoals goals_;
+  std::deque<TruthSample> truth_;
+  ClosestPointTracker tracker_;
+  bool tracker_started_ = false;
+  bool printing_ = false, full_speed_ = false;
+  double last_truth_s_ = -1.0, last_track_s_ = 0.0;
+
+  Statistic tracking_;
+  double worst_at_s_m_ = 0.0;
+  Eigen::Vector2d worst_at_xy_ = Eigen::Vector2d::Zero();
+  double printed_distance_m_ = 0.0, printed_time_s_ = 0.0;
+  Statistic speed_windows_;
+  double window_distance_m_ = 0.0, window_time_s_ = 0.0;
+  Statistic estimate_error_, radius_error_, fk_time_us_, localisation_, yaw_error_, height_;
+  long states_ = 0, certified_ = 0, invalid_ = 0;
+  long slack_checked_ = 0, slack_right_ = 0;
+  double deposited_start_kg_ = -1.0, deposited_kg_ = 0.0;
+  std::map<std::string, int> stops_;
+  int layers_printed_ = 0, layers_requested_ = 0;
+};
+
+}  // namespace control
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_CONTROL_RUN_SCORER_H

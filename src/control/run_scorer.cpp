@@ -1,0 +1,296 @@
+#include "cdpr_printer/control/run_scorer.h"
+
+#include "cdpr_printer/core/ik.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace cdpr_printer
+{
+namespace control
+{
+namespace
+{
+constexpr double kTruthHistoryS = 10.0;
+constexpr double kSpeedWindowS = 1.0;
+
+double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+}  // namespace
+
+void Statistic::add(double value)
+{
+  ++n_;
+  const double delta = value - mean_;
+  mean_ += delta / n_;
+  m2_ += delta * (value - mean_);
+  sum_sq_ += value * value;
+  max_abs_ = std::max(max_abs_, std::abs(value));
+}
+
+double Statistic::stddev() const { return n_ > 1 ? std::sqrt(m2_ / (n_ - 1)) : 0.0; }
+
+double Statistic::rms() const { return n_ ? std::sqrt(sum_sq_ / n_) : 0.0; }
+
+RunScorer::RunScorer(const core::KinematicsModel& model, const Trajectory& trajectory,
+                     double speed_m_s, const ScoreGoals& goals)
+  : model_(model)
+  , trajectory_(trajectory)
+  , speed_m_s_(speed_m_s)
+  , goals_(goals)
+  , tracker_(trajectory, 0.15)
+{
+}
+
+void RunScorer::setPrinting(bool printing, bool full_speed)
+{
+  if (printing && !tracker_started_ && !truth_.empty())
+  {
+    // The first layer starts at the curve's start point: arc length 0.
+    tracker_.reset(0.0);
+    tracker_.update(truth_.back().b_m.head<2>());
+    last_track_s_ = tracker_.unwrappedS_m();
+    tracker_started_ = true;
+  }
+  printing_ = printing;
+  full_speed_ = full_speed;
+}
+
+void RunScorer::addTruth(const TruthSample& truth)
+{
+  if (truth.stamp_s <= last_truth_s_)
+  {
+    return;  // a repeat (or out of order): pair each stamp once
+  }
+  const double dt = last_truth_s_ >= 0.0 ? truth.stamp_s - last_truth_s_ : 0.0;
+  last_truth_s_ = truth.stamp_s;
+  truth_.push_back(truth);
+  while (truth_.size() > 2 && truth_.back().stamp_s - truth_.front().stamp_s > kTruthHistoryS)
+  {
+    truth_.pop_front();
+  }
+  if (deposited_start_kg_ < 0.0)
+  {
+    deposited_start_kg_ = truth.deposited_kg;
+  }
+  deposited_kg_ = truth.deposited_kg - deposited_start_kg_;
+  if (!tracker_started_)
+  {
+    return;
+  }
+  // The tracker follows true B at every sample (it must not lose its branch while paused).
+  tracker_.update(truth.b_m.head<2>());
+  const double ds = tracker_.unwrappedS_m() - last_track_s_;
+  last_track_s_ = tracker_.unwrappedS_m();
+  if (!printing_)
+  {
+    return;
+  }
+  const double error = tracker_.lateralError_m();
+  if (std::abs(error) > tracking_.maxAbs())
+  {
+    worst_at_s_m_ = tracker_.s_m();
+    worst_at_xy_ = truth.b_m.head<2>();
+  }
+  tracking_.add(error);
+  if (full_speed_ && dt > 0.0 && dt < 0.1)
+  {
+    printed_distance_m_ += ds;
+    printed_time_s_ += dt;
+    window_distance_m_ += ds;
+    window_time_s_ += dt;
+    if (window_time_s_ >= kSpeedWindowS)
+    {
+      speed_windows_.add(window_distance_m_ / window_time_s_);
+      window_distance_m_ = 0.0;
+      window_time_s_ = 0.0;
+    }
+  }
+}
+
+bool RunScorer::truthAt(double stamp_s, TruthSample* out) const
+{
+  if (truth_.size() < 2 || stamp_s < truth_.front().stamp_s || stamp_s > truth_.back().stamp_s)
+  {
+    return false;
+  }
+  for (std::size_t i = truth_.size() - 1; i > 0; --i)
+  {
+    const TruthSample& a = truth_[i - 1];
+    const TruthSample& b = truth_[i];
+    if (stamp_s >= a.stamp_s && stamp_s <= b.stamp_s)
+    {
+      const double span = b.stamp_s - a.stamp_s;
+      const double w = span > 0.0 ? (stamp_s - a.stamp_s) / span : 0.0;
+      *out = w < 0.5 ? a : b;
+      out->stamp_s = stamp_s;
+      out->b_m = (1.0 - w) * a.b_m + w * b.b_m;
+      out->yaw_rad = a.yaw_rad + w * wrapAngle(b.yaw_rad - a.yaw_rad);
+      return true;
+    }
+  }
+  return false;
+}
+
+double RunScorer::slackExtra(const TruthSample& truth) const
+{
+  const int k = truth.slack_cable;
+  if (k < 0 || k >= core::kNumCables)
+  {
+    return std::nan("");
+  }
+  const core::IkResult ik = core::solveIk(model_, truth.b_m, truth.load_mass_kg);
+  for (int n = 0; n < ik.count; ++n)
+  {
+    for (int j = 0; j < 3; ++j)
+    {
+      if (ik.solutions[n].taut[j] == k)
+      {
+        return truth.free_length_m[k] - ik.solutions[n].cables[j].l0_m;
+      }
+    }
+  }
+  return std::nan("");
+}
+
+void RunScorer::addEstimate(const EstimateSample& e)
+{
+  ++states_;
+  certified_ += e.fk_certified ? 1 : 0;
+  fk_time_us_.add(e.fk_time_us);
+  if (!e.valid)
+  {
+    ++invalid_;
+    return;
+  }
+  TruthSample truth;
+  if (!truthAt(e.stamp_s, &truth))
+  {
+    return;
+  }
+  estimate_error_.add((e.b_m - truth.b_m).norm());
+  for (int i = 0; i < core::kNumCables; ++i)
+  {
+    radius_error_.add(e.drum_radius_m[i] - truth.drum_radius_m[i]);
+  }
+  const double extra = slackExtra(truth);
+  if (std::isfinite(extra) && extra >= goals_.slack_min_extra_m)
+  {
+    ++slack_checked_;
+    slack_right_ += e.slack_cable == truth.slack_cable ? 1 : 0;
+  }
+}
+
+void RunScorer::addLidarFix(double stamp_s, double x_m, double y_m, double yaw_rad)
+{
+  TruthSample truth;
+  if (truthAt(stamp_s, &truth))
+  {
+    localisation_.add(std::hypot(x_m - truth.b_m.x(), y_m - truth.b_m.y()));
+    yaw_error_.add(wrapAngle(yaw_rad - truth.yaw_rad));
+  }
+}
+
+void RunScorer::addHeightFix(double stamp_s, double z_m)
+{
+  TruthSample truth;
+  if (truthAt(stamp_s, &truth))
+  {
+    height_.add(z_m - truth.b_m.z());
+  }
+}
+
+void RunScorer::addStop(const std::string& reason) { ++stops_[reason]; }
+
+void RunScorer::setLayers(int printed, int requested)
+{
+  layers_printed_ = printed;
+  layers_requested_ = requested;
+}
+
+bool RunScorer::passed() const
+{
+  const double speed = printed_time_s_ > 0.0 ? printed_distance_m_ / printed_time_s_ : 0.0;
+  return tracking_.count() > 0 && std::abs(tracking_.mean()) <= goals_.tracking_mean_m &&
+         tracking_.maxAbs() <= goals_.tracking_max_m &&
+         std::abs(speed - speed_m_s_) <= goals_.speed_tolerance * speed_m_s_ &&
+         estimate_error_.maxAbs() <= goals_.estimate_max_m && slackRate() >= goals_.slack_rate &&
+         localisation_.rms() <= goals_.localisation_rms_m &&
+         localisation_.maxAbs() <= goals_.localisation_max_m &&
+         height_.maxAbs() <= goals_.height_max_m && layers_printed_ >= layers_requested_;
+}
+
+std::vector<std::pair<std::string, double>> RunScorer::values() const
+{
+  const double speed = printed_time_s_ > 0.0 ? printed_distance_m_ / printed_time_s_ : 0.0;
+  return {{"tracking_mean_m", tracking_.mean()},
+          {"tracking_std_m", tracking_.stddev()},
+          {"tracking_max_m", tracking_.maxAbs()},
+          {"tracking_max_at_s_m", worst_at_s_m_},
+          {"speed_mean_m_s", speed},
+          {"speed_std_m_s", speed_windows_.stddev()},
+          {"layers_printed", double(layers_printed_)},
+          {"powder_laid_kg", deposited_kg_},
+          {"slack_identified_fraction", slackRate()},
+          {"estimate_error_mean_m", estimate_error_.mean()},
+          {"estimate_error_max_m", estimate_error_.maxAbs()},
+          {"localisation_rms_m", localisation_.rms()},
+          {"localisation_max_m", localisation_.maxAbs()},
+          {"yaw_error_max_rad", yaw_error_.maxAbs()},
+          {"height_error_max_m", height_.maxAbs()},
+          {"drum_radius_error_rms_m", radius_error_.rms()},
+          {"fk_time_mean_us", fk_time_us_.mean()},
+          {"fk_time_max_us", fk_time_us_.maxAbs()},
+          {"passed", passed() ? 1.0 : 0.0}};
+}
+
+std::string RunScorer::summary(double sim_s, double wall_s) const
+{
+  const double speed = printed_time_s_ > 0.0 ? printed_distance_m_ / printed_time_s_ : 0.0;
+  std::string out;
+  char line[256];
+  auto add = [&](const char* format, auto... args)
+  {
+    std::snprintf(line, sizeof(line), format, args...);
+    out += line;
+    out += '\n';
+  };
+  add("simulated time              %9.1f s in %.1f s of wall clock (%.1fx)", sim_s, wall_s,
+      wall_s > 0.0 ? sim_s / wall_s : 0.0);
+  add("layers printed              %9d of %d (curve %.2f m)", layers_printed_, layers_requested_,
+      trajectory_.length_m());
+  add("distance B-curve (truth)    %9.2f mm mean, %.2f mm std, %.2f mm max at s = %.2f m "
+      "(%.2f, %.2f)",
+      1e3 * tracking_.mean(), 1e3 * tracking_.stddev(), 1e3 * tracking_.maxAbs(), worst_at_s_m_,
+      worst_at_xy_.x(), worst_at_xy_.y());
+  add("speed along the curve       %9.3f cm/s mean (%+.2f %%), %.3f cm/s std over 1 s",
+      100.0 * speed, speed_m_s_ > 0 ? 100.0 * (speed - speed_m_s_) / speed_m_s_ : 0.0,
+      100.0 * speed_windows_.stddev());
+  add("powder laid                 %9.2f kg", deposited_kg_);
+  add("B estimate vs truth         %9.2f mm mean, %.2f mm max (%ld states, %ld invalid)",
+      1e3 * estimate_error_.mean(), 1e3 * estimate_error_.maxAbs(), states_, invalid_);
+  add("lidar fix vs truth (x, y)   %9.2f mm mean, %.2f mm RMS, %.2f mm max (%ld fixes)",
+      1e3 * localisation_.mean(), 1e3 * localisation_.rms(), 1e3 * localisation_.maxAbs(),
+      localisation_.count());
+  add("drum yaw vs truth           %9.3f deg max", yaw_error_.maxAbs() * 180.0 / M_PI);
+  add("height fix vs truth         %9.2f mm mean, %.2f mm max (%ld fixes)", 1e3 * height_.mean(),
+      1e3 * height_.maxAbs(), height_.count());
+  add("drum radius vs truth        %9.3f mm RMS, %.3f mm max", 1e3 * radius_error_.rms(),
+      1e3 * radius_error_.maxAbs());
+  add("slack cable identified      %9.2f %% of %ld states (extra length >= %.0f mm)",
+      100.0 * slackRate(), slack_checked_, 1e3 * goals_.slack_min_extra_m);
+  add("FK                          %9.1f us mean, %.1f us max, %.2f %% certified",
+      fk_time_us_.mean(), fk_time_us_.maxAbs(), states_ ? 100.0 * certified_ / states_ : 0.0);
+  std::string stops;
+  int total = 0;
+  for (const auto& s : stops_)
+  {
+    stops += (stops.empty() ? "" : ", ") + s.first + " x" + std::to_string(s.second);
+    total += s.second;
+  }
+  add("stops                       %9d %s", total, stops.c_str());
+  add("result                      %s", passed() ? "PASS" : "FAIL");
+  return out;
+}
+
+}  // namespace control
+}  // namespace cdpr_printer
