@@ -16,6 +16,7 @@ if(CDPR_ROS_SOURCES)
   target_link_libraries(cdpr_ros PUBLIC ${CDPR_AREA_LIBS} ${catkin_LIBRARIES})
   add_dependencies(cdpr_ros ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
   list(APPEND CDPR_AREA_LIBS cdpr_ros)
+  cdpr_add_unit_tests(ros cdpr_ros)
 endif()
 
 file(GLOB CDPR_NODE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/nodes/*.cpp)
