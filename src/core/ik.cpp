@@ -150,6 +150,10 @@ KinematicsStatus solveTripletIk(const KinematicsModel& model, const Eigen::Vecto
 
 IkResult solveIkAnywhere(const KinematicsModel& model, const Eigen::Vector3d& b, double mass_kg)
 {
+  // B within this ratio of a triplet's edge (one cable's horizontal share vs the largest):
+  // that cable carries almost nothing and hangs in an ever longer loop, its IK degenerates.
+  // Such a triplet is given when it converges; its failure is not an error of the others.
+  constexpr double kEdgeMargin = 1e-3;
   IkResult result;
   if (!finiteVector(b) || !std::isfinite(mass_kg))
   {
@@ -176,7 +180,7 @@ IkResult solveIkAnywhere(const KinematicsModel& model, const Eigen::Vector3d& b,
     {
       ++result.count;
     }
-    else
+    else if (tripletHorizontallyFeasible(model, b, t, kEdgeMargin))
     {
       last_error = msg;
       last_status = s;
