@@ -285,6 +285,8 @@ FkResult solveFkFromPose(const KinematicsModel& model, const CableArray& l0_m, d
 
   NewtonOptions newton;
   newton.max_iterations = options.max_iterations;
+  FkResult rejected;
+  bool have_rejected = false;
   for (int o = 0; o < ik.count; ++o)
   {
     const TripletIkSolution& sol = ik.solutions[order[o]];
@@ -339,9 +341,25 @@ FkResult solveFkFromPose(const KinematicsModel& model, const CableArray& l0_m, d
     {
       continue;
     }
-    result.method = FkMethod::kTripletContinuation;
-    finish(model, l0_m, mass_kg, options, x, &result);
-    return result;
+    FkResult candidate = result;
+    candidate.method = FkMethod::kTripletContinuation;
+    finish(model, l0_m, mass_kg, options, x, &candidate);
+    if (candidate.ok() || candidate.certificate.certified)
+    {
+      return candidate;
+    }
+    // Converged to a point that is not a certified root (two nearly unloaded cables can
+    // leave Newton on a fold): another triplet's start may reach the root.
+    if (!have_rejected)
+    {
+      rejected = candidate;
+      have_rejected = true;
+    }
+    result.iterations = candidate.iterations;
+  }
+  if (have_rejected)
+  {
+    return rejected;
   }
   result.status = KinematicsStatus::kNoConvergence;
   result.message = "FK did not converge from any triplet";

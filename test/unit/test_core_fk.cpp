@@ -1,5 +1,7 @@
 // Forward kinematics: IK -> FK round trips over the workspace with 0 to 30 cm of slack on the
-// fourth cable, warm starts, the inverse Jacobian and bad inputs.
+// fourth cable checked against the FK's own equations (the same cases against the plant's
+// independent model at 1e-6 m: test_sim_core_fk_vs_plant), a start from which Newton used to
+// stall, warm starts, the inverse Jacobian and bad inputs.
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/core/fk.h"
 #include "cdpr_printer/core/ik.h"
@@ -114,6 +116,27 @@ TEST(ForwardKinematics, RoundTripsOverTheWorkspaceWithSlack)
     }
   }
   EXPECT_EQ(cases, 5 * 5 * 3 * 4);
+}
+
+TEST(ForwardKinematics, TwoNearlyUnloadedCablesFromACloseGuess)
+{
+  // B 2 cm from the diagonal of axes 0 and 2, cable 3 2 mm shorter than its straight length:
+  // cables 1 and 3 carry 2-3 N each. From a guess 3 mm away, the first triplet's continuation
+  // stalled on a fold (Newton "converged", the certificate refused it, eta ~ 7e6) and FK gave
+  // up; the plant's equilibrium (64-segment chains) is the one root.
+  const KinematicsModel m = model();
+  const CableArray l0{{4.2279354194282686, 5.1372985573897099, 6.1441581452754299,
+                       5.4062307884400473}};
+  const Eigen::Vector3d plant_b(-0.8973149016834385, 1.1929586840707864, 0.6100152399326366);
+  for (const Eigen::Vector3d& guess :
+       {Eigen::Vector3d(-0.897, 1.193, 0.61), Eigen::Vector3d(-0.865, 1.165, 0.64)})
+  {
+    const FkResult fk = solveFkFromPose(m, l0, 35.0, guess);
+    ASSERT_TRUE(fk.ok()) << guess.transpose() << ": " << fk.message;
+    EXPECT_LT((fk.state.b_m - plant_b).norm(), 1e-6) << guess.transpose();
+    checkState(m, l0, 35.0, fk.state);
+    EXPECT_EQ(fk.slack_cable, 3);
+  }
 }
 
 TEST(ForwardKinematics, WarmStartFromPreviousStateIsPlainNewton)
