@@ -1,6 +1,10 @@
 // sim::Plant under long, varied winch motion: every 10 ms step must give a converged
 // equilibrium, also while the slack cable changes and while all four cables are taut (the
-// hand-over, statically indeterminate), at typical and at maximum motor speeds.
+// hand-over, statically indeterminate), at typical and at maximum motor speeds. Each step is
+// checked against facts the plant does not report about itself: the force balance of B from
+// the cable forces, the chain shapes closing on B and on the pulley exit points (rebuilt here
+// from the geometry), tension-only cables, the pay-out split, a cold re-solve, and the
+// controller's own model (core FK of the plant's free spans, core pay-out of that state).
 #include <gtest/gtest.h>
 
 #include "test_support.h"
@@ -8,9 +12,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "cdpr_printer/core/config.h"
+#include "cdpr_printer/core/fk.h"
+#include "cdpr_printer/core/kinematics.h"
 #include "cdpr_printer/sim/plant.h"
 #include "cdpr_printer/sim/plant_config.h"
 #include "cdpr_printer/sim/winch_drum.h"
@@ -95,9 +102,36 @@ struct RunStats
   double max_net_force_n = 0.0;
   double max_payout_mismatch_m = 0.0;
   double max_fresh_solve_difference_m = 0.0;
-  double max_speed_rpm = 0.0;
+  double max_chain_closure_m = 0.0;
+  double min_tension_n = 1e9;
+  double max_stretch_excess = 0.0;
+  double max_core_fk_difference_m = 0.0;
+  double max_core_payout_difference_m = 0.0;
+  double max_tracked_fk_difference_m = 0.0;
+  int other_root_steps = 0;
+  int fold_steps = 0;
+  int core_fk_failures = 0;
+  int slack_disagreements = 0;
+  int single_slack_steps = 0;
+  double max_b_speed_m_s = 0.0;
   bool left_workspace = false;
 };
+
+// The chains' 20 segments: a slack cable's sag force is off by ~0.5 N at 5-10 N, B by ~1e-5 m.
+constexpr double kSameRoot_m = 2e-5;
+
+/// Pulley exit point of cable i for B at b and exit angle alpha, from the geometry alone
+/// (DESIGN.md: wheel centre C at r from the axis towards B, U = C + r (cos a, sin a)).
+Eigen::Vector3d exitPoint(const cdpr_printer::core::Geometry& g, int i, const Eigen::Vector3d& b,
+                          double alpha)
+{
+  const Eigen::Vector3d& a = g.cables[i].pulley_axis_point;
+  Eigen::Vector3d e_rho(b.x() - a.x(), b.y() - a.y(), 0.0);
+  e_rho.normalize();
+  const double r = g.pulley_radius_m;
+  return a + r * e_rho + r * std::cos(alpha) * e_rho +
+         r * std::sin(alpha) * Eigen::Vector3d::UnitZ();
+}
 
 // Drives the four winches so that each pay-out follows its straight-line ideal length
 // |B_ref(t) - A_i| (from the start pay-out) plus its perturbation: each motor turns towards
@@ -131,8 +165,15 @@ RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
   cdpr_printer::sim::EquilibriumSolver fresh(cdpr_printer::test::referenceGeometry(),
                                              cdpr_printer::test::shippedPlantConfig().chain);
   int slackest = plant.slackestCable();
-  stats.steps = static_cast<int>(std::lround(duration_s / dt));
-  for (int k = 1; k <= stats.steps; ++k)
+  const auto& geometry = cdpr_printer::test::referenceGeometry();
+  const cdpr_printer::core::KinematicsModel model =
+      cdpr_printer::core::KinematicsModel::fromGeometry(geometry);
+  const double ea = geometry.cable.axial_stiffness_n;
+  bool have_fk = false;
+  cdpr_printer::core::RobotState fk_state;
+  Eigen::Vector3d previous_b = plant.position();
+  const int steps = static_cast<int>(std::lround(duration_s / dt));
+  for (int k = 1; k <= steps; ++k)
   {
     const double t = k * dt;
     const Eigen::Vector3d ref = scenario.b(t);
@@ -145,10 +186,10 @@ RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
           scenario.perturbation(i, t) - scenario.perturbation(i, 0.0);
       const double wanted = plant.winch(i).motorAngleForPayout(target);
       const double speed = std::max(-max_speed, std::min(max_speed, (wanted - motors[i]) / dt));
-      stats.max_speed_rpm = std::max(stats.max_speed_rpm, std::abs(speed) * 60.0 / (2.0 * M_PI));
       motors[i] += speed * dt;
     }
     const auto status = plant.step(dt, motors, 0.3);
+    ++stats.steps;
     if (!status.ok)
     {
       ++stats.failed;
@@ -175,6 +216,95 @@ RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
       ++stats.slack_changes;
     }
     const Eigen::Vector3d& b = plant.position();
+    stats.max_b_speed_m_s = std::max(stats.max_b_speed_m_s, (b - previous_b).norm() / dt);
+    previous_b = b;
+
+    // Each chain starts at B and ends on its pulley's exit point, rebuilt from the geometry
+    // and the exit angle the chain's own end force gives; it never carries compression and
+    // is no longer than its unstrained length stretched by its largest tension.
+    cdpr_printer::core::CableArray l0{};
+    for (int i = 0; i < 4; ++i)
+    {
+      const auto& chain = plant.chain(i);
+      l0[i] = plant.freeLength(i);
+      const Eigen::Vector2d f = chain.forcePlane();
+      const double alpha =
+          std::atan2(f.x(), geometry.cable.weight_per_length_n_per_m * l0[i] - f.y());
+      const Eigen::Vector3d u = exitPoint(geometry, i, b, alpha);
+      stats.max_chain_closure_m = std::max(
+          {stats.max_chain_closure_m, (chain.node(0) - b).norm(),
+           (chain.node(chain.segments()) - u).norm()});
+      for (int n = 0; n <= chain.segments(); ++n)
+      {
+        stats.min_tension_n = std::min(
+            stats.min_tension_n, chain.pointAt(l0[i] * n / chain.segments()).tension_n);
+      }
+      const double t_max = std::max(chain.tensionAtB(), chain.tensionAtU());
+      stats.max_stretch_excess = std::max(
+          {stats.max_stretch_excess, l0[i] - chain.stretchedLength(),
+           chain.stretchedLength() - l0[i] * (1.0 + t_max / ea)});
+    }
+
+    // The controller's model of the same cables. Certified FK of the plant's free spans,
+    // started from the plant's state, finds the plant's B (the plant's equilibrium is a root
+    // of the core's equations, to the chains' discretisation), the same slack cable when
+    // exactly one is slack, and the plant's pay-outs (up to the wrap's stretch, which the
+    // core neglects: < 0.1 mm).
+    cdpr_printer::core::RobotState plant_state;
+    plant_state.b_m = b;
+    for (int i = 0; i < 4; ++i)
+    {
+      plant_state.fx_n[i] = plant.cable(i).force_plane.x();
+      plant_state.fz_n[i] = plant.cable(i).force_plane.y();
+    }
+    const cdpr_printer::core::FkResult fk =
+        cdpr_printer::core::solveFk(model, l0, plant.loadMass(), plant_state);
+    // The 10 ms chain instead warm-starts from its own previous state: with two cables nearly
+    // slack across a diagonal the equations have two roots ~0.1 mm apart for a few steps
+    // (they merge at a fold), and it may follow the other one for a while.
+    const cdpr_printer::core::FkResult tracked =
+        have_fk ? cdpr_printer::core::solveFk(model, l0, plant.loadMass(), fk_state)
+                : cdpr_printer::core::solveFkFromPose(model, l0, plant.loadMass(), b);
+    have_fk = tracked.ok();
+    if (tracked.ok())
+    {
+      fk_state = tracked.state;
+      const double d = (tracked.state.b_m - b).norm();
+      stats.max_tracked_fk_difference_m = std::max(stats.max_tracked_fk_difference_m, d);
+      stats.other_root_steps += d > kSameRoot_m ? 1 : 0;
+    }
+    else
+    {
+      ++stats.core_fk_failures;
+    }
+    if (!fk.ok())
+    {
+      ++stats.core_fk_failures;
+    }
+    else if ((fk.state.b_m - b).norm() > kSameRoot_m)
+    {
+      // Right at a fold the core's root near the plant's state may not exist yet (the two
+      // models' folds differ by the chains' discretisation): Newton lands on the other one.
+      ++stats.fold_steps;
+    }
+    else
+    {
+      stats.max_core_fk_difference_m =
+          std::max(stats.max_core_fk_difference_m, (fk.state.b_m - b).norm());
+      if (taut == 3)
+      {
+        ++stats.single_slack_steps;
+        stats.slack_disagreements += plant.slack(fk.slack_cable) ? 0 : 1;
+      }
+      for (int i = 0; i < 4; ++i)
+      {
+        const auto c =
+            cdpr_printer::core::cableStateFromForces(model, i, fk.state.fx_n[i],
+                                                     fk.state.fz_n[i], l0[i]);
+        stats.max_core_payout_difference_m =
+            std::max(stats.max_core_payout_difference_m, std::abs(c.payout_m - plant.payout(i)));
+      }
+    }
     stats.left_workspace = stats.left_workspace || !ws.contains(b);
     if (k % 500 == 0)
     {
@@ -209,6 +339,26 @@ void expectHealthy(const RunStats& s)
   // Both solves stop at pulley_tolerance_m (1e-7 m) on U and ~1e-6 N on B: 1e-6 m.
   EXPECT_LT(s.max_fresh_solve_difference_m, 1e-6);
   EXPECT_FALSE(s.left_workspace);
+  // Chains close on B, and on U to the pulley iteration's tolerance (1e-7 m).
+  EXPECT_LT(s.max_chain_closure_m, 2e-7);
+  EXPECT_GE(s.min_tension_n, 0.0);
+  EXPECT_LT(s.max_stretch_excess, 1e-12);
+  EXPECT_EQ(s.core_fk_failures, 0);
+  EXPECT_LT(s.max_core_fk_difference_m, kSameRoot_m);
+  EXPECT_EQ(s.slack_disagreements, 0);
+  EXPECT_LT(s.max_core_payout_difference_m, 1e-4);
+  // FK is on the plant's root but for a few steps near folds (from the plant's state:
+  // 2 steps of 6000 with this seed; warm-started from its own: 6).
+  EXPECT_LE(s.fold_steps, s.steps / 1000);
+  EXPECT_LE(s.other_root_steps, s.steps / 200);
+  EXPECT_LT(s.max_tracked_fk_difference_m, 1e-3);
+  std::printf(
+      "%d steps: %d slack changes, %d four-taut, net force %.2g N, closure %.2g m, min tension "
+      "%.3g N, core FK %.3g m (another root at %d fold steps), core pay-out %.3g m; "
+      "warm-started FK on another root in %d steps (up to %.3g m); B speed %.3g m/s\n",
+      s.steps, s.slack_changes, s.four_taut_steps, s.max_net_force_n, s.max_chain_closure_m,
+      s.min_tension_n, s.max_core_fk_difference_m, s.fold_steps, s.max_core_payout_difference_m,
+      s.other_root_steps, s.max_tracked_fk_difference_m, s.max_b_speed_m_s);
 }
 }  // namespace
 
@@ -218,20 +368,19 @@ void expectHealthy(const RunStats& s)
 TEST(SimPlantStress, SixtySecondsOfRandomWinchMotion)
 {
   const RunStats s = run(Scenario(2, 1.0, 0.025), 60.0, 1500.0);
-  EXPECT_EQ(s.steps, 6000);
   expectHealthy(s);
-  // The scenario really exercises the hard cases.
+  // The scenario really exercises the hard cases (counted on the plant's tensions).
   EXPECT_GE(s.slack_changes, 8);
   EXPECT_GE(s.four_taut_steps, 300);
-  EXPECT_LE(s.max_speed_rpm, 1500.0 + 1e-9);
+  EXPECT_GE(s.single_slack_steps, 1000);
 }
 
 // Faster: B three times faster and larger perturbations, motors up to their 4000 rpm limit.
 TEST(SimPlantStress, FastMotionAtTheMotorLimit)
 {
   const RunStats s = run(Scenario(11, 3.0, 0.03), 15.0, 4000.0);
-  EXPECT_EQ(s.steps, 1500);
   expectHealthy(s);
   EXPECT_GE(s.slack_changes, 2);
-  EXPECT_GT(s.max_speed_rpm, 1500.0);
+  // Faster than the other run: B above 5 cm/s (the plant's motion, not the commands).
+  EXPECT_GT(s.max_b_speed_m_s, 0.05);
 }
