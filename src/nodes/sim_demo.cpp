@@ -1,8 +1,17 @@
 // sim_demo: the main job's driver on the simulated machine. It enables the winches, makes B
-// trace a circle at the printing speed through /winch/command, runs the certified FK of the
-// kinematics core on every /winch/state against the plant's ground truth, and ends with a
-// summary. B and the drum radii come from /sim/truth: stand-ins for the lidar localisation
-// and the drum-radius estimator, which are separate parts of the controller.
+// trace a circle at the printing speed through /winch/command, and ends with a summary. B and
+// the drum radii it steers with come from /sim/truth: stand-ins for the lidar localisation and
+// the drum-radius estimator, which are separate parts of the controller.
+//
+// What it checks of the kinematics core: each /winch/state is paired with the /sim/truth of
+// the plant step that produced its encoder readings (stamps within two steps, the motor angles
+// equal to the encoder resolution; the driver stamps a SYNC with the simulated clock it last
+// heard, which may lag the plant by a step). A state without such a truth, or whose truth was
+// already used, is not checked. On each pair the certified FK of the plant's own free spans
+// must find the plant's B (model agreement of the core's catenaries with the plant's
+// independent chains, not an estimate from encoders), the core's pay-out of that state must
+// match the plant's, and, when exactly one cable is slack in the plant, the FK's least loaded
+// cable must be that one.
 #include <cdpr_printer/SimTruth.h>
 #include <cdpr_printer/WinchCommand.h>
 #include <cdpr_printer/WinchState.h>
@@ -11,10 +20,11 @@
 #include <std_srvs/Trigger.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <atomic>
+#include <deque>
 #include <mutex>
 #include <thread>
 
@@ -41,11 +51,14 @@ public:
     gain_per_s_ = cros::doubleParam(pnh, "position_gain", 1.0, 0.0, 20.0);
     ramp_s_ = cros::doubleParam(pnh, "ramp", 2.0, 0.0, 60.0);
     max_motor_rad_s_ = geometry_.motor.max_speed_rpm * 2.0 * M_PI / 60.0;
+    // Two encoder counts: the drives report the count, the plant the exact angle.
+    encoder_tolerance_rad_ = 2.0 * 2.0 * M_PI / geometry_.winch.encoder_counts_per_motor_turn;
     command_pub_ = nh.advertise<cdpr_printer::WinchCommand>("winch/command", 10);
     result_pub_ = pnh.advertise<diagnostic_msgs::DiagnosticStatus>("result", 1, true);
-    // Queues of one: a late controller acts on the newest state, never on a backlog.
-    truth_sub_ =
-        nh.subscribe("sim/truth", 1, &SimDemo::onTruth, this, ::ros::TransportHints().tcpNoDelay());
+    // A late controller acts on the newest state, never on a backlog; every truth is kept
+    // (its callback only stores it) so that each state can find the one of its plant step.
+    truth_sub_ = nh.subscribe("sim/truth", 100, &SimDemo::onTruth, this,
+                              ::ros::TransportHints().tcpNoDelay());
     state_sub_ = nh.subscribe("winch/state", 1, &SimDemo::onState, this,
                               ::ros::TransportHints().tcpNoDelay());
   }
@@ -61,19 +74,26 @@ public:
         radius_m_, speed_m_s_ * 100.0);
     std::printf("simulated time            %8.1f s (%.1f s of wall clock, %.1fx)\n", sim_elapsed_s_,
                 wall_elapsed_s_, wall_elapsed_s_ > 0 ? sim_elapsed_s_ / wall_elapsed_s_ : 0.0);
-    std::printf("winch state cycles        %8ld (%.1f Hz in sim time)\n", cycles_,
-                sim_elapsed_s_ > 0 ? cycles_ / sim_elapsed_s_ : 0.0);
+    std::printf("winch state cycles        %8ld (%.1f Hz in sim time)\n", states_,
+                sim_elapsed_s_ > 0 ? states_ / sim_elapsed_s_ : 0.0);
     std::printf("path length               %8.2f m\n", path_length_m_);
     std::printf("tracking error (truth)    %8.1f mm RMS, %.1f mm max\n",
                 1e3 * std::sqrt(sq_error_sum_ / tracked), 1e3 * max_error_m_);
-    std::printf("FK vs plant ground truth  %8.3f mm mean, %.3f mm max\n", 1e3 * fk_error_sum_ / n,
-                1e3 * fk_error_max_);
+    std::printf("states checked            %8ld paired with the truth of their plant step (%ld "
+                "unpaired, %ld repeats dropped)\n",
+                cycles_, unpaired_, repeats_);
+    std::printf(
+        "FK vs plant ground truth  %8.3f mm mean, %.3f mm max (FK of the plant's free spans)\n",
+        1e3 * fk_error_sum_ / n, 1e3 * fk_error_max_);
+    std::printf("pay-out core vs plant     %8.3f mm max\n", 1e3 * payout_error_max_);
     std::printf("FK certified              %8.1f %% (%ld of %ld), radius %.1e m max\n",
                 100.0 * fk_certified_ / n, fk_certified_, cycles_, fk_radius_max_);
     std::printf("FK time                   %8.1f us mean, %.1f us max\n", fk_time_sum_us_ / n,
                 fk_time_max_us_);
-    std::printf("slack cable changes       %8d (plant), FK agreed on the slack cable %.1f %%\n",
-                slack_changes_, 100.0 * slack_agree_ / n);
+    std::printf("slack cable changes       %8d (plant), FK agreed on the slack cable %.1f %% "
+                "(of %ld states with one slack cable)\n",
+                slack_changes_, 100.0 * slack_agree_ / std::max<long>(1, single_slack_states_),
+                single_slack_states_);
     std::printf("commands sent             %8ld, skipped (no certified FK) %ld\n", commands_,
                 skipped_);
     if (!finished_)
@@ -108,13 +128,20 @@ public:
       status.values.push_back(kv);
     };
     add("simulated_s", sim_elapsed_s_);
-    add("cycles", static_cast<double>(cycles_));
+    add("cycles", static_cast<double>(states_));
+    add("checked_states", static_cast<double>(cycles_));
     add("path_length_m", path_length_m_);
     add("tracking_rms_m", std::sqrt(sq_error_sum_ / tracked));
     add("tracking_max_m", max_error_m_);
     add("fk_error_mean_m", fk_error_sum_ / n);
     add("fk_error_max_m", fk_error_max_);
     add("fk_certified_fraction", fk_certified_ / n);
+    add("unpaired_states", static_cast<double>(unpaired_));
+    add("repeated_truths", static_cast<double>(repeats_));
+    add("payout_error_max_m", payout_error_max_);
+    add("single_slack_states", static_cast<double>(single_slack_states_));
+    add("slack_agreement_fraction",
+        static_cast<double>(slack_agree_) / std::max<long>(1, single_slack_states_));
     add("fk_time_mean_us", fk_time_sum_us_ / n);
     add("slack_changes", slack_changes_);
     add("skipped_commands", static_cast<double>(skipped_));
@@ -126,7 +153,8 @@ public:
     // The controller's goal is an error below 5 cm; the kinematics must agree with the
     // independent plant model well below a millimetre and certify every state.
     return finished_ && stop_reason_.empty() && cycles_ > 0 && max_error_m_ < 0.05 &&
-           fk_error_max_ < 1e-3 && fk_certified_ == cycles_ && skipped_ == 0;
+           fk_error_max_ < 1e-3 && fk_certified_ == cycles_ && skipped_ == 0 &&
+           payout_error_max_ < 1e-3 && slack_agree_ == single_slack_states_;
   }
 
   void stop()
@@ -149,6 +177,95 @@ private:
     }
     truth_ = *msg;
     have_truth_ = true;
+    recent_truths_.push_back(msg);
+    while (recent_truths_.size() > kRecentTruths)
+    {
+      recent_truths_.pop_front();
+    }
+  }
+
+  /// The truth of the plant step behind `state`'s encoder readings, or null: stamped within
+  /// two steps of it, motor angles equal to the encoders' to their resolution.
+  cdpr_printer::SimTruth::ConstPtr truthOf(const cdpr_printer::WinchState& state) const
+  {
+    cdpr_printer::SimTruth::ConstPtr best;
+    double best_mismatch = encoder_tolerance_rad_;
+    for (const cdpr_printer::SimTruth::ConstPtr& truth : recent_truths_)
+    {
+      if (std::abs((truth->header.stamp - state.header.stamp).toSec()) > kPairWindow_s ||
+          state.drives.size() < static_cast<std::size_t>(core::kNumCables))
+      {
+        continue;
+      }
+      double mismatch = 0.0;
+      for (int i = 0; i < core::kNumCables; ++i)
+      {
+        mismatch = std::max(mismatch,
+                            std::abs(state.drives[i].motor_angle_rad - truth->motor_angle_rad[i]));
+      }
+      if (mismatch <= best_mismatch)
+      {
+        best_mismatch = mismatch;
+        best = truth;
+      }
+    }
+    return best;
+  }
+
+  /// The kinematics checks on the plant state of one /winch/state.
+  void checkKinematics(const cdpr_printer::SimTruth& truth)
+  {
+    const Eigen::Vector3d b_truth(truth.b.x, truth.b.y, truth.b.z);
+    core::CableArray l0{};
+    for (int i = 0; i < core::kNumCables; ++i)
+    {
+      l0[i] = truth.free_length_m[i];
+    }
+    const auto fk_start = std::chrono::steady_clock::now();
+    const core::FkResult fk = have_fk_state_
+                                  ? core::solveFk(model_, l0, truth.load_mass_kg, fk_state_)
+                                  : core::solveFkFromPose(model_, l0, truth.load_mass_kg, b_truth);
+    const double fk_us =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - fk_start)
+            .count();
+    ++cycles_;
+    fk_time_sum_us_ += fk_us;
+    fk_time_max_us_ = std::max(fk_time_max_us_, fk_us);
+    const double fk_error = (fk.state.b_m - b_truth).norm();
+    fk_error_sum_ += fk_error;
+    fk_error_max_ = std::max(fk_error_max_, fk_error);
+    if (fk.certificate.certified)
+    {
+      ++fk_certified_;
+      fk_radius_max_ = std::max(fk_radius_max_, fk.certificate.radius_m);
+    }
+    last_fk_ok_ = fk.ok();
+    if (!fk.ok())
+    {
+      ROS_WARN_THROTTLE(1.0, "sim_demo: FK %s (%s)", core::toString(fk.status), fk.message);
+      return;
+    }
+    fk_state_ = fk.state;
+    have_fk_state_ = true;
+    int slack_count = 0;
+    int slack_cable = -1;
+    for (int i = 0; i < core::kNumCables; ++i)
+    {
+      const core::CableState c =
+          core::cableStateFromForces(model_, i, fk.state.fx_n[i], fk.state.fz_n[i], l0[i]);
+      payout_error_max_ = std::max(payout_error_max_, std::abs(c.payout_m - truth.payout_m[i]));
+      if (truth.slack[i])
+      {
+        ++slack_count;
+        slack_cable = i;
+      }
+    }
+    // With all four taut (a hand-over) the least loaded cable is not a slack cable: not counted.
+    if (slack_count == 1)
+    {
+      ++single_slack_states_;
+      slack_agree_ += fk.slack_cable == slack_cable ? 1 : 0;
+    }
   }
 
   void onState(const cdpr_printer::WinchState::ConstPtr& msg)
@@ -185,6 +302,7 @@ private:
     }
     const Eigen::Vector3d b_truth(truth_.b.x, truth_.b.y, truth_.b.z);
     const double t = msg->header.stamp.toSec();
+    ++states_;
     if (!started_)
     {
       started_ = true;
@@ -234,31 +352,20 @@ private:
         centre_ + radius_m_ * Eigen::Vector3d(std::cos(angle), std::sin(angle), 0.0);
     const Eigen::Vector3d v_ref = v * Eigen::Vector3d(-std::sin(angle), std::cos(angle), 0.0);
 
-    // Certified FK from the plant's true free spans, warm-started from the last state.
-    core::CableArray l0{};
-    for (int i = 0; i < core::kNumCables; ++i)
+    const cdpr_printer::SimTruth::ConstPtr paired = truthOf(*msg);
+    if (!paired)
     {
-      l0[i] = truth_.free_length_m[i];
+      ++unpaired_;
     }
-    const auto fk_start = std::chrono::steady_clock::now();
-    const core::FkResult fk = have_fk_state_
-                                  ? core::solveFk(model_, l0, truth_.load_mass_kg, fk_state_)
-                                  : core::solveFkFromPose(model_, l0, truth_.load_mass_kg, b_truth);
-    const double fk_us =
-        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - fk_start)
-            .count();
-    ++cycles_;
-    fk_time_sum_us_ += fk_us;
-    fk_time_max_us_ = std::max(fk_time_max_us_, fk_us);
-    const double fk_error = (fk.state.b_m - b_truth).norm();
-    fk_error_sum_ += fk_error;
-    fk_error_max_ = std::max(fk_error_max_, fk_error);
-    if (fk.certificate.certified)
+    else if (paired->header.stamp == last_paired_stamp_)
     {
-      ++fk_certified_;
-      fk_radius_max_ = std::max(fk_radius_max_, fk.certificate.radius_m);
+      ++repeats_;
     }
-    slack_agree_ += fk.slack_cable == truth_.slack_cable ? 1 : 0;
+    else
+    {
+      last_paired_stamp_ = paired->header.stamp;
+      checkKinematics(*paired);
+    }
 
     const double error = (p_ref - b_truth).norm();
     if (tau > ramp_s_)
@@ -273,23 +380,20 @@ private:
     cdpr_printer::WinchCommand command;
     command.header.stamp = msg->header.stamp;
     command.enable = true;
-    if (!fk.ok())
+    if (!have_fk_state_ || !last_fk_ok_)
     {
       // No certified state: hold still rather than command from a doubtful Jacobian.
       ++skipped_;
-      ROS_WARN_THROTTLE(1.0, "sim_demo: FK %s (%s): holding", core::toString(fk.status),
-                        fk.message);
       command_pub_.publish(command);
       return;
     }
-    fk_state_ = fk.state;
-    have_fk_state_ = true;
     Eigen::Vector3d velocity = v_ref + gain_per_s_ * (p_ref - b_truth);
     if (velocity.norm() > 0.1)
     {
       velocity *= 0.1 / velocity.norm();
     }
-    const Eigen::Matrix<double, core::kNumCables, 3> jinv = core::inverseJacobian(model_, fk.state);
+    const Eigen::Matrix<double, core::kNumCables, 3> jinv =
+        core::inverseJacobian(model_, fk_state_);
     const Eigen::Matrix<double, core::kNumCables, 1> l0_rate = jinv * velocity;
     for (int i = 0; i < core::kNumCables; ++i)
     {
@@ -305,6 +409,7 @@ private:
   core::Geometry geometry_;
   core::KinematicsModel model_;
   double radius_m_, speed_m_s_, laps_, gain_per_s_, ramp_s_, max_motor_rad_s_;
+  double encoder_tolerance_rad_ = 0.0;
   ::ros::Publisher command_pub_, result_pub_;
   ::ros::Subscriber truth_sub_, state_sub_;
   std::mutex mutex_;
@@ -326,7 +431,14 @@ private:
   double sim_elapsed_s_ = 0.0, wall_elapsed_s_ = 0.0;
   int slack_changes_ = 0;
   std::string stop_reason_;
-  long slack_agree_ = 0;
+  long slack_agree_ = 0, single_slack_states_ = 0, unpaired_ = 0, repeats_ = 0, states_ = 0;
+  double payout_error_max_ = 0.0;
+  bool last_fk_ok_ = false;
+  // Truths of the last 0.64 s of simulated time; a state's own is at most a few steps old.
+  static constexpr std::size_t kRecentTruths = 64;
+  static constexpr double kPairWindow_s = 0.025;
+  std::deque<cdpr_printer::SimTruth::ConstPtr> recent_truths_;
+  ::ros::Time last_paired_stamp_;
 };
 }  // namespace
 

@@ -1,6 +1,7 @@
 // rostest: the closed loop of the main job (winch_sim + winch_driver + sim_demo) on a quarter
-// circle. B must follow the path within the machine's 5 cm goal, the FK of the kinematics
-// core must agree with the independent plant and be certified on every cycle.
+// circle. B must follow the path within the machine's 5 cm goal; on the states paired with
+// the truth of their plant step, the FK of the kinematics core must agree with the
+// independent plant and be certified, its pay-outs match the plant's, its slack cable too.
 #include <diagnostic_msgs/DiagnosticStatus.h>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
@@ -42,6 +43,14 @@ TEST(SimDemo, TracksThePathWithCertifiedKinematics)
   EXPECT_DOUBLE_EQ(values["fk_certified_fraction"], 1.0);
   EXPECT_EQ(values["skipped_commands"], 0.0);
   EXPECT_GT(values["cycles"], 1500.0);
+  // The checks ran on states paired with the truth of their own plant step, nearly all of
+  // them (a state can miss its truth when the simulator's thread runs a step late).
+  EXPECT_GT(values["checked_states"], 0.95 * values["cycles"]);
+  EXPECT_LT(values["unpaired_states"] + values["repeated_truths"], 0.05 * values["cycles"]);
+  // Core pay-out vs the plant's: the wrap stretch the core neglects (< 0.1 mm).
+  EXPECT_LT(values["payout_error_max_m"], 1e-4);
+  EXPECT_GT(values["single_slack_states"], 0.5 * values["checked_states"]);
+  EXPECT_DOUBLE_EQ(values["slack_agreement_fraction"], 1.0);
 }
 }  // namespace
 
