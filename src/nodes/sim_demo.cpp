@@ -6,12 +6,12 @@
 // What it checks of the kinematics core: each /winch/state is paired with the /sim/truth of
 // the plant step that produced its encoder readings (stamps within two steps, the motor angles
 // equal to the encoder resolution; the driver stamps a SYNC with the simulated clock it last
-// heard, which may lag the plant by a step). A state without such a truth, or whose truth was
-// already used, is not checked. On each pair the certified FK of the plant's own free spans
-// must find the plant's B (model agreement of the core's catenaries with the plant's
-// independent chains, not an estimate from encoders), the core's pay-out of that state must
-// match the plant's, and, when exactly one cable is slack in the plant, the FK's least loaded
-// cable must be that one.
+// heard, which may lag the plant by a step; a state may also arrive before its truth). A state
+// without such a truth, or whose truth was already used, is not checked. On each pair the
+// certified FK of the plant's own free spans must find the plant's B (model agreement of the
+// core's catenaries with the plant's independent chains, not an estimate from encoders), the
+// core's pay-out of that state must match the plant's, and, when exactly one cable is slack
+// in the plant, the FK's least loaded cable must be that one.
 #include <cdpr_printer/SimTruth.h>
 #include <cdpr_printer/WinchCommand.h>
 #include <cdpr_printer/WinchState.h>
@@ -81,7 +81,7 @@ public:
                 1e3 * std::sqrt(sq_error_sum_ / tracked), 1e3 * max_error_m_);
     std::printf("states checked            %8ld paired with the truth of their plant step (%ld "
                 "unpaired, %ld repeats dropped)\n",
-                cycles_, unpaired_, repeats_);
+                cycles_, unpaired_ + static_cast<long>(pending_.size()), repeats_);
     std::printf(
         "FK vs plant ground truth  %8.3f mm mean, %.3f mm max (FK of the plant's free spans)\n",
         1e3 * fk_error_sum_ / n, 1e3 * fk_error_max_);
@@ -136,7 +136,7 @@ public:
     add("fk_error_mean_m", fk_error_sum_ / n);
     add("fk_error_max_m", fk_error_max_);
     add("fk_certified_fraction", fk_certified_ / n);
-    add("unpaired_states", static_cast<double>(unpaired_));
+    add("unpaired_states", static_cast<double>(unpaired_ + static_cast<long>(pending_.size())));
     add("repeated_truths", static_cast<double>(repeats_));
     add("payout_error_max_m", payout_error_max_);
     add("single_slack_states", static_cast<double>(single_slack_states_));
@@ -182,34 +182,62 @@ private:
     {
       recent_truths_.pop_front();
     }
-  }
-
-  /// The truth of the plant step behind `state`'s encoder readings, or null: stamped within
-  /// two steps of it, motor angles equal to the encoders' to their resolution.
-  cdpr_printer::SimTruth::ConstPtr truthOf(const cdpr_printer::WinchState& state) const
-  {
-    cdpr_printer::SimTruth::ConstPtr best;
-    double best_mismatch = encoder_tolerance_rad_;
-    for (const cdpr_printer::SimTruth::ConstPtr& truth : recent_truths_)
+    // States that came before the truth of their plant step.
+    for (auto it = pending_.begin(); it != pending_.end();)
     {
-      if (std::abs((truth->header.stamp - state.header.stamp).toSec()) > kPairWindow_s ||
-          state.drives.size() < static_cast<std::size_t>(core::kNumCables))
+      if (matches(*it, *msg))
       {
-        continue;
+        it = pending_.erase(it);
+        pair(msg);
       }
-      double mismatch = 0.0;
-      for (int i = 0; i < core::kNumCables; ++i)
+      else
       {
-        mismatch = std::max(mismatch,
-                            std::abs(state.drives[i].motor_angle_rad - truth->motor_angle_rad[i]));
-      }
-      if (mismatch <= best_mismatch)
-      {
-        best_mismatch = mismatch;
-        best = truth;
+        ++it;
       }
     }
-    return best;
+  }
+
+  /// Whether `truth` is the plant step behind `state`'s encoder readings.
+  bool matches(const cdpr_printer::WinchState& state, const cdpr_printer::SimTruth& truth) const
+  {
+    if (std::abs((truth.header.stamp - state.header.stamp).toSec()) > kPairWindow_s ||
+        state.drives.size() < static_cast<std::size_t>(core::kNumCables))
+    {
+      return false;
+    }
+    for (int i = 0; i < core::kNumCables; ++i)
+    {
+      if (std::abs(state.drives[i].motor_angle_rad - truth.motor_angle_rad[i]) >
+          encoder_tolerance_rad_)
+      {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  void pair(const cdpr_printer::SimTruth::ConstPtr& truth)
+  {
+    if (truth->header.stamp == last_paired_stamp_)
+    {
+      ++repeats_;
+      return;
+    }
+    last_paired_stamp_ = truth->header.stamp;
+    checkKinematics(*truth);
+  }
+
+  /// The newest received truth of the plant step behind `state`'s encoder readings, or null.
+  cdpr_printer::SimTruth::ConstPtr truthOf(const cdpr_printer::WinchState& state) const
+  {
+    for (auto it = recent_truths_.rbegin(); it != recent_truths_.rend(); ++it)
+    {
+      if (matches(state, **it))
+      {
+        return *it;
+      }
+    }
+    return nullptr;
   }
 
   /// The kinematics checks on the plant state of one /winch/state.
@@ -353,18 +381,19 @@ private:
     const Eigen::Vector3d v_ref = v * Eigen::Vector3d(-std::sin(angle), std::cos(angle), 0.0);
 
     const cdpr_printer::SimTruth::ConstPtr paired = truthOf(*msg);
-    if (!paired)
+    if (paired)
     {
-      ++unpaired_;
-    }
-    else if (paired->header.stamp == last_paired_stamp_)
-    {
-      ++repeats_;
+      pair(paired);
     }
     else
     {
-      last_paired_stamp_ = paired->header.stamp;
-      checkKinematics(*paired);
+      // Its truth may still be on the way (the plant thread runs behind the bus thread).
+      pending_.push_back(*msg);
+      if (pending_.size() > kMaxPending)
+      {
+        pending_.pop_front();
+        ++unpaired_;
+      }
     }
 
     const double error = (p_ref - b_truth).norm();
@@ -438,6 +467,8 @@ private:
   static constexpr std::size_t kRecentTruths = 64;
   static constexpr double kPairWindow_s = 0.025;
   std::deque<cdpr_printer::SimTruth::ConstPtr> recent_truths_;
+  static constexpr std::size_t kMaxPending = 8;
+  std::deque<cdpr_printer::WinchState> pending_;
   ::ros::Time last_paired_stamp_;
 };
 }  // namespace
