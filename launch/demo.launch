@@ -1,16 +1,31 @@
-<!-- The main job, headless: the simulated machine (machine_sim.launch) and sim_demo, which traces a
-     circle at the printing speed through the winch driver, checks the certified FK against
-     the plant's ground truth, prints a summary and ends the launch.
-     roslaunch cdpr_printer demo.launch [speedup:=5] [laps:=1] -->
+<!-- The main job, headless: the whole printer on the simulated machine (sim.launch) prints
+     the trajectory (default: one layer of config/trajectories/default.yaml); sim_score scores
+     it against the simulator's ground truth, prints the summary and ends the launch.
+     roslaunch cdpr_printer demo.launch [trajectory:=FILE] [layers:=1] [speedup:=10] [seed:=42]
+                                        [record:=true bag:=PATH] -->
 <launch>
-  <arg name="speedup" default="5.0"/>
-  <arg name="laps" default="1.0"/>
+  <arg name="trajectory" default="$(find cdpr_printer)/config/trajectories/default.yaml"/>
+  <arg name="layers" default="1"/>
+  <arg name="speedup" default="10.0"/>
+  <arg name="seed" default="42"/>
+  <arg name="record" default="false"/>
+  <arg name="bag" default="$(env PWD)/cdpr_main_job.bag"/>
+  <arg name="min_self_intersections" default="2"/>
   <arg name="bus_path" default="$(optenv CDPR_SOCKET_DIR /tmp)/cdpr_demo_can.sock"/>
-  <include file="$(find cdpr_printer)/launch/machine_sim.launch">
+  <arg name="wall_timeout" default="900"/>
+  <include file="$(find cdpr_printer)/launch/sim.launch">
+    <arg name="trajectory" value="$(arg trajectory)"/>
+    <arg name="layers" value="$(arg layers)"/>
     <arg name="speedup" value="$(arg speedup)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="record" value="$(arg record)"/>
+    <arg name="bag" value="$(arg bag)"/>
     <arg name="bus_path" value="$(arg bus_path)"/>
+    <arg name="min_self_intersections" value="$(arg min_self_intersections)"/>
   </include>
-  <node pkg="cdpr_printer" type="sim_demo" name="sim_demo" output="screen" required="true">
-    <param name="laps" value="$(arg laps)"/>
+  <node pkg="cdpr_printer" type="sim_score" name="sim_score" output="screen" required="true">
+    <param name="trajectory" value="$(arg trajectory)"/>
+    <param name="min_self_intersections" value="$(arg min_self_intersections)"/>
+    <param name="wall_timeout" value="$(arg wall_timeout)"/>
   </node>
 </launch>

@@ -95,6 +95,21 @@ CableState cableStateFromForces(const KinematicsModel& model, int cable, double 
   return s;
 }
 
+void cablePoints(const KinematicsModel& model, int cable, const Eigen::Vector3d& b, double fx_n,
+                 double fz_n, double l0_m, int n, Eigen::Vector3d* points)
+{
+  const CablePlane plane = cablePlane(model.axis_points[cable], b);
+  const double alpha = pulleyExitAngle(fx_n, fz_n, l0_m, model.cable.weight_per_length_n_per_m);
+  const Eigen::Vector2d u = pulleyExitPoint(alpha, model.pulley_radius_m);
+  const Eigen::Vector3d horizontal(plane.cos_beta, plane.sin_beta, 0.0);
+  for (int k = 0; k < n; ++k)
+  {
+    const double s = l0_m * k / (n - 1);
+    const Eigen::Vector2d p = u + catenaryPoint(fx_n, fz_n, l0_m, s, model.cable);
+    points[k] = model.axis_points[cable] + p.x() * horizontal + p.y() * Eigen::Vector3d::UnitZ();
+  }
+}
+
 Eigen::Matrix<double, kNumCables, 3> inverseJacobian(const KinematicsModel& model,
                                                      const RobotState& state)
 {

@@ -33,9 +33,7 @@ class VelocityControllerNode
 public:
   VelocityControllerNode(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh)
     : geometry_(cros::loadGeometryParam(pnh))
-    , controller_(control::loadControllerConfigFile(cros::stringParam(
-                      pnh, "config", core::configPath("controller.yaml"))),
-                  geometry_,
+    , controller_(loadConfig(pnh), geometry_,
                   control::loadTrajectoryFile(cros::stringParam(pnh, "trajectory",
                                                                 core::configPath("trajectories/default.yaml")),
                                               geometry_, trajectoryChecks(pnh)))
@@ -72,6 +70,15 @@ public:
   }
 
 private:
+  static control::ControllerConfig loadConfig(const ::ros::NodeHandle& pnh)
+  {
+    control::ControllerConfig c = control::loadControllerConfigFile(
+        cros::stringParam(pnh, "config", core::configPath("controller.yaml")));
+    // ~layers (0: the trajectory's) overrides the file, as the launch argument does.
+    c.supervisor.layers =
+        static_cast<int>(cros::doubleParam(pnh, "layers", c.supervisor.layers, 0, 100000));
+    return c;
+  }
   static control::TrajectoryChecks trajectoryChecks(const ::ros::NodeHandle& pnh)
   {
     control::TrajectoryChecks checks;

@@ -176,3 +176,28 @@ TEST(InverseKinematics, BadInputsGiveErrors)
   r = solveIkAnywhere(m, Eigen::Vector3d(5.0, 0.0, 1.0), 30.0);
   EXPECT_EQ(r.status, KinematicsStatus::kInfeasible);
 }
+
+TEST(InverseKinematics, CablePointsRunFromTheWheelToB)
+{
+  const KinematicsModel m = model();
+  const Eigen::Vector3d b(0.4, 0.7, 1.1);
+  const IkResult ik = solveIk(m, b, 40.0);
+  ASSERT_TRUE(ik.ok());
+  const TripletIkSolution& s = ik.solutions[0];
+  for (int k = 0; k < 3; ++k)
+  {
+    const int i = s.taut[k];
+    std::array<Eigen::Vector3d, 20> p;
+    cablePoints(m, i, b, s.cables[k].fx_n, s.cables[k].fz_n, s.cables[k].l0_m, 20, p.data());
+    EXPECT_LT((p.back() - b).norm(), 1e-9) << "cable " << i;
+    // The first point is on the wheel: at the pulley radius from its centre C, which is
+    // r from the axis towards B at the axis point's height.
+    Eigen::Vector3d towards_b = b - m.axis_points[i];
+    towards_b.z() = 0.0;
+    const Eigen::Vector3d c = m.axis_points[i] + m.pulley_radius_m * towards_b.normalized();
+    EXPECT_NEAR((p.front() - c).norm(), m.pulley_radius_m, 1e-12);
+    // Sagging: the middle lies below the chord.
+    const Eigen::Vector3d mid = 0.5 * (p.front() + p.back());
+    EXPECT_LT(p[10].z(), mid.z() + 1e-3);
+  }
+}

@@ -89,6 +89,12 @@ struct CableState
 CableState cableStateFromForces(const KinematicsModel& model, int cable, double fx_n, double fz_n,
                                 double l0_m);
 
+/// Points of cable i's free span, from its exit point U (k = 0) to B (k = n - 1), in world
+/// coordinates, for the force (fx, fz) on the cable at B and its unstrained length L0
+/// (for drawing the catenaries; n >= 2).
+void cablePoints(const KinematicsModel& model, int cable, const Eigen::Vector3d& b, double fx_n,
+                 double fz_n, double l0_m, int n, Eigen::Vector3d* points);
+
 /// 4x3 inverse Jacobian: row i is the unit tangent of cable i at B (direction of increasing
 /// arc length, i.e. away from the pulley), in world coordinates, slack cable included:
 /// L0dot ~= Jinv * Bdot.

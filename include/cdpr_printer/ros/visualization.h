@@ -1,0 +1,57 @@
+// rviz markers of the machine: cables drawn as their catenaries (the slack one in another
+// colour), pulleys, drum, walls with the EAST window, the trajectory, B's trail coloured by
+// the tracking error, and a status text.
+#ifndef CDPR_PRINTER_ROS_VISUALIZATION_H
+#define CDPR_PRINTER_ROS_VISUALIZATION_H
+
+#include <cdpr_printer/CdprState.h>
+#include <cdpr_printer/ControllerStatus.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <deque>
+#include <string>
+
+#include "cdpr_printer/control/trajectory.h"
+#include "cdpr_printer/core/config.h"
+#include "cdpr_printer/core/kinematics.h"
+
+namespace cdpr_printer
+{
+namespace ros_io
+{
+class MachineMarkers
+{
+public:
+  MachineMarkers(const core::Geometry& geometry, const control::Trajectory& trajectory,
+                 double path_height_m, std::string world_frame, std::string drum_frame,
+                 std::size_t trail_points);
+
+  /// A new estimated state: cables and the trail.
+  void setState(const CdprState& state);
+  void setStatus(const ControllerStatus& status);
+  /// Every marker, stamped `stamp`.
+  const visualization_msgs::MarkerArray& markers(const ::ros::Time& stamp);
+
+private:
+  visualization_msgs::Marker& add(const std::string& ns, int id, int type);
+  void addStatic();
+
+  core::Geometry geometry_;
+  core::KinematicsModel model_;
+  const control::Trajectory& trajectory_;
+  double path_height_m_;
+  std::string world_frame_, drum_frame_;
+  std::size_t trail_points_;
+  control::ClosestPointTracker tracker_;
+  bool tracking_ = false;
+  CdprState state_;
+  bool have_state_ = false;
+  std::string status_text_ = "no controller status";
+  std::deque<std::pair<geometry_msgs::Point, double>> trail_;
+  visualization_msgs::MarkerArray array_;
+};
+
+}  // namespace ros_io
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_ROS_VISUALIZATION_H

@@ -1,0 +1,68 @@
+<!-- The whole printer on the simulated machine: the virtual CAN bus, winch_sim (plant, four
+     simulated CiA 402 drives, drum sensors, /clock), winch_driver, the four estimators
+     (wall_localizer, height_estimator, slack_detector, kinematics), the velocity controller and
+     the visualizer, on simulated time `speedup` times faster than the wall clock.
+     roslaunch cdpr_printer sim.launch [trajectory:=FILE] [layers:=N] [speedup:=5] [seed:=42]
+                                       [rviz:=true|false] [record:=true bag:=PATH] -->
+<launch>
+  <arg name="trajectory" default="$(find cdpr_printer)/config/trajectories/default.yaml"/>
+  <arg name="layers" default="0"/>            <!-- 0: the trajectory file's -->
+  <arg name="speedup" default="1.0"/>
+  <arg name="seed" default="42"/>
+  <arg name="rviz" default="false"/>
+  <arg name="record" default="false"/>
+  <arg name="bag" default="$(env PWD)/cdpr_sim.bag"/>
+  <arg name="geometry" default="$(find cdpr_printer)/config/geometry/reference.yaml"/>
+  <arg name="bus_path" default="$(optenv CDPR_SOCKET_DIR /tmp)/cdpr_sim_can.sock"/>
+  <arg name="min_self_intersections" default="2"/>
+  <!-- The operator's laser distance meter reading of B at start (the simulator's start pose
+       plus a 2 mm error); the wall localiser takes the candidate nearest to it. -->
+  <arg name="measured_x" default="0.002"/>
+  <arg name="measured_y" default="0.298"/>
+
+  <include file="$(find cdpr_printer)/launch/machine_sim.launch">
+    <arg name="speedup" value="$(arg speedup)"/>
+    <arg name="bus_path" value="$(arg bus_path)"/>
+    <arg name="geometry" value="$(arg geometry)"/>
+    <arg name="seed" value="$(arg seed)"/>
+  </include>
+
+  <node pkg="cdpr_printer" type="wall_localizer" name="wall_localizer" output="screen" required="true">
+    <param name="geometry" value="$(arg geometry)"/>
+    <param name="unattended" value="true"/>
+    <param name="unattended_x" value="$(arg measured_x)"/>
+    <param name="unattended_y" value="$(arg measured_y)"/>
+  </node>
+  <node pkg="cdpr_printer" type="height_estimator" name="height_estimator" output="screen" required="true">
+    <param name="geometry" value="$(arg geometry)"/>
+  </node>
+  <node pkg="cdpr_printer" type="slack_detector" name="slack_detector" output="screen" required="true">
+    <param name="geometry" value="$(arg geometry)"/>
+  </node>
+  <node pkg="cdpr_printer" type="kinematics" name="kinematics" output="screen" required="true">
+    <param name="geometry" value="$(arg geometry)"/>
+  </node>
+  <node pkg="cdpr_printer" type="velocity_controller" name="velocity_controller" output="screen" required="true">
+    <param name="geometry" value="$(arg geometry)"/>
+    <param name="trajectory" value="$(arg trajectory)"/>
+    <param name="min_self_intersections" value="$(arg min_self_intersections)"/>
+    <param name="layers" value="$(arg layers)"/>
+    <param name="refill_service" value="/sim/refill"/>
+  </node>
+
+  <node pkg="cdpr_printer" type="visualizer" name="visualizer">
+    <param name="geometry" value="$(arg geometry)"/>
+    <param name="trajectory" value="$(arg trajectory)"/>
+  </node>
+  <group if="$(arg rviz)">
+    <node pkg="rviz" type="rviz" name="rviz" args="-d $(find cdpr_printer)/config/cdpr.rviz"/>
+  </group>
+  <group if="$(arg record)">
+    <node pkg="rosbag" type="record" name="record" output="screen"
+          args="-O $(arg bag) /cdpr/state /cdpr/lidar_pose /cdpr/lidar_candidates /cdpr/lidar_height
+                /cdpr/fictive_height /cdpr/slack /cdpr/controller_status /cdpr/structure /cdpr/markers
+                /winch/command /winch/state /drum/cable_accel /drum/imu /drum/valve/command
+                /lidar_north/scan /lidar_south/scan /lidar_vertical/scan /safety/light_barrier
+                /sim/truth /tf /tf_static /diagnostics"/>
+  </group>
+</launch>

@@ -1,0 +1,225 @@
+#include "cdpr_printer/ros/visualization.h"
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+
+namespace cdpr_printer
+{
+namespace ros_io
+{
+namespace
+{
+constexpr int kCablePoints = 40;
+
+std_msgs::ColorRGBA colour(float r, float g, float b, float a = 1.0f)
+{
+  std_msgs::ColorRGBA c;
+  c.r = r;
+  c.g = g;
+  c.b = b;
+  c.a = a;
+  return c;
+}
+
+geometry_msgs::Point point(const Eigen::Vector3d& p)
+{
+  geometry_msgs::Point q;
+  q.x = p.x();
+  q.y = p.y();
+  q.z = p.z();
+  return q;
+}
+
+/// Green at zero error, red at `full_m` and beyond.
+std_msgs::ColorRGBA errorColour(double error_m, double full_m)
+{
+  const float t = static_cast<float>(std::min(1.0, std::abs(error_m) / full_m));
+  return colour(t, 1.0f - t, 0.0f);
+}
+}  // namespace
+
+MachineMarkers::MachineMarkers(const core::Geometry& geometry,
+                               const control::Trajectory& trajectory, double path_height_m,
+                               std::string world_frame, std::string drum_frame,
+                               std::size_t trail_points)
+  : geometry_(geometry)
+  , model_(core::KinematicsModel::fromGeometry(geometry))
+  , trajectory_(trajectory)
+  , path_height_m_(path_height_m)
+  , world_frame_(std::move(world_frame))
+  , drum_frame_(std::move(drum_frame))
+  , trail_points_(trail_points)
+  , tracker_(trajectory, 0.15)
+{
+}
+
+void MachineMarkers::setState(const CdprState& state)
+{
+  state_ = state;
+  have_state_ = true;
+  if (!state.valid)
+  {
+    return;
+  }
+  const Eigen::Vector2d b(state.b.x, state.b.y);
+  if (!tracking_)
+  {
+    tracker_.resetGlobal(b);
+    tracking_ = true;
+  }
+  tracker_.update(b);
+  trail_.emplace_back(state.b, tracker_.lateralError_m());
+  while (trail_.size() > trail_points_)
+  {
+    trail_.pop_front();
+  }
+}
+
+void MachineMarkers::setStatus(const ControllerStatus& s)
+{
+  char text[256];
+  std::snprintf(text, sizeof(text), "%s | layer %d/%d | %.2f of %.2f m | %+.1f mm%s%s",
+                s.state.c_str(), s.layer, s.layers, s.arc_length_m, s.curve_length_m,
+                1e3 * s.distance_to_curve_m, s.stop_reason.empty() ? "" : " | STOP: ",
+                s.stop_reason.empty() ? "" : s.stop_text.c_str());
+  status_text_ = text;
+}
+
+visualization_msgs::Marker& MachineMarkers::add(const std::string& ns, int id, int type)
+{
+  array_.markers.emplace_back();
+  visualization_msgs::Marker& m = array_.markers.back();
+  m.header.frame_id = world_frame_;
+  m.ns = ns;
+  m.id = id;
+  m.type = type;
+  m.action = visualization_msgs::Marker::ADD;
+  m.pose.orientation.w = 1.0;
+  m.scale.x = m.scale.y = m.scale.z = 1.0;
+  m.color = colour(0.7f, 0.7f, 0.7f);
+  return m;
+}
+
+void MachineMarkers::addStatic()
+{
+  using visualization_msgs::Marker;
+  for (int i = 0; i < core::kNumCables; ++i)
+  {
+    Marker& p = add("pulleys", i, Marker::CYLINDER);
+    p.pose.position = point(geometry_.cables[i].pulley_axis_point);
+    p.scale.x = p.scale.y = 2.0 * geometry_.pulley_radius_m;
+    p.scale.z = 0.02;
+    p.color = colour(0.3f, 0.3f, 0.3f);
+    Marker& w = add("winches", i, Marker::CYLINDER);
+    w.pose.position = point(geometry_.cables[i].winch_point);
+    w.scale.x = w.scale.y = 0.1;
+    w.scale.z = geometry_.winch.drum_width_m;
+    w.color = colour(0.3f, 0.3f, 0.3f);
+  }
+  // Walls: thin boxes on their planes, 3 m high; the EAST window a darker box behind it.
+  const std::array<const core::WallPlane*, 3> walls{
+      {&geometry_.walls.west, &geometry_.walls.east, &geometry_.walls.north}};
+  for (int k = 0; k < 3; ++k)
+  {
+    const core::WallPlane& plane = *walls[k];
+    Marker& m = add("walls", k, Marker::CUBE);
+    Eigen::Vector3d centre = plane.normal * plane.offset_m;
+    centre.z() = 1.5;
+    const Eigen::Quaterniond q =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitX(), plane.normal);
+    // Behind the plane by half the thickness, so that the face is the plane.
+    centre -= 0.01 * plane.normal;
+    m.pose.position = point(centre);
+    m.pose.orientation.x = q.x();
+    m.pose.orientation.y = q.y();
+    m.pose.orientation.z = q.z();
+    m.pose.orientation.w = q.w();
+    m.scale.x = 0.02;
+    m.scale.y = 8.0;
+    m.scale.z = 3.0;
+    m.color = colour(0.8f, 0.8f, 0.75f, 0.35f);
+  }
+  const core::WallWindow& win = geometry_.walls.east_window;
+  const core::WallPlane& east = geometry_.walls.east;
+  Marker& window = add("walls", 3, Marker::CUBE);
+  const double x = (east.offset_m - east.normal.y() * 0.5 * (win.y_min_m + win.y_max_m)) / east.normal.x();
+  window.pose.position = point(Eigen::Vector3d(x - east.normal.x() * 0.5 * win.depth_m,
+                                               0.5 * (win.y_min_m + win.y_max_m),
+                                               0.5 * (win.z_min_m + win.z_max_m)));
+  window.scale.x = win.depth_m;
+  window.scale.y = win.y_max_m - win.y_min_m;
+  window.scale.z = win.z_max_m - win.z_min_m;
+  window.color = colour(0.4f, 0.6f, 0.9f, 0.6f);
+
+  Marker& path = add("trajectory", 0, Marker::LINE_STRIP);
+  path.scale.x = 0.01;
+  path.color = colour(0.2f, 0.4f, 1.0f);
+  for (const Eigen::Vector2d& p : trajectory_.sample(0.02))
+  {
+    path.points.push_back(point(Eigen::Vector3d(p.x(), p.y(), path_height_m_)));
+  }
+  path.points.push_back(path.points.front());
+}
+
+const visualization_msgs::MarkerArray& MachineMarkers::markers(const ::ros::Time& stamp)
+{
+  using visualization_msgs::Marker;
+  array_.markers.clear();
+  addStatic();
+  if (have_state_)
+  {
+    const Eigen::Vector3d b(state_.b.x, state_.b.y, state_.b.z);
+    for (int i = 0; i < core::kNumCables; ++i)
+    {
+      Marker& m = add("cables", i, Marker::LINE_STRIP);
+      m.scale.x = 0.006;
+      const bool slack = i == state_.slack_cable;
+      m.color = slack ? colour(1.0f, 0.55f, 0.0f) : colour(0.1f, 0.1f, 0.9f);
+      if (state_.fx_n[i] > 0.0 && state_.free_length_m[i] > 0.0)
+      {
+        std::array<Eigen::Vector3d, kCablePoints> points;
+        core::cablePoints(model_, i, b, state_.fx_n[i], state_.fz_n[i], state_.free_length_m[i],
+                          kCablePoints, points.data());
+        // The vertical run from the winch up to the wheel, then the free span.
+        m.points.push_back(point(geometry_.cables[i].winch_point));
+        for (const Eigen::Vector3d& p : points)
+        {
+          m.points.push_back(point(p));
+        }
+      }
+    }
+    Marker& drum = add("drum", 0, Marker::CYLINDER);
+    drum.header.frame_id = drum_frame_;
+    drum.pose.position.z = -0.5 * geometry_.platform.drum_height_m;
+    drum.scale.x = drum.scale.y = 2.0 * geometry_.platform.drum_radius_m;
+    drum.scale.z = geometry_.platform.drum_height_m;
+    drum.color = state_.valid ? colour(0.85f, 0.85f, 0.9f, 0.8f) : colour(1.0f, 0.2f, 0.2f, 0.8f);
+    Marker& trail = add("trail", 0, Marker::LINE_STRIP);
+    trail.scale.x = 0.008;
+    for (const auto& p : trail_)
+    {
+      trail.points.push_back(p.first);
+      trail.colors.push_back(errorColour(p.second, 0.02));
+    }
+    if (trail.points.size() < 2)
+    {
+      array_.markers.pop_back();
+    }
+  }
+  Marker& text = add("status", 0, Marker::TEXT_VIEW_FACING);
+  text.pose.position.z = geometry_.workspace.max_m.z() + 1.0;
+  text.scale.z = 0.15;
+  text.color = colour(1.0f, 1.0f, 1.0f);
+  text.text = status_text_;
+  for (Marker& m : array_.markers)
+  {
+    m.header.stamp = stamp;
+  }
+  return array_;
+}
+
+}  // namespace ros_io
+}  // namespace cdpr_printer

@@ -1,0 +1,79 @@
+// The machine's rviz markers from a state computed by the core IK.
+#include "cdpr_printer/ros/visualization.h"
+
+#include "cdpr_printer/core/ik.h"
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+using namespace cdpr_printer;
+namespace test = cdpr_printer::test;
+
+namespace
+{
+const visualization_msgs::Marker* find(const visualization_msgs::MarkerArray& a,
+                                       const std::string& ns, int id)
+{
+  for (const auto& m : a.markers)
+  {
+    if (m.ns == ns && m.id == id)
+    {
+      return &m;
+    }
+  }
+  return nullptr;
+}
+}  // namespace
+
+TEST(MachineMarkers, CablesEndAtBAndTheSlackOneHasItsOwnColour)
+{
+  const core::Geometry& g = test::referenceGeometry();
+  const control::Trajectory curve(
+      control::loadTrajectoryFile(test::shippedConfig("trajectories/default.yaml"), g).points);
+  ros_io::MachineMarkers markers(g, curve, 1.0, "world", "drum", 100);
+  const core::KinematicsModel model = core::KinematicsModel::fromGeometry(g);
+  const Eigen::Vector3d b(0.2, 0.5, 1.0);
+  const core::IkResult ik = core::solveIk(model, b, 40.0);
+  ASSERT_TRUE(ik.ok());
+  CdprState state;
+  state.valid = true;
+  state.b.x = b.x();
+  state.b.y = b.y();
+  state.b.z = b.z();
+  int slack = 6;
+  for (int k = 0; k < 3; ++k)
+  {
+    const int i = ik.solutions[0].taut[k];
+    state.fx_n[i] = ik.solutions[0].cables[k].fx_n;
+    state.fz_n[i] = ik.solutions[0].cables[k].fz_n;
+    state.free_length_m[i] = ik.solutions[0].cables[k].l0_m;
+    slack -= i;
+  }
+  state.slack_cable = slack;  // no force: drawn without points
+  markers.setState(state);
+  state.b.x += 0.01;
+  markers.setState(state);
+  const visualization_msgs::MarkerArray& a = markers.markers(::ros::Time(5.0));
+  for (int k = 0; k < 3; ++k)
+  {
+    const int i = ik.solutions[0].taut[k];
+    const visualization_msgs::Marker* cable = find(a, "cables", i);
+    ASSERT_NE(cable, nullptr);
+    ASSERT_GE(cable->points.size(), 3u);
+    EXPECT_NEAR(cable->points.back().x, b.x(), 1e-9);
+    EXPECT_NEAR(cable->points.back().z, b.z(), 1e-9);
+    // The vertical run starts at the winch.
+    EXPECT_NEAR(cable->points.front().z, g.cables[i].winch_point.z(), 1e-12);
+    EXPECT_EQ(cable->header.stamp, ::ros::Time(5.0));
+  }
+  const visualization_msgs::Marker* slack_marker = find(a, "cables", slack);
+  ASSERT_NE(slack_marker, nullptr);
+  EXPECT_NE(slack_marker->color.g, find(a, "cables", ik.solutions[0].taut[0])->color.g);
+  const visualization_msgs::Marker* trail = find(a, "trail", 0);
+  ASSERT_NE(trail, nullptr);
+  EXPECT_EQ(trail->points.size(), 2u);
+  EXPECT_EQ(trail->colors.size(), 2u);
+  ASSERT_NE(find(a, "walls", 3), nullptr);  // the window
+  ASSERT_NE(find(a, "trajectory", 0), nullptr);
+  EXPECT_EQ(find(a, "drum", 0)->header.frame_id, "drum");
+}
