@@ -3,6 +3,7 @@
 #include <poll.h>
 #include <sys/socket.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
@@ -28,6 +29,8 @@ const char* toString(BusStatus status)
       return "closed";
     case BusStatus::kError:
       return "error";
+    case BusStatus::kMalformed:
+      return "malformed frame dropped";
   }
   return "?";
 }
@@ -78,6 +81,43 @@ std::unique_ptr<CanBus> openBus(const std::string& url, const std::vector<uint8_
     return std::make_unique<SocketCanBus>(parsed.target, master_of_nodes);
   }
   return std::make_unique<UnixCanBus>(parsed.target);
+}
+
+FdCanBus::~FdCanBus()
+{
+  closeSocket();
+}
+
+void FdCanBus::openNow()
+{
+  fd_ = openSocket();
+}
+
+void FdCanBus::closeSocket()
+{
+  const int fd = fd_.exchange(-1);
+  if (fd >= 0)
+  {
+    ::close(fd);
+  }
+}
+
+void FdCanBus::reopen()
+{
+  std::lock_guard<std::mutex> lock(reopen_mutex_);
+  closeSocket();
+  fd_ = openSocket();
+}
+
+BusResult FdCanBus::send(const Frame& frame)
+{
+  static const SendOptions options;
+  return detail::sendRaw(fd_, toKernelFrame(frame), options, counters_);
+}
+
+BusResult FdCanBus::receive(Frame& frame, int64_t timeout_ns)
+{
+  return detail::receiveRaw(fd_, frame, timeout_ns, counters_);
 }
 
 namespace detail
@@ -144,7 +184,7 @@ BusResult receiveRaw(int fd, Frame& frame, int64_t timeout_ns, BusCounters& coun
   {
     return {BusStatus::kClosed, EBADF};
   }
-  pollfd pfd{fd, POLLIN, 0};
+  pollfd pfd{fd, POLLIN | POLLRDHUP, 0};
   timespec ts{};
   timespec* tsp = nullptr;
   if (timeout_ns >= 0)
@@ -173,10 +213,16 @@ BusResult receiveRaw(int fd, Frame& frame, int64_t timeout_ns, BusCounters& coun
   msg.msg_iovlen = 1;
   msg.msg_control = control;
   msg.msg_controllen = sizeof(control);
-  const ssize_t n = ::recvmsg(fd, &msg, MSG_DONTWAIT);
+  // MSG_TRUNC: the datagram's real length, so that an oversize one is not taken for a frame.
+  const ssize_t n = ::recvmsg(fd, &msg, MSG_DONTWAIT | MSG_TRUNC);
   if (n == 0)
   {
-    return {BusStatus::kClosed, 0};
+    if ((pfd.revents & (POLLHUP | POLLRDHUP)) != 0)
+    {
+      return {BusStatus::kClosed, 0};
+    }
+    counters.rx_malformed++;  // an empty datagram
+    return {BusStatus::kMalformed, EBADMSG};
   }
   if (n < 0)
   {
@@ -186,10 +232,12 @@ BusResult receiveRaw(int fd, Frame& frame, int64_t timeout_ns, BusCounters& coun
     }
     return {(errno == ECONNRESET) ? BusStatus::kClosed : BusStatus::kError, errno};
   }
-  if (n != static_cast<ssize_t>(sizeof(raw)))
+  if (n != static_cast<ssize_t>(sizeof(raw)) || (msg.msg_flags & MSG_TRUNC) != 0 ||
+      raw.can_dlc > CAN_MAX_DLEN)
   {
-    // CAN FD frames (72 bytes) or garbage: not ours.
-    return {BusStatus::kError, EMSGSIZE};
+    // CAN FD frames (72 bytes), a DLC of 9..15 or garbage: not a classic frame.
+    counters.rx_malformed++;
+    return {BusStatus::kMalformed, EBADMSG};
   }
   frame = fromKernelFrame(raw);
   frame.kernel_stamp = false;

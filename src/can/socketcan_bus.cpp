@@ -61,15 +61,10 @@ bool filterAccepts(const std::vector<struct can_filter>& filters, const struct c
 SocketCanBus::SocketCanBus(const std::string& interface, std::vector<uint8_t> node_ids)
   : interface_(interface), node_ids_(std::move(node_ids))
 {
-  open();
+  openNow();
 }
 
-SocketCanBus::~SocketCanBus()
-{
-  close();
-}
-
-void SocketCanBus::open()
+int SocketCanBus::openSocket()
 {
   const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
   if (fd < 0)
@@ -122,33 +117,7 @@ void SocketCanBus::open()
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifr.ifr_ifindex;
   check(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)), "bind");
-  fd_ = fd;
-}
-
-void SocketCanBus::close()
-{
-  const int fd = fd_.exchange(-1);
-  if (fd >= 0)
-  {
-    ::close(fd);
-  }
-}
-
-void SocketCanBus::reopen()
-{
-  std::lock_guard<std::mutex> lock(reopen_mutex_);
-  close();
-  open();
-}
-
-BusResult SocketCanBus::send(const Frame& frame)
-{
-  return detail::sendRaw(fd_, toKernelFrame(frame), send_options_, counters_);
-}
-
-BusResult SocketCanBus::receive(Frame& frame, int64_t timeout_ns)
-{
-  return detail::receiveRaw(fd_, frame, timeout_ns, counters_);
+  return fd;
 }
 
 }  // namespace can

@@ -13,21 +13,13 @@ namespace cdpr_printer
 namespace can
 {
 UnixCanBus::UnixCanBus(const std::string& socket_path, double connect_timeout_s)
-  : path_(socket_path)
+  : path_(socket_path), connect_timeout_s_(connect_timeout_s)
 {
-  open(connect_timeout_s);
+  openNow();
+  connect_timeout_s_ = 0.0;
 }
 
-UnixCanBus::~UnixCanBus()
-{
-  const int fd = fd_.exchange(-1);
-  if (fd >= 0)
-  {
-    ::close(fd);
-  }
-}
-
-void UnixCanBus::open(double timeout_s)
+int UnixCanBus::openSocket()
 {
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
@@ -36,7 +28,7 @@ void UnixCanBus::open(double timeout_s)
     throw BusError("unix://" + path_ + ": socket path too long");
   }
   std::strncpy(addr.sun_path, path_.c_str(), sizeof(addr.sun_path) - 1);
-  const int64_t deadline = detail::monotonicNowNs() + static_cast<int64_t>(timeout_s * 1e9);
+  const int64_t deadline = detail::monotonicNowNs() + static_cast<int64_t>(connect_timeout_s_ * 1e9);
   int last_error = 0;
   while (true)
   {
@@ -51,8 +43,7 @@ void UnixCanBus::open(double timeout_s)
       const int on = 1;
       // Kernel receive timestamps work on Unix sockets too; without them we stamp in user space.
       ::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof(on));
-      fd_ = fd;
-      return;
+      return fd;
     }
     last_error = errno;
     ::close(fd);
@@ -67,27 +58,6 @@ void UnixCanBus::open(double timeout_s)
   throw BusError("unix://" + path_ + ": cannot connect to the CAN hub (" +
                  std::strerror(last_error) + "); is cdpr_can_hub --bus unix://" + path_ +
                  " running?");
-}
-
-void UnixCanBus::reopen()
-{
-  std::lock_guard<std::mutex> lock(reopen_mutex_);
-  const int fd = fd_.exchange(-1);
-  if (fd >= 0)
-  {
-    ::close(fd);
-  }
-  open(1.0);
-}
-
-BusResult UnixCanBus::send(const Frame& frame)
-{
-  return detail::sendRaw(fd_, toKernelFrame(frame), send_options_, counters_);
-}
-
-BusResult UnixCanBus::receive(Frame& frame, int64_t timeout_ns)
-{
-  return detail::receiveRaw(fd_, frame, timeout_ns, counters_);
 }
 
 }  // namespace can

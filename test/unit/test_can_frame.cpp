@@ -240,3 +240,29 @@ TEST(UnixCanBus, MissingHubIsAClearError)
     EXPECT_NE(std::string(e.what()).find("cdpr_can_hub"), std::string::npos);
   }
 }
+
+TEST(FrameReader, RejectsDlcAboveEightAndOversizeDatagramsWithoutClosing)
+{
+  // The same reader as both transports, on a SEQPACKET pair: a DLC of 9..15 or a datagram
+  // that is not exactly one can_frame is dropped and counted, and the bus stays usable.
+  int fds[2];
+  ASSERT_EQ(socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds), 0);
+  BusCounters counters;
+  struct can_frame raw = cdpr_printer::can::toKernelFrame(Frame::make(0x181, {1, 2, 3}));
+  raw.can_dlc = 9;
+  ASSERT_EQ(send(fds[0], &raw, sizeof(raw), 0), 16);
+  char big[24] = {};
+  raw.can_dlc = 3;
+  std::memcpy(big, &raw, sizeof(raw));
+  ASSERT_EQ(send(fds[0], big, sizeof(big), 0), 24);
+  ASSERT_EQ(send(fds[0], &raw, sizeof(raw), 0), 16);
+  Frame f;
+  EXPECT_EQ(detail::receiveRaw(fds[1], f, 100000000, counters).status, BusStatus::kMalformed);
+  EXPECT_EQ(detail::receiveRaw(fds[1], f, 100000000, counters).status, BusStatus::kMalformed);
+  ASSERT_TRUE(detail::receiveRaw(fds[1], f, 100000000, counters).ok());
+  EXPECT_EQ(f, Frame::make(0x181, {1, 2, 3}));
+  EXPECT_EQ(counters.rx_malformed, 2u);
+  EXPECT_EQ(counters.rx_frames, 1u);
+  close(fds[0]);
+  close(fds[1]);
+}

@@ -1,12 +1,14 @@
 // Transport-independent CAN bus. Implementations: SocketCanBus (PF_CAN raw
-// socket, real hardware) and UnixCanBus (virtual bus through cdpr_can_hub).
-// Both carry the same struct can_frame, so the CANopen code above is identical.
+// socket, real hardware) and UnixCanBus (virtual bus through cdpr_can_hub), both on
+// FdCanBus: one socket carrying the same struct can_frame, so the CANopen code above
+// is identical.
 #ifndef CDPR_PRINTER_CAN_CAN_BUS_H
 #define CDPR_PRINTER_CAN_CAN_BUS_H
 
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,7 +32,8 @@ enum class BusStatus
   kTimeout,     ///< receive: nothing within the timeout
   kBufferFull,  ///< send: ENOBUFS/EAGAIN persisted through the bounded retries
   kClosed,      ///< peer or hub went away
-  kError        ///< other errno (see BusResult::error_number)
+  kError,       ///< other errno (see BusResult::error_number)
+  kMalformed    ///< receive: a datagram that is not one classic CAN frame was dropped
 };
 
 struct BusResult
@@ -49,6 +52,8 @@ struct BusCounters
   std::atomic<uint64_t> rx_error_frames{0};
   std::atomic<uint64_t> tx_retries{0};
   std::atomic<uint64_t> tx_failures{0};
+  /// Datagrams dropped on receive: not exactly one can_frame, or DLC > 8.
+  std::atomic<uint64_t> rx_malformed{0};
 };
 
 struct SendOptions
@@ -73,11 +78,32 @@ public:
   virtual std::string describe() const = 0;
 
   const BusCounters& counters() const { return counters_; }
-  void setSendOptions(const SendOptions& options) { send_options_ = options; }
 
 protected:
   BusCounters counters_;
-  SendOptions send_options_;
+};
+
+/// A bus on one socket file descriptor: send, receive and the counters are the same for
+/// every transport; a transport only says how its socket is opened.
+class FdCanBus : public CanBus
+{
+public:
+  ~FdCanBus() override;
+  BusResult send(const Frame& frame) override;
+  BusResult receive(Frame& frame, int64_t timeout_ns) override;
+  /// Closes and makes one attempt to open again (never waits for a peer). Throws BusError.
+  void reopen() override;
+
+protected:
+  /// Opens and configures the socket; returns its descriptor. Throws BusError.
+  virtual int openSocket() = 0;
+  /// For constructors of derived classes (openSocket is virtual).
+  void openNow();
+
+private:
+  void closeSocket();
+  std::mutex reopen_mutex_;
+  std::atomic<int> fd_{-1};
 };
 
 /// Opens a bus from a URL: "socketcan://can0" or "unix:///path/to/hub.sock".
@@ -105,7 +131,8 @@ namespace detail
 {
 BusResult sendRaw(int fd, const struct can_frame& raw, const SendOptions& options,
                   BusCounters& counters);
-/// poll + recvmsg with SO_TIMESTAMPNS control message when present.
+/// poll + recvmsg with SO_TIMESTAMPNS control message when present. A datagram that is
+/// not exactly one can_frame, or has a DLC above 8, gives kMalformed (counted).
 BusResult receiveRaw(int fd, Frame& frame, int64_t timeout_ns, BusCounters& counters);
 int64_t realtimeNowNs();
 int64_t monotonicNowNs();

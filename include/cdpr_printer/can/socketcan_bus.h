@@ -5,7 +5,6 @@
 #include <linux/can.h>
 
 #include <cstdint>
-#include <mutex>
 #include <string>
 #include <vector>
 
@@ -23,26 +22,21 @@ std::vector<struct can_filter> makeMasterFilters(const std::vector<uint8_t>& nod
 /// Same filter test as the kernel's (can_id & mask) == (filter.can_id & mask), for tests.
 bool filterAccepts(const std::vector<struct can_filter>& filters, const struct can_frame& raw);
 
-class SocketCanBus : public CanBus
+class SocketCanBus : public FdCanBus
 {
 public:
   /// Opens and binds. `node_ids` empty: no receive filter (everything). Throws BusError,
   /// e.g. when the kernel has no AF_CAN ("address family not supported").
   explicit SocketCanBus(const std::string& interface, std::vector<uint8_t> node_ids = {});
-  ~SocketCanBus() override;
 
-  BusResult send(const Frame& frame) override;
-  BusResult receive(Frame& frame, int64_t timeout_ns) override;
-  void reopen() override;
   std::string describe() const override { return "socketcan://" + interface_; }
 
+protected:
+  int openSocket() override;
+
 private:
-  void open();
-  void close();
   std::string interface_;
   std::vector<uint8_t> node_ids_;
-  std::mutex reopen_mutex_;
-  std::atomic<int> fd_{-1};
 };
 
 }  // namespace can

@@ -3,8 +3,6 @@
 #ifndef CDPR_PRINTER_CAN_UNIX_CAN_BUS_H
 #define CDPR_PRINTER_CAN_UNIX_CAN_BUS_H
 
-#include <atomic>
-#include <mutex>
 #include <string>
 
 #include "cdpr_printer/can/can_bus.h"
@@ -13,24 +11,22 @@ namespace cdpr_printer
 {
 namespace can
 {
-class UnixCanBus : public CanBus
+class UnixCanBus : public FdCanBus
 {
 public:
   /// Connects to the hub at `socket_path`; waits up to connect_timeout_s for it to appear
-  /// (the hub may be started at the same time by roslaunch). Throws BusError.
+  /// (the hub may be started at the same time by roslaunch). Throws BusError. reopen()
+  /// tries once, without waiting.
   explicit UnixCanBus(const std::string& socket_path, double connect_timeout_s = 5.0);
-  ~UnixCanBus() override;
 
-  BusResult send(const Frame& frame) override;
-  BusResult receive(Frame& frame, int64_t timeout_ns) override;
-  void reopen() override;
   std::string describe() const override { return "unix://" + path_; }
 
+protected:
+  int openSocket() override;
+
 private:
-  void open(double timeout_s);
   std::string path_;
-  std::mutex reopen_mutex_;
-  std::atomic<int> fd_{-1};
+  double connect_timeout_s_;
 };
 
 }  // namespace can
