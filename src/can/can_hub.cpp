@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 
@@ -44,11 +46,52 @@ int listenOn(const std::string& path)
   return fd;
 }
 
+/// Why `n` bytes received from a peer are not one well-formed classic CAN frame; nullptr
+/// when they are. `detail` receives the offending value.
+const char* malformed(const struct can_frame& raw, ssize_t n, char* detail, std::size_t size)
+{
+  if (n != static_cast<ssize_t>(sizeof(raw)))
+  {
+    std::snprintf(detail, size, "%zd bytes", n);
+    return "a datagram that is not one 16-byte can_frame";
+  }
+  if ((raw.can_id & CAN_ERR_FLAG) != 0)
+  {
+    std::snprintf(detail, size, "class 0x%X", raw.can_id & CAN_ERR_MASK);
+    return "an error frame from a peer (only the hub's busoff command makes them)";
+  }
+  if (raw.can_dlc > CAN_MAX_DLEN)
+  {
+    std::snprintf(detail, size, "DLC %u", raw.can_dlc);
+    return "a DLC above 8";
+  }
+  if ((raw.can_id & CAN_EFF_FLAG) == 0 && (raw.can_id & CAN_EFF_MASK) > CAN_SFF_MASK)
+  {
+    std::snprintf(detail, size, "ID 0x%X", raw.can_id & CAN_EFF_MASK);
+    return "an 11-bit frame with a wider identifier";
+  }
+  const uint8_t* bytes = reinterpret_cast<const uint8_t*>(&raw);
+  if (bytes[5] != 0 || bytes[6] != 0 || bytes[7] != 0)
+  {
+    std::snprintf(detail, size, "%02X %02X %02X", bytes[5], bytes[6], bytes[7]);
+    return "non-zero reserved bytes";
+  }
+  return nullptr;
+}
+
+/// A whole-word finite number (strtod stops silently at the first bad character).
+bool parseNumber(const std::string& word, double& value)
+{
+  char* end = nullptr;
+  value = std::strtod(word.c_str(), &end);
+  return !word.empty() && end == word.c_str() + word.size() && std::isfinite(value);
+}
+
 bool parseId(const std::string& word, int64_t& id)
 {
   char* end = nullptr;
   const long v = std::strtol(word.c_str(), &end, 0);
-  if (end == word.c_str() || *end != '\0' || v < 0 || v > 0x1FFFFFFF)
+  if (word.empty() || end == word.c_str() || *end != '\0' || v < 0 || v > 0x1FFFFFFF)
   {
     return false;
   }
@@ -58,7 +101,10 @@ bool parseId(const std::string& word, int64_t& id)
 }  // namespace
 
 CanHub::CanHub(const std::string& socket_path, const HubFaults& faults, unsigned random_seed)
-  : path_(socket_path), faults_(faults), rng_(random_seed)
+  : path_(socket_path)
+  , log_([](const std::string& line) { std::fprintf(stderr, "cdpr_can_hub: %s\n", line.c_str()); })
+  , faults_(faults)
+  , rng_(random_seed)
 {
   listen_fd_ = listenOn(path_);
   try
@@ -214,24 +260,64 @@ void CanHub::handlePeer(int fd)
 {
   for (int i = 0; i < 64; ++i)
   {
-    struct can_frame raw;
-    const ssize_t n = ::recv(fd, &raw, sizeof(raw), MSG_DONTWAIT);
-    if (n == static_cast<ssize_t>(sizeof(raw)))
+    struct can_frame raw
     {
-      relay(fd, raw, detail::monotonicNowNs());
-      continue;
-    }
+    };
+    // MSG_TRUNC: recv returns the datagram's real length, an oversize one is not cut to 16.
+    const ssize_t n = ::recv(fd, &raw, sizeof(raw), MSG_DONTWAIT | MSG_TRUNC);
     if (n < 0 && (errno == EAGAIN || errno == EINTR))
     {
       return;
     }
-    if (n > 0)
+    if (n < 0)
     {
-      continue;  // wrong size: not a can_frame, ignore it
+      dropPeer(fd, std::string("receive failed: ") + std::strerror(errno));
+      return;
     }
-    // Peer closed (n == 0) or failed.
-    ::close(fd);
-    peers_.erase(std::remove(peers_.begin(), peers_.end(), fd), peers_.end());
+    if (n == 0)
+    {
+      // End of stream, or an empty datagram from a live peer.
+      pollfd pfd{fd, POLLRDHUP, 0};
+      if (::poll(&pfd, 1, 0) > 0 && (pfd.revents & (POLLRDHUP | POLLHUP | POLLERR)) != 0)
+      {
+        dropPeer(fd, "the peer closed the connection");
+        return;
+      }
+      reject(fd, "an empty datagram");
+      continue;
+    }
+    char detail[32] = "";
+    const char* why = malformed(raw, n, detail, sizeof(detail));
+    if (why != nullptr)
+    {
+      reject(fd, (std::string(why) + " (" + detail + ")").c_str());
+      continue;
+    }
+    relay(fd, raw, detail::monotonicNowNs());
+  }
+}
+
+void CanHub::reject(int fd, const char* why)
+{
+  uint64_t count;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count = ++stats_.rejected;
+  }
+  // Say what was wrong, without letting a flooding peer flood the log.
+  if (count <= 20 || count % 1000 == 0)
+  {
+    log_("rejected from peer " + std::to_string(fd) + ": " + why + "; " + std::to_string(count) +
+         " rejected so far");
+  }
+}
+
+void CanHub::dropPeer(int fd, const std::string& why)
+{
+  ::close(fd);
+  peers_.erase(std::remove(peers_.begin(), peers_.end(), fd), peers_.end());
+  std::size_t peers;
+  {
     // Delayed frames from this peer still go out (they were on the wire already).
     std::lock_guard<std::mutex> lock(mutex_);
     for (auto& p : pending_)
@@ -242,8 +328,11 @@ void CanHub::handlePeer(int fd)
       }
     }
     stats_.peers = peers_.size();
-    return;
+    stats_.peers_dropped++;
+    peers = peers_.size();
   }
+  log_("peer " + std::to_string(fd) + " left: " + why + " (" + std::to_string(peers) +
+       " peers remain)");
 }
 
 void CanHub::handleControl(int fd)
@@ -286,13 +375,15 @@ std::string CanHub::command(const std::string& text)
     }
     char* end = nullptr;
     const long v = std::strtol(args[i].c_str(), &end, 10);
-    if (*end != '\0' || v < 0 || v > 1000000)
+    if (end == args[i].c_str() || *end != '\0' || v < 0 || v > 1000000)
     {
       return false;
     }
     out = static_cast<int>(v);
     return true;
   };
+  // Every command takes exactly its arguments.
+  auto arity = [&](std::size_t n) { return args.size() == n; };
   if (verb == "drop" || verb == "corrupt")
   {
     int n = 0;
@@ -308,11 +399,7 @@ std::string CanHub::command(const std::string& text)
   if (verb == "drop_rate")
   {
     double p = -1.0;
-    if (args.size() == 1)
-    {
-      p = std::strtod(args[0].c_str(), nullptr);
-    }
-    if (!(p >= 0.0 && p <= 1.0))
+    if (!arity(1) || !parseNumber(args[0], p) || !(p >= 0.0 && p <= 1.0))
     {
       return "error usage: drop_rate P with 0 <= P <= 1";
     }
@@ -322,7 +409,7 @@ std::string CanHub::command(const std::string& text)
   if (verb == "delay")
   {
     int ms = 0;
-    if (!count_arg(0, ms) || ms > 10000)
+    if (!arity(1) || !count_arg(0, ms) || ms > 10000)
     {
       return "error usage: delay MS (0..10000)";
     }
@@ -332,7 +419,7 @@ std::string CanHub::command(const std::string& text)
   if (verb == "busoff")
   {
     int ms = 0;
-    if (!count_arg(0, ms) || ms > 60000)
+    if (!arity(1) || !count_arg(0, ms) || ms > 60000)
     {
       return "error usage: busoff MS (0..60000)";
     }
@@ -341,6 +428,10 @@ std::string CanHub::command(const std::string& text)
     const char c = 'b';
     [[maybe_unused]] ssize_t w = ::write(wake_pipe_[1], &c, 1);
     return "ok busoff";
+  }
+  if ((verb == "error_passive" || verb == "clear" || verb == "stats") && !arity(0))
+  {
+    return "error usage: " + verb + " takes no argument";
   }
   if (verb == "error_passive")
   {
@@ -354,6 +445,8 @@ std::string CanHub::command(const std::string& text)
     faults_ = HubFaults();
     drop_next_ = corrupt_next_ = 0;
     drop_id_ = corrupt_id_ = -1;
+    stats_.dropped += pending_.size();
+    pending_.clear();
     return "ok clear";
   }
   if (verb == "stats")
@@ -362,7 +455,9 @@ std::string CanHub::command(const std::string& text)
     out << "ok peers=" << stats_.peers << " relayed=" << stats_.relayed
         << " delivered=" << stats_.delivered << " dropped=" << stats_.dropped
         << " corrupted=" << stats_.corrupted << " delayed=" << stats_.delayed
-        << " overflows=" << stats_.peer_overflows;
+        << " queued=" << pending_.size() << " queue_overflows=" << stats_.queue_overflows
+        << " rejected=" << stats_.rejected << " overflows=" << stats_.peer_overflows
+        << " peers_dropped=" << stats_.peers_dropped;
     return out.str();
   }
   return "error unknown command '" + verb +
@@ -372,7 +467,9 @@ std::string CanHub::command(const std::string& text)
 HubStats CanHub::stats() const
 {
   std::lock_guard<std::mutex> lock(mutex_);
-  return stats_;
+  HubStats s = stats_;
+  s.queued = pending_.size();
+  return s;
 }
 
 void CanHub::relay(int source_fd, const struct can_frame& raw_in, int64_t now_ns)
@@ -413,6 +510,12 @@ void CanHub::relay(int source_fd, const struct can_frame& raw_in, int64_t now_ns
     if (delay_ns > 0 || !pending_.empty())
     {
       // Keep the bus order: once something is queued, everything queues behind it.
+      if (pending_.size() >= faults_.max_delayed_frames)
+      {
+        stats_.queue_overflows++;
+        stats_.dropped++;
+        return;
+      }
       stats_.delayed++;
       pending_.push_back({now_ns + delay_ns, source_fd, raw});
       return;

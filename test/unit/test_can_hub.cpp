@@ -2,7 +2,14 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <sys/socket.h>
+#include <sys/un.h>
+
+#include <cstring>
+#include <mutex>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "cdpr_printer/can/can_hub.h"
 #include "cdpr_printer/can/error_frame.h"
@@ -152,4 +159,124 @@ TEST_F(HubTest, PeerLeavingDoesNotDisturbOthers)
   for (int i = 0; i < 200 && hub_->stats().peers != 2; ++i)
     usleep(1000);
   EXPECT_EQ(hub_->stats().peers, 2u);
+}
+
+namespace
+{
+/// A peer that writes raw datagrams (what a buggy or hostile program could send).
+int rawPeer(const std::string& path)
+{
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof(addr.sun_path) - 1);
+  const int fd = ::socket(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0);
+  if (fd >= 0 && ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0)
+  {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+}  // namespace
+
+TEST_F(HubTest, RelaysOnlyWellFormedClassicFramesFromPeers)
+{
+  std::vector<std::string> log;
+  std::mutex log_mutex;
+  hub_->setLog(
+      [&](const std::string& line)
+      {
+        std::lock_guard<std::mutex> lock(log_mutex);
+        log.push_back(line);
+      });
+  const int fd = rawPeer(path_);
+  ASSERT_GE(fd, 0);
+  for (int i = 0; i < 200 && hub_->stats().peers < 4; ++i)
+    usleep(1000);
+  ASSERT_EQ(hub_->stats().peers, 4u);
+  const struct can_frame good = toKernelFrame(Frame::make(0x181, {1, 2, 3}));
+  char oversize[24] = {};
+  std::memcpy(oversize, &good, sizeof(good));
+  EXPECT_EQ(::send(fd, oversize, sizeof(oversize), 0), 24);
+  EXPECT_EQ(::send(fd, &good, 8, 0), 8);  // short
+  EXPECT_EQ(::send(fd, &good, 0, 0), 0);  // empty
+  struct can_frame dlc9 = good;
+  dlc9.can_dlc = 9;
+  EXPECT_EQ(::send(fd, &dlc9, sizeof(dlc9), 0), 16);
+  struct can_frame wide_id = good;
+  wide_id.can_id = 0x1234;  // 13 bits in a standard frame
+  EXPECT_EQ(::send(fd, &wide_id, sizeof(wide_id), 0), 16);
+  struct can_frame reserved = good;
+  reinterpret_cast<uint8_t*>(&reserved)[6] = 0x55;  // __res0
+  EXPECT_EQ(::send(fd, &reserved, sizeof(reserved), 0), 16);
+  // A forged bus-off: only the hub's own busoff command may put an error frame on the bus.
+  const struct can_frame forged = toKernelFrame(makeBusOffErrorFrame());
+  EXPECT_EQ(::send(fd, &forged, sizeof(forged), 0), 16);
+  EXPECT_EQ(::send(fd, &good, sizeof(good), 0), 16);
+  Frame r;
+  ASSERT_TRUE(get(*b_, r));
+  EXPECT_EQ(r, Frame::make(0x181, {1, 2, 3}));
+  EXPECT_FALSE(get(*b_, r, 50000000)) << "relayed something else";
+  const HubStats s = hub_->stats();
+  EXPECT_EQ(s.rejected, 7u);
+  EXPECT_EQ(s.peers, 4u);  // the empty datagram does not drop the sender
+  EXPECT_NE(hubControl(path_, "stats").find("rejected=7"), std::string::npos);
+  ::close(fd);
+  for (int i = 0; i < 200 && hub_->stats().peers != 3; ++i)
+    usleep(1000);
+  EXPECT_EQ(hub_->stats().peers, 3u);
+  std::lock_guard<std::mutex> lock(log_mutex);
+  bool said_why = false;
+  bool named_rejections = false;
+  for (const auto& line : log)
+  {
+    said_why = said_why || line.find("closed the connection") != std::string::npos;
+    named_rejections = named_rejections || line.find("DLC 9") != std::string::npos;
+  }
+  EXPECT_TRUE(said_why);
+  EXPECT_TRUE(named_rejections);
+}
+
+TEST(Hub, DelayQueueIsBoundedAndClearEmptiesIt)
+{
+  const std::string path = "/tmp/cdpr_test_hub_queue_" + std::to_string(getpid()) + ".sock";
+  HubFaults faults;
+  faults.max_delayed_frames = 16;
+  CanHub hub(path, faults);
+  std::thread thread([&] { hub.run(); });
+  {
+    UnixCanBus a(path), b(path);
+    for (int i = 0; i < 200 && hub.stats().peers < 2; ++i)
+      usleep(1000);
+    ASSERT_EQ(hubControl(path, "delay 500").substr(0, 2), "ok");
+    for (int i = 0; i < 20; ++i)
+      ASSERT_TRUE(a.send(Frame::make(0x181, {static_cast<uint8_t>(i)})).ok());
+    for (int i = 0; i < 200 && hub.stats().relayed < 20; ++i)
+      usleep(1000);
+    HubStats s = hub.stats();
+    EXPECT_EQ(s.queued, 16u);
+    EXPECT_EQ(s.queue_overflows, 4u);
+    EXPECT_NE(hubControl(path, "stats").find("queue_overflows=4"), std::string::npos);
+    EXPECT_EQ(hubControl(path, "clear").substr(0, 2), "ok");
+    EXPECT_EQ(hub.stats().queued, 0u);
+    Frame r;
+    EXPECT_FALSE(b.receive(r, 700000000).ok()) << "a cleared frame was delivered";
+    // Without delay, frames flow at once again.
+    ASSERT_TRUE(a.send(Frame::make(0x182, {1})).ok());
+    ASSERT_TRUE(b.receive(r, 200000000).ok());
+    EXPECT_EQ(r.id, 0x182u);
+  }
+  hub.stop();
+  thread.join();
+}
+
+TEST_F(HubTest, ControlNumbersMustBeWholeWords)
+{
+  EXPECT_EQ(hubControl(path_, "drop_rate 0.5x").substr(0, 5), "error");
+  EXPECT_EQ(hubControl(path_, "drop_rate abc").substr(0, 5), "error");
+  EXPECT_EQ(hubControl(path_, "drop_rate nan").substr(0, 5), "error");
+  EXPECT_EQ(hubControl(path_, "drop_rate 0.5").substr(0, 2), "ok");
+  EXPECT_EQ(hubControl(path_, "delay 10 20").substr(0, 5), "error");
+  EXPECT_EQ(hubControl(path_, "busoff").substr(0, 5), "error");
+  EXPECT_EQ(hubControl(path_, "clear now").substr(0, 5), "error");
 }

@@ -1,23 +1,30 @@
 // The virtual bus itself: relays every frame to every other connected peer, like a
 // real bus, and imitates bus faults on request (drop, delay, corrupt, bus-off).
+// Only well-formed classic frames go through: a datagram of another size, a DLC above 8,
+// an 11-bit frame with more identifier bits, non-zero reserved bytes or an error frame
+// from a peer is rejected (counted, logged). Error frames come only from the hub itself.
 //
 // Control: a second SEQPACKET socket "<path>.ctl" takes one text command per
 // packet and answers one line ("ok ..." or "error ..."):
 //   drop N [ID]        drop the next N frames (only those with COB-ID ID if given)
 //   drop_rate P        drop each frame with probability P (0..1)
 //   corrupt N [ID]     invert the data bytes of the next N frames (of COB-ID ID)
-//   delay MS           deliver every frame MS milliseconds late (0: off)
+//   delay MS           deliver every frame MS milliseconds late (0: off; at most
+//                      HubFaults::max_delayed_frames wait, the others are dropped)
 //   busoff MS          send a bus-off error frame to every peer, carry nothing for MS,
 //                      then send a "restarted" error frame (a controller's bus-off cycle)
 //   error_passive      send an error-passive controller error frame to every peer
-//   clear              cancel all of the above
-//   stats              "ok peers=.. relayed=.. dropped=.. corrupted=.. delayed=.."
+//   clear              cancel all of the above and drop the frames still delayed
+//   stats              "ok peers=.. relayed=.. delivered=.. dropped=.. corrupted=..
+//                      delayed=.. queued=.. queue_overflows=.. rejected=.. overflows=..
+//                      peers_dropped=.."
 #ifndef CDPR_PRINTER_CAN_CAN_HUB_H
 #define CDPR_PRINTER_CAN_CAN_HUB_H
 
 #include <atomic>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <random>
 #include <string>
@@ -33,6 +40,8 @@ struct HubFaults
 {
   double drop_rate = 0.0;
   int64_t delay_ns = 0;
+  /// Frames waiting in the delay queue at most; beyond, frames are dropped and counted.
+  std::size_t max_delayed_frames = 4096;
 };
 
 struct HubStats
@@ -43,7 +52,11 @@ struct HubStats
   uint64_t dropped = 0;
   uint64_t corrupted = 0;
   uint64_t delayed = 0;
-  uint64_t peer_overflows = 0;  ///< a peer's receive buffer was full
+  uint64_t queued = 0;           ///< frames in the delay queue now
+  uint64_t queue_overflows = 0;  ///< dropped because the delay queue was full
+  uint64_t rejected = 0;         ///< datagrams from peers that are not one classic frame
+  uint64_t peer_overflows = 0;   ///< a peer's receive buffer was full
+  uint64_t peers_dropped = 0;    ///< connections closed by the hub or by their peer
 };
 
 class CanHub
@@ -60,6 +73,11 @@ public:
   void run();
   void stop();
 
+  using Log = std::function<void(const std::string&)>;
+  /// Where the hub says what it rejects and why it drops a peer (default: stderr). Set it
+  /// before run().
+  void setLog(Log log) { log_ = std::move(log); }
+
   /// Executes a control command (the same text as on the control socket).
   std::string command(const std::string& text);
   HubStats stats() const;
@@ -75,6 +93,8 @@ private:
   };
   void acceptPeer(int listen_fd, bool control);
   void handlePeer(int fd);
+  void dropPeer(int fd, const std::string& why);
+  void reject(int fd, const char* why);
   void handleControl(int fd);
   void relay(int source_fd, const struct can_frame& raw, int64_t now_ns);
   void deliver(int source_fd, const struct can_frame& raw);
@@ -89,6 +109,7 @@ private:
   std::vector<int> peers_;
   std::vector<int> control_peers_;
   std::deque<Pending> pending_;
+  Log log_;
 
   mutable std::mutex mutex_;  // faults and stats (command() may come from other threads)
   HubFaults faults_;
