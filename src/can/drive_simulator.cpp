@@ -18,6 +18,14 @@ constexpr double kTwoPi = 2.0 * cia::kPi;
 constexpr double kRpmToRadS = kTwoPi / 60.0;
 // Below this speed the fault reaction counts as finished (0.5 rpm).
 constexpr double kStoppedRadS = 0.5 * kRpmToRadS;
+
+/// CiA 301 7.3.5 table 3: IDs that never carry a PDO (NMT, SYNC, SDO, NMT error control
+/// and the reserved ranges); 0x080 is the SYNC of this bus.
+bool restrictedCobId(uint32_t id)
+{
+  return id <= 0x080 || (id >= 0x101 && id <= 0x180) || (id >= 0x581 && id <= 0x5FF) ||
+         (id >= 0x601 && id <= 0x67F) || (id >= 0x6E0 && id <= 0x6FF) || id >= 0x701;
+}
 }  // namespace
 
 DriveModelParams driveModelFromGeometry(const core::Geometry& geometry)
@@ -83,7 +91,7 @@ void SimulatedDrive::powerOn(double now_s, const FrameSink& sink)
 
 void SimulatedDrive::emit(const Frame& frame, const FrameSink& sink)
 {
-  if (silenced() || !powered_)
+  if (mute() || !powered_)
   {
     return;
   }
@@ -166,7 +174,7 @@ void SimulatedDrive::advanceTo(double now_s, const FrameSink& sink)
   }
 
   // Injected fault durations.
-  if ((fault_ == InjectedFault::kSilence || fault_ == InjectedFault::kHeartbeatLoss) &&
+  if (fault_ != InjectedFault::kNone && fault_ != InjectedFault::kDriveFault &&
       fault_until_s_ > 0.0 && now_s >= fault_until_s_)
   {
     clearInjectedFault();
@@ -229,6 +237,7 @@ void SimulatedDrive::injectFault(InjectedFault fault, double duration_s, double 
       return;
     case InjectedFault::kSilence:
     case InjectedFault::kHeartbeatLoss:
+    case InjectedFault::kTransmitLoss:
       fault_ = fault;
       fault_until_s_ = duration_s > 0.0 ? now_s + duration_s : 0.0;
       return;
@@ -617,6 +626,10 @@ uint32_t SimulatedDrive::writePdoParameter(bool receive, int number, uint8_t sub
     {
       return kAbortInvalidValue;  // CiA 301: invalidate before changing the COB-ID
     }
+    if (new_valid && restrictedCobId(value & 0x7FF))
+    {
+      return kAbortInvalidValue;
+    }
     p.cob_id = value & 0xC00007FFu;
     p.sync_count = 0;
     p.rx_pending = false;
@@ -792,7 +805,7 @@ uint32_t SimulatedDrive::writeObject(uint16_t index, uint8_t sub, uint32_t value
     case kSimFaultObject:
       if ((abort = single(1)))
         return abort;
-      if (value > 3)
+      if (value > static_cast<uint32_t>(InjectedFault::kTransmitLoss))
         return kAbortValueHigh;
       injectFault(static_cast<InjectedFault>(value), fault_duration_ms_ * 1e-3, now_s, sink);
       return 0;

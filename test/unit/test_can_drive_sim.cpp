@@ -347,3 +347,88 @@ TEST(DriveSim, SteppedBySimulatedTimeLikeThePlant)
   EXPECT_NEAR(sim.find(2)->motorAngleRad(), -0.5 * W1 * (T - tau * (1 - std::exp(-T / tau))), 1e-6);
   EXPECT_EQ(sim.find(3), nullptr);
 }
+
+TEST(DriveSim, RestrictedCobIdsAreRefusedForPdos)
+{
+  // CiA 301 7.3.5: NMT, SYNC, SDO, NMT error control and reserved IDs never carry a PDO.
+  Bench b;
+  b.drive.powerOn(0.0, b.sink);
+  for (uint32_t id : {0x000u, 0x001u, 0x07Fu, 0x080u, 0x101u, 0x180u, 0x581u, 0x5FFu, 0x601u,
+                      0x67Fu, 0x6E0u, 0x6FFu, 0x701u, 0x77Fu, 0x780u, 0x7FFu})
+  {
+    for (uint16_t index : {0x1800, 0x1801, 0x1400})
+    {
+      ASSERT_EQ(b.write(index, 1, 0x80000000u | (0x180u + 1u + ((index & 0x3) << 8)), 4), 0u);
+      EXPECT_EQ(b.write(index, 1, id, 4), kAbortInvalidValue)
+          << std::hex << "0x" << index << " COB-ID 0x" << id;
+    }
+  }
+  ASSERT_EQ(b.write(0x1801, 1, 0x80000281u, 4), 0u);
+  EXPECT_EQ(b.write(0x1801, 1, 0x00000281u, 4), 0u);  // the default is fine
+  // Nothing on the restricted IDs after a SYNC.
+  b.send(makeNmt(NmtCommand::kStart, 1));
+  b.out.clear();
+  b.send(makeSync());
+  for (const auto& f : b.out)
+    EXPECT_TRUE(f.id != 0x000 && f.id != 0x080 && f.id != 0x701) << std::hex << f.id;
+}
+
+namespace
+{
+/// A drive started by SDO in profile velocity at `rad_s`, watching the master (node 127).
+void enableAt(Bench& b, double rad_s)
+{
+  b.drive.powerOn(0.0, b.sink);
+  b.send(makeNmt(NmtCommand::kStart, 1));
+  ASSERT_EQ(b.write(0x1016, 1, (127u << 16) | 250u, 4), 0u);
+  b.write(cia::kModesOfOperation, 0, 3, 1);
+  b.write(cia::kControlword, 0, cia::kCmdShutdown, 2);
+  b.write(cia::kControlword, 0, cia::kCmdEnableOperation, 2);
+  b.write(cia::kTargetVelocity, 0, static_cast<uint32_t>(cia::radPerSecToCentiRpm(rad_s)), 4);
+  b.send(makeHeartbeat(127, NmtState::kOperational));
+}
+}  // namespace
+
+TEST(DriveSim, HeartbeatLossLeavesTheDriveRunningUntilTheMasterActs)
+{
+  // What a master must handle: a drive whose heartbeat stops keeps turning as commanded
+  // while it still hears the master's heartbeat; only a command (halt) or the loss of the
+  // master's heartbeat stops it.
+  Bench b;
+  enableAt(b, 10.0);
+  b.drive.injectFault(InjectedFault::kHeartbeatLoss, 0.0, b.t, b.sink);
+  for (int i = 0; i < 10; ++i)
+  {
+    b.runTo(b.t + 0.1);
+    b.send(makeHeartbeat(127, NmtState::kOperational));
+  }
+  EXPECT_EQ(b.drive.state(), cia::State::kOperationEnabled);
+  EXPECT_NEAR(b.drive.motorVelocityRadS(), 10.0, 0.01);
+  b.write(cia::kControlword, 0, cia::kCmdEnableOperation | cia::kCwHalt, 2);
+  b.runTo(b.t + 0.1);
+  EXPECT_NEAR(b.drive.motorVelocityRadS(), 0.0, 0.01);
+  EXPECT_EQ(b.drive.state(), cia::State::kOperationEnabled);  // halted, holding
+}
+
+TEST(DriveSim, TransmitLossHearsAndActsButSendsNothing)
+{
+  Bench b;
+  enableAt(b, 10.0);
+  // Injected over the bus, as any SDO client would: the SDO answer is the last frame.
+  b.out.clear();
+  b.send(makeSdoDownload(1, kSimFaultObject, 0, static_cast<uint32_t>(InjectedFault::kTransmitLoss),
+                         1));
+  EXPECT_TRUE(b.out.empty());
+  EXPECT_EQ(b.drive.activeFault(), InjectedFault::kTransmitLoss);
+  b.send(makeSdoDownload(1, cia::kControlword, 0, cia::kCmdEnableOperation | cia::kCwHalt, 2));
+  b.send(makeSync());
+  b.runTo(b.t + 0.1);
+  EXPECT_TRUE(b.out.empty()) << b.out.size() << " frames sent";
+  EXPECT_NEAR(b.drive.motorVelocityRadS(), 0.0, 0.01);  // but the halt was applied
+  // Its consumer watchdog still works: no master heartbeat for 250 ms -> fault.
+  b.runTo(b.t + 0.3);
+  EXPECT_EQ(b.drive.state(), cia::State::kFault);
+  b.drive.clearInjectedFault();
+  b.runTo(b.t + 0.2);
+  EXPECT_GE(b.count(0x701), 1);
+}

@@ -52,12 +52,13 @@ enum class InjectedFault : uint8_t
   kDriveFault = 1,     ///< over-current: EMCY 0x2310, fault reaction, Fault state
   kSilence = 2,        ///< the drive neither sends nor receives (unplugged CAN cable)
   kHeartbeatLoss = 3,  ///< everything works but the heartbeat is not produced
+  kTransmitLoss = 4,   ///< the drive hears and acts but sends nothing (broken transmitter)
 };
 
 /// Manufacturer-specific objects of the simulated drive, so that any SDO client
 /// (a test, the plant simulator) can inject faults over the bus:
 /// 0x2000:00 (UNSIGNED8, rw) InjectedFault to inject now; 0x2001:00 (UNSIGNED32, rw)
-/// duration in ms of silence / heartbeat loss (0: until cleared or reset).
+/// duration in ms of silence / heartbeat loss / transmit loss (0: until cleared or reset).
 constexpr uint16_t kSimFaultObject = 0x2000;
 constexpr uint16_t kSimFaultDurationObject = 0x2001;
 
@@ -103,9 +104,10 @@ public:
   InjectedFault activeFault() const { return fault_; }
   uint64_t framesSent() const { return frames_sent_; }
 
-  /// Fault injection. Silence and heartbeat loss last `duration_s` (<= 0: until cleared).
+  /// Fault injection. Silence, heartbeat and transmit loss last `duration_s` (<= 0: until
+  /// cleared).
   void injectFault(InjectedFault fault, double duration_s, double now_s, const FrameSink& sink);
-  /// Ends silence / heartbeat loss (a drive fault is cleared by a CiA 402 fault reset).
+  /// Ends silence / heartbeat / transmit loss (a drive fault is cleared by a fault reset).
   void clearInjectedFault();
 
   /// Object dictionary access as an SDO server performs it. Return 0 or an SDO abort code.
@@ -137,6 +139,7 @@ private:
   uint32_t writePdoMapping(bool receive, int number, uint8_t subindex, uint32_t value);
   bool mappable(bool receive, uint32_t entry) const;
   bool silenced() const { return fault_ == InjectedFault::kSilence; }
+  bool mute() const { return silenced() || fault_ == InjectedFault::kTransmitLoss; }
 
   uint8_t node_id_;
   DriveModelParams params_;
