@@ -1,5 +1,6 @@
 # CANopen master of the four winch drives (CiA 402 profile velocity).
 # Read by cdpr_printer::can::loadWinchDriverConfig (validated; see doc/can_protocol.md).
+# time_scale (machine s per wall s) may differ from 1 only on a unix:// bus (the simulator).
 # Machine numbers (encoder counts per motor turn, motor speed limit) come from the
 # geometry file, not from here.
 winch_driver:
@@ -18,6 +19,10 @@ winch_driver:
   boot_timeout: 1.0                # s, wait for boot-up / operational before retrying
   max_missed_syncs: 10             # consecutive SYNCs without a drive's TPDOs -> drive lost
   enable_on_start: false           # motion needs the enable service (or this)
+  command_speed_margin: 0.05       # commands above max speed * (1 + this) are rejected whole
+  command_clock_tolerance: 0.05    # s, a command stamped further in the future is rejected
+  stop_confirm_timeout: 0.2        # s, latched stop: halt -> quick stop -> disable voltage,
+                                   # then (or when a drive is silent this long) no master heartbeat
   realtime:
     sched_fifo: false              # SCHED_FIFO for the SYNC thread (needs CAP_SYS_NICE)
     priority: 80

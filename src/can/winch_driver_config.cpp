@@ -70,6 +70,10 @@ WinchDriverConfig parseWinchDriverConfig(const core::YamlReader& root,
   c.boot_timeout_s = r.inRange("boot_timeout", 0.05, 30.0);
   c.max_missed_syncs = static_cast<int>(r.integer("max_missed_syncs", 1, 1000));
   c.enable_on_start = r.boolean("enable_on_start", false);
+  c.command_speed_margin = r.inRange("command_speed_margin", 0.0, 0.5, c.command_speed_margin);
+  c.command_clock_tolerance_s =
+      r.inRange("command_clock_tolerance", 0.0, 1.0, c.command_clock_tolerance_s);
+  c.stop_confirm_timeout_s = r.inRange("stop_confirm_timeout", 0.0, 5.0, c.stop_confirm_timeout_s);
   c.time_scale = r.inRange("time_scale", 0.1, 100.0, 1.0);
   if (r.has("realtime"))
   {
@@ -102,6 +106,12 @@ void validateWinchDriverConfig(const WinchDriverConfig& c)
   catch (const BusError& e)
   {
     fail(c, "bus", c.bus_url, e.what());
+  }
+  if (c.time_scale != 1.0 && parseBusUrl(c.bus_url).scheme != BusUrl::Scheme::kUnix)
+  {
+    fail(c, "time_scale", num(c.time_scale),
+         "must be 1 on " + c.bus_url +
+             ": an accelerated master clock is only for the simulator on a unix:// bus");
   }
   if (c.node_ids.empty() || c.node_ids.size() > 8)
   {
@@ -173,6 +183,20 @@ void validateWinchDriverConfig(const WinchDriverConfig& c)
   if (c.sdo_retries < 0 || c.sdo_retries > 10)
   {
     fail(c, "sdo_retries", std::to_string(c.sdo_retries), "must be 0..10");
+  }
+  if (!(c.command_speed_margin >= 0.0 && c.command_speed_margin <= 0.5))
+  {
+    fail(c, "command_speed_margin", num(c.command_speed_margin),
+         "must be in [0, 0.5] (a fraction of motor.max_speed_rpm)");
+  }
+  if (!(c.command_clock_tolerance_s >= 0.0 && c.command_clock_tolerance_s <= 1.0))
+  {
+    fail(c, "command_clock_tolerance", num(c.command_clock_tolerance_s), "must be in [0, 1] s");
+  }
+  if (!(c.stop_confirm_timeout_s >= 2.0 * c.sync_period_s && c.stop_confirm_timeout_s <= 5.0))
+  {
+    fail(c, "stop_confirm_timeout", num(c.stop_confirm_timeout_s),
+         "must be at least two sync_period (" + num(c.sync_period_s) + " s) and at most 5 s");
   }
   if (c.max_missed_syncs < 1)
   {

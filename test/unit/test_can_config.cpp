@@ -89,3 +89,39 @@ TEST(WinchDriverConfig, Rejections)
             std::string::npos);
   EXPECT_EQ(errorOf(replaced("  drive_master_timeout:", "  drive_master_timeout: 0")), "");
 }
+
+TEST(WinchDriverConfig, TimeScaleOnlyAgainstTheSimulatorBus)
+{
+  // An accelerated master clock stretches every timeout of a real machine: refused on can0.
+  const std::string on_can0 = replaced("  bus:", "  bus: socketcan://can0") +
+                              "\n  time_scale: 5\n";
+  const std::string error = errorOf(on_can0);
+  EXPECT_NE(error.find("winch_driver.time_scale"), std::string::npos) << error;
+  EXPECT_NE(error.find("unix://"), std::string::npos) << error;
+  EXPECT_EQ(errorOf(shipped() + "  time_scale: 5\n"), "");
+  EXPECT_EQ(errorOf(replaced("  bus:", "  bus: socketcan://can0")), "");
+  // The same check after overrides (a ROS parameter sets the bus after the file).
+  can::WinchDriverConfig c =
+      can::loadWinchDriverConfig(CDPR_CONFIG_DIR "/winch_driver.yaml", geometry());
+  c.time_scale = 2.0;
+  c.bus_url = "socketcan://can0";
+  EXPECT_THROW(can::validateWinchDriverConfig(c), core::ConfigError);
+}
+
+TEST(WinchDriverConfig, CommandChecksAndStopEscalation)
+{
+  const can::WinchDriverConfig c =
+      can::loadWinchDriverConfig(CDPR_CONFIG_DIR "/winch_driver.yaml", geometry());
+  EXPECT_DOUBLE_EQ(c.command_speed_margin, 0.05);
+  EXPECT_DOUBLE_EQ(c.command_clock_tolerance_s, 0.05);
+  EXPECT_DOUBLE_EQ(c.stop_confirm_timeout_s, 0.2);
+  EXPECT_NE(errorOf(replaced("  command_speed_margin:", "  command_speed_margin: 0.9"))
+                .find("winch_driver.command_speed_margin"),
+            std::string::npos);
+  EXPECT_NE(errorOf(replaced("  command_clock_tolerance:", "  command_clock_tolerance: -1"))
+                .find("winch_driver.command_clock_tolerance"),
+            std::string::npos);
+  EXPECT_NE(errorOf(replaced("  stop_confirm_timeout:", "  stop_confirm_timeout: 0.001"))
+                .find("sync_period"),
+            std::string::npos);
+}

@@ -44,9 +44,19 @@ struct WinchDriverConfig
   /// Consecutive SYNCs without a drive's TPDOs before the drive counts as lost.
   int max_missed_syncs = 10;
   bool enable_on_start = false;
-  /// Machine seconds per wall second. 1 on the real machine; > 1 against an accelerated
-  /// simulator (winch_sim steps once per SYNC), so that every period and timeout above stays
-  /// in machine time while the master runs time_scale times faster.
+  /// Commands up to max_speed_rpm * (1 + margin) are accepted (limited to max_speed_rpm);
+  /// beyond, the whole command is rejected and the drives hold zero.
+  double command_speed_margin = 0.05;
+  /// A command stamped more than this in the future is rejected (s, clocks of two hosts).
+  double command_clock_tolerance_s = 0.05;
+  /// Latched stop: a drive that does not report standstill this long after the halt gets a
+  /// quick stop, then, as long again, disable voltage; one unconfirmed after that, or not
+  /// heard for this long, makes the master stop its heartbeat (the drives' watchdog acts).
+  double stop_confirm_timeout_s = 0.2;
+  /// Machine seconds per wall second. 1 on the real machine (required unless the bus is
+  /// unix://); > 1 against an accelerated simulator (winch_sim steps once per SYNC), so that
+  /// every period and timeout above stays in machine time while the master runs time_scale
+  /// times faster.
   double time_scale = 1.0;
   RealtimeRequest realtime;
   // From the machine geometry (core::Geometry), not from this file.
