@@ -57,6 +57,26 @@ const char* toString(DriveLink link)
   return "invalid";
 }
 
+const char* toString(CommandResult result)
+{
+  switch (result)
+  {
+    case CommandResult::kAccepted:
+      return "accepted";
+    case CommandResult::kWrongCount:
+      return "wrong number of velocities";
+    case CommandResult::kNonFinite:
+      return "non-finite velocity";
+    case CommandResult::kBeyondLimit:
+      return "velocity beyond the motor limit";
+    case CommandResult::kStampInFuture:
+      return "stamp in the future";
+    case CommandResult::kStale:
+      return "older than the command timeout";
+  }
+  return "invalid";
+}
+
 const char* toString(SafetyState state)
 {
   switch (state)
@@ -210,10 +230,35 @@ void CanopenWinchMaster::latch(const char* format, ...)
     return;  // the first cause is the one to report
   }
   latched_ = true;
+  latched_ns_ = nowNs();
+  // Motion after a stop needs an explicit enable, whatever recovers it.
+  enable_requested_ = false;
+  for (auto& d : drives_)
+  {
+    d.stop_step = 1;
+    d.stop_step_ns = latched_ns_;
+    d.stop_confirmed = false;
+  }
   va_list args;
   va_start(args, format);
   vformatInto(stop_reason_, format, args);
   va_end(args);
+}
+
+void CanopenWinchMaster::reject(CommandResult result, const char* format, ...)
+{
+  rejected_commands_++;
+  const int n = std::snprintf(last_rejection_.data(), last_rejection_.size(), "%s: ",
+                              toString(result));
+  if (n > 0 && static_cast<std::size_t>(n) < last_rejection_.size())
+  {
+    va_list args;
+    va_start(args, format);
+    std::vsnprintf(last_rejection_.data() + n, last_rejection_.size() - n, format, args);
+    va_end(args);
+  }
+  // Nothing moves on a bad command: zero until a valid one.
+  have_command_ = false;
 }
 
 void CanopenWinchMaster::setDriveFault(Drive& d, const char* format, ...)
@@ -341,6 +386,7 @@ void CanopenWinchMaster::handleFrame(const Frame& frame, int64_t now_ns, OutFram
     return;
   }
   d->rx_frames++;
+  d->last_rx_ns = now_ns;
   if (function == kCobHeartbeatBase)
   {
     uint8_t id;
@@ -574,6 +620,92 @@ void CanopenWinchMaster::runTimers(int64_t now_ns, OutFrames& out)
       }
     }
   }
+  superviseStop(now_ns);
+}
+
+bool CanopenWinchMaster::standstill(const Drive& d) const
+{
+  // Only a statusword received after the stop began counts.
+  if (!d.have_position || d.last_count_ns < latched_ns_)
+  {
+    return false;
+  }
+  switch (d.state)
+  {
+    case cia::State::kOperationEnabled:
+    case cia::State::kQuickStopActive:
+    case cia::State::kFaultReactionActive:
+      return (d.statusword & cia::kSwSpeedZero) != 0;
+    case cia::State::kUnknown:
+      return false;
+    default:
+      return true;  // power stage off: no torque, nothing to stop
+  }
+}
+
+void CanopenWinchMaster::superviseStop(int64_t now_ns)
+{
+  if (!latched_)
+  {
+    return;
+  }
+  const int64_t timeout = toNs(config_.stop_confirm_timeout_s * lossScale());
+  for (auto& d : drives_)
+  {
+    d.stop_confirmed = standstill(d);
+    if (d.stop_confirmed)
+    {
+      d.stop_step_ns = now_ns;  // the escalation clock counts unconfirmed time only
+    }
+    else if (d.stop_step < 3 && now_ns - d.stop_step_ns > timeout)
+    {
+      d.stop_step++;
+      d.stop_step_ns = now_ns;
+    }
+  }
+}
+
+bool CanopenWinchMaster::heartbeatAllowed(int64_t now_ns) const
+{
+  if (!latched_)
+  {
+    return true;
+  }
+  const int64_t timeout = toNs(config_.stop_confirm_timeout_s * lossScale());
+  for (const auto& d : drives_)
+  {
+    if (d.stop_confirmed || d.link == DriveLink::kWaitingBootUp)
+    {
+      continue;  // stopped, or restarted and not yet configured (PDOs off)
+    }
+    const bool silent = now_ns - d.last_rx_ns > timeout;
+    const bool exhausted = d.stop_step >= 3 && now_ns - d.stop_step_ns > timeout;
+    if (silent || exhausted)
+    {
+      return false;
+    }
+  }
+  return true;
+}
+
+uint16_t CanopenWinchMaster::stopControlword(const Drive& d) const
+{
+  const bool powered = d.state == cia::State::kOperationEnabled ||
+                       d.state == cia::State::kQuickStopActive;
+  if (d.stop_step >= 3)
+  {
+    return cia::kCmdDisableVoltage;
+  }
+  if (d.stop_step == 2 && powered)
+  {
+    return cia::kCmdQuickStop;
+  }
+  // Halt: stop, but stay powered, so that the winch holds the load at zero speed.
+  if (d.state == cia::State::kOperationEnabled)
+  {
+    return static_cast<uint16_t>(cia::kCmdEnableOperation | cia::kCwHalt);
+  }
+  return cia::nextControlword(d.state, false, false);
 }
 
 void CanopenWinchMaster::buildRpdos(int64_t now_ns, OutFrames& out, bool from_sync)
@@ -590,7 +722,10 @@ void CanopenWinchMaster::buildRpdos(int64_t now_ns, OutFrames& out, bool from_sy
   for (std::size_t i = 0; i < drives_.size(); ++i)
   {
     Drive& d = drives_[i];
-    if (d.link != DriveLink::kOperational)
+    // Stopped: every drive that may hear its RPDO gets the stop, the lost one included.
+    const bool addressed =
+        latched_ ? d.link != DriveLink::kWaitingBootUp : d.link == DriveLink::kOperational;
+    if (!addressed)
     {
       d.commanded_rad_s = 0.0;
       continue;
@@ -599,10 +734,7 @@ void CanopenWinchMaster::buildRpdos(int64_t now_ns, OutFrames& out, bool from_sy
     double target = 0.0;
     if (latched_)
     {
-      // Stop, but stay powered: the winches hold the load at zero speed (halt bit).
-      cw = d.state == cia::State::kOperationEnabled
-               ? static_cast<uint16_t>(cia::kCmdEnableOperation | cia::kCwHalt)
-               : cia::nextControlword(d.state, false, false);
+      cw = stopControlword(d);
     }
     else
     {
@@ -624,6 +756,7 @@ void CanopenWinchMaster::buildRpdos(int64_t now_ns, OutFrames& out, bool from_sy
       }
       if (enable_requested_ && all_enabled && command_valid && command_enable_)
       {
+        // setCommand rejected anything beyond the margin: this only trims the margin.
         target = std::clamp(command_rad_s_[i], -limit, limit);
       }
     }
@@ -700,11 +833,15 @@ void CanopenWinchMaster::syncLoop()
     bus_->send(sync);
     const int64_t real = detail::realtimeNowNs();
     OutFrames out;
+    bool publish_late = false;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (cycle_open_)
       {
-        cycle_overruns_++;  // the receive thread did not get to close the last cycle
+        // The receive thread did not get to close the last cycle (stuck on a dead bus?):
+        // publish it from here, incomplete, so that the state never goes quiet.
+        cycle_overruns_++;
+        publish_late = closeCycleIfDue(wake, true, publish_sync_);
       }
       sync_sequence_++;
       sync_mono_ns_ = wake;
@@ -720,9 +857,13 @@ void CanopenWinchMaster::syncLoop()
         jitter_.add((wake - previous) * 1e-9, (wake - deadline) * 1e-9);
       }
       buildRpdos(wake, out, true);
+      master_heartbeat_ = hb_period > 0 && heartbeatAllowed(wake);
       if (hb_period > 0 && wake >= next_heartbeat)
       {
-        out.push(makeHeartbeat(config_.master_node_id, NmtState::kOperational));
+        if (master_heartbeat_)
+        {
+          out.push(makeHeartbeat(config_.master_node_id, NmtState::kOperational));
+        }
         next_heartbeat += hb_period;
         if (next_heartbeat <= wake)
         {
@@ -731,6 +872,10 @@ void CanopenWinchMaster::syncLoop()
       }
     }
     sendAll(out);
+    if (publish_late)
+    {
+      publish(publish_sync_);
+    }
     previous = wake;
     deadline += period;
     const int64_t now = nowNs();
@@ -742,21 +887,35 @@ void CanopenWinchMaster::syncLoop()
   }
 }
 
-bool CanopenWinchMaster::closeCycleIfDue(int64_t now_ns)
+void CanopenWinchMaster::publish(const CycleState& s)
+{
+  std::lock_guard<std::mutex> lock(callback_mutex_);
+  if (callback_)
+  {
+    callback_(s);
+  }
+}
+
+bool CanopenWinchMaster::closeCycleIfDue(int64_t now_ns, bool force, CycleState& out)
 {
   if (!cycle_open_)
   {
     return false;
   }
-  bool all_in = true;
+  bool all_in = true;  // every operational drive answered
+  bool all_operational = true;
   for (const auto& d : drives_)
   {
-    if (d.link == DriveLink::kOperational && !(d.got_tpdo1 && d.got_tpdo2))
+    if (d.link != DriveLink::kOperational)
+    {
+      all_operational = false;
+    }
+    else if (!(d.got_tpdo1 && d.got_tpdo2))
     {
       all_in = false;
     }
   }
-  if (!all_in && now_ns < sync_mono_ns_ + toNs(config_.sync_reply_timeout_s))
+  if (!all_in && !force && now_ns < sync_mono_ns_ + toNs(config_.sync_reply_timeout_s))
   {
     return false;
   }
@@ -786,9 +945,9 @@ bool CanopenWinchMaster::closeCycleIfDue(int64_t now_ns)
       latch("drive %u stopped answering SYNC", d.node_id);
     }
   }
-  fillState(publish_, now_ns);
-  publish_.complete = all_in;
-  latest_ = publish_;
+  fillState(out, now_ns);
+  out.complete = all_in && all_operational;
+  latest_ = out;
   return true;
 }
 
@@ -822,7 +981,11 @@ void CanopenWinchMaster::fillState(CycleState& s, int64_t now_ns) const
   s.rx_frames = c.rx_frames;
   s.rx_error_frames = c.rx_error_frames;
   s.tx_failures = c.tx_failures;
+  s.rx_malformed = c.rx_malformed;
   s.cycle_overruns = cycle_overruns_;
+  s.master_heartbeat = master_heartbeat_;
+  s.rejected_commands = rejected_commands_;
+  s.last_rejection = last_rejection_;
   s.drive_count = static_cast<int>(drives_.size());
   const double rad_per_count = 2.0 * cia::kPi / config_.encoder_counts_per_turn;
   for (std::size_t i = 0; i < drives_.size(); ++i)
@@ -845,6 +1008,7 @@ void CanopenWinchMaster::fillState(CycleState& s, int64_t now_ns) const
     o.missed_syncs = d.missed_syncs;
     o.rx_frames = d.rx_frames;
     o.rejected_samples = d.rejected;
+    o.stop_confirmed = latched_ && d.stop_confirmed;
     o.fault_text = d.fault_text;
   }
 }
@@ -868,7 +1032,7 @@ void CanopenWinchMaster::receiveLoop()
     const BusResult r = bus_->receive(frame, timeout);
     const int64_t now = nowNs();
     OutFrames out;
-    bool publish = false;
+    bool cycle_closed = false;
     bool reopen = false;
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -898,7 +1062,7 @@ void CanopenWinchMaster::receiveLoop()
         reopen = true;
       }
       runTimers(now, out);
-      publish = closeCycleIfDue(now);
+      cycle_closed = closeCycleIfDue(now, false, publish_rx_);
     }
     sendAll(out);
     if (reopen)
@@ -912,52 +1076,93 @@ void CanopenWinchMaster::receiveLoop()
         std::lock_guard<std::mutex> lock(mutex_);
         std::snprintf(bus_text_.data(), bus_text_.size(), "%s", e.what());
       }
-      if (r.status != BusStatus::kOk && r.status != BusStatus::kTimeout)
-      {
-        struct timespec ts
-        {
-          0, 10000000
-        };
-        nanosleep(&ts, nullptr);  // do not spin on a dead socket
-      }
     }
-    if (publish && callback_)
+    if (cycle_closed)
     {
-      callback_(publish_);  // set before start(), read-only afterwards
+      publish(publish_rx_);
+    }
+    if (r.status == BusStatus::kClosed || r.status == BusStatus::kError)
+    {
+      // Do not spin on a dead socket, but keep the timers and the cycles on time.
+      struct timespec ts
+      {
+        0, 1000000
+      };
+      nanosleep(&ts, nullptr);
     }
   }
 }
 
-bool CanopenWinchMaster::setCommand(const double* velocities_rad_s, int count, bool enable)
+CommandResult CanopenWinchMaster::setCommand(const double* velocities_rad_s, int count,
+                                             bool enable, double age_s)
 {
+  const double limit = config_.max_speed_rpm * 2.0 * cia::kPi / 60.0;
+  const double accepted = limit * (1.0 + config_.command_speed_margin);
+  CommandResult result = CommandResult::kAccepted;
+  int bad = -1;
   if (count != static_cast<int>(drives_.size()))
   {
-    return false;
+    result = CommandResult::kWrongCount;
   }
-  for (int i = 0; i < count; ++i)
+  for (int i = 0; i < count && result == CommandResult::kAccepted; ++i)
   {
     if (!std::isfinite(velocities_rad_s[i]))
     {
-      return false;
+      result = CommandResult::kNonFinite;
+      bad = i;
+    }
+    else if (std::abs(velocities_rad_s[i]) > accepted)
+    {
+      result = CommandResult::kBeyondLimit;
+      bad = i;
+    }
+  }
+  if (result == CommandResult::kAccepted)
+  {
+    if (!(age_s >= -config_.command_clock_tolerance_s))
+    {
+      result = CommandResult::kStampInFuture;
+    }
+    else if (age_s > commandTimeoutS())
+    {
+      result = CommandResult::kStale;
     }
   }
   OutFrames out;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (int i = 0; i < count; ++i)
+    switch (result)
     {
-      command_rad_s_[i] = velocities_rad_s[i];
+      case CommandResult::kAccepted:
+        for (int i = 0; i < count; ++i)
+        {
+          command_rad_s_[i] = velocities_rad_s[i];
+        }
+        command_enable_ = enable;
+        command_ns_ = nowNs();
+        have_command_ = true;
+        break;
+      case CommandResult::kWrongCount:
+        reject(result, "%d velocities for %zu drives", count, drives_.size());
+        break;
+      case CommandResult::kNonFinite:
+      case CommandResult::kBeyondLimit:
+        reject(result, "drive %u: %g rad/s (limit %.1f rad/s + %.0f %%)", drives_[bad].node_id,
+               velocities_rad_s[bad], limit, config_.command_speed_margin * 100.0);
+        break;
+      case CommandResult::kStampInFuture:
+      case CommandResult::kStale:
+        reject(result, "stamp %+.3f s from now (tolerance %.3f s, timeout %.3f s)", -age_s,
+               config_.command_clock_tolerance_s, commandTimeoutS());
+        break;
     }
-    command_enable_ = enable;
-    command_ns_ = nowNs();
-    have_command_ = true;
     if (running_)
     {
-      buildRpdos(command_ns_, out, false);
+      buildRpdos(nowNs(), out, false);  // a rejected command gives zero at once
     }
   }
   sendAll(out);
-  return true;
+  return result;
 }
 
 ServiceResult CanopenWinchMaster::enable()
@@ -1001,9 +1206,35 @@ ServiceResult CanopenWinchMaster::recover()
       return {false, "the CAN bus connection is down: " + std::string(bus_text_.data())};
     }
     const int64_t now = nowNs();
+    const int64_t presence = toNs(config_.heartbeat_timeout_s * lossScale());
+    std::string absent;
+    for (const auto& d : drives_)
+    {
+      // Present: a recent heartbeat, and heard at all since the stop (a drive that went
+      // away within its last heartbeat period has a recent heartbeat but nothing newer).
+      const bool heard_since_stop = !latched_ || d.last_rx_ns > latched_ns_;
+      if (d.last_heartbeat_ns == 0 || now - d.last_heartbeat_ns > presence || !heard_since_stop)
+      {
+        char text[128];
+        if (d.last_heartbeat_ns == 0)
+          std::snprintf(text, sizeof(text), "drive %u is absent (never heard)", d.node_id);
+        else
+          std::snprintf(text, sizeof(text),
+                        "drive %u is absent (last heartbeat %.0f ms ago%s)", d.node_id,
+                        (now - d.last_heartbeat_ns) * 1e-6,
+                        heard_since_stop ? "" : ", nothing heard since the stop");
+        absent += (absent.empty() ? "" : "; ") + std::string(text);
+      }
+    }
+    if (!absent.empty())
+    {
+      return {false, absent + ": recover once every drive is back on the bus"};
+    }
     std::string rebooting, resetting;
     for (auto& d : drives_)
     {
+      d.stop_step = 0;
+      d.stop_confirmed = false;
       if (d.link == DriveLink::kFailed)
       {
         restartBoot(d, now, out);
@@ -1031,7 +1262,7 @@ ServiceResult CanopenWinchMaster::recover()
       message += "; fault reset of drives" + resetting;
     if (!rebooting.empty())
       message += "; restarting drives" + rebooting;
-    message += "; send a new command to move";
+    message += "; enable, then send a new command to move";
   }
   sendAll(out);
   return {true, message};
@@ -1039,7 +1270,7 @@ ServiceResult CanopenWinchMaster::recover()
 
 void CanopenWinchMaster::setCycleCallback(CycleCallback callback)
 {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<std::mutex> lock(callback_mutex_);
   callback_ = std::move(callback);
 }
 

@@ -84,7 +84,16 @@ private:
       ROS_WARN_THROTTLE(1.0, "winch_driver: command rejected: %s", c.reason);
       return;
     }
-    master_.setCommand(c.velocities_rad_s.data(), core::kNumCables, c.enable);
+    // Age in ROS time (simulated time under a simulator, like the master's clock).
+    const double age_s =
+        msg->header.stamp.isZero() ? 0.0 : (::ros::Time::now() - msg->header.stamp).toSec();
+    const can::CommandResult r =
+        master_.setCommand(c.velocities_rad_s.data(), core::kNumCables, c.enable, age_s);
+    if (r != can::CommandResult::kAccepted)
+    {
+      ROS_WARN_THROTTLE(1.0, "winch_driver: command rejected (%s), drives hold zero",
+                        can::toString(r));
+    }
   }
 
   bool answer(const can::ServiceResult& r, std_srvs::Trigger::Response& res, const char* what)
@@ -129,7 +138,10 @@ private:
     d.add("rx error frames", s.rx_error_frames);
     d.add("tx failures", s.tx_failures);
     d.add("command timeout", s.command_timeout);
-    d.add("rejected commands", rejected_commands_.load());
+    d.add("rejected commands", rejected_commands_.load() + s.rejected_commands);
+    d.add("last rejected command", s.last_rejection.data());
+    d.add("malformed frames dropped", s.rx_malformed);
+    d.add("master heartbeat", s.master_heartbeat ? "produced" : "stopped (a drive cannot be reached)");
   }
 
   void diagnoseSync(diagnostic_updater::DiagnosticStatusWrapper& d)
@@ -173,6 +185,8 @@ private:
     d.add("rx frames", v.rx_frames);
     d.add("missed SYNCs", v.missed_syncs);
     d.add("rejected samples", v.rejected_samples);
+    if (s.safety == can::SafetyState::kStopped)
+      d.add("stop confirmed", v.stop_confirmed);
   }
 
   can::WinchDriverConfig config_;

@@ -1,11 +1,13 @@
 // rostest: winch_driver with cdpr_drive_sim on cdpr_can_hub, all separate processes.
 // One sequence (the processes keep their state between steps): boot -> enable -> follow a
-// command -> command timeout -> drive fault -> stop -> recover -> bus-off -> recover.
+// command -> command timeout -> drive fault -> stop -> recover -> enable -> bus-off -> recover
+// -> enable -> a nonsense command rejected -> disable.
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 
+#include <cstdlib>
 #include <functional>
 #include <mutex>
 
@@ -26,6 +28,7 @@ std::mutex g_mutex;
 WinchState g_state;
 int g_states = 0;
 bool g_diagnostics = false;
+uint64_t g_rejected_commands = 0;
 
 void onState(const WinchState::ConstPtr& msg)
 {
@@ -37,11 +40,15 @@ void onState(const WinchState::ConstPtr& msg)
 void onDiagnostics(const diagnostic_msgs::DiagnosticArray::ConstPtr& msg)
 {
   for (const auto& s : msg->status)
+  {
+    std::lock_guard<std::mutex> lock(g_mutex);
     if (s.name.find("drive 1") != std::string::npos)
-    {
-      std::lock_guard<std::mutex> lock(g_mutex);
       g_diagnostics = true;
-    }
+    if (s.name.find("bus") != std::string::npos)
+      for (const auto& kv : s.values)
+        if (kv.key == "rejected commands")
+          g_rejected_commands = std::strtoull(kv.value.c_str(), nullptr, 10);
+  }
 }
 
 WinchState state()
@@ -155,8 +162,15 @@ TEST(WinchDriverRostest, BootEnableFollowTimeoutFaultRecoverBusOff)
   EXPECT_FALSE(call("winch/enable", &message));
   EXPECT_NE(message.find("recover"), std::string::npos) << message;
 
-  // 5. Recover; motion again only with a new command.
+  // 5. Recover: ready, not enabled (the stop cleared the enable request), so that commands
+  // move nothing; motion again after an explicit enable and with a new command.
+  EXPECT_FALSE(state().enable_requested);
   ASSERT_TRUE(call("winch/recover", &message)) << message;
+  ASSERT_TRUE(waitSafety(WinchState::SAFETY_READY, 2.0)) << state().stop_reason;
+  command(pub, 30.0, 0.3);
+  EXPECT_EQ(state().safety, WinchState::SAFETY_READY);
+  EXPECT_NEAR(state().drives[1].motor_velocity_rad_s, 0.0, 0.01);
+  ASSERT_TRUE(call("winch/enable", &message)) << message;
   ASSERT_TRUE(waitSafety(WinchState::SAFETY_ENABLED, 2.0)) << state().stop_reason;
   command(pub, 30.0, 0.3);
   EXPECT_NEAR(state().drives[1].motor_velocity_rad_s, 30.0, 0.5);
@@ -168,11 +182,25 @@ TEST(WinchDriverRostest, BootEnableFollowTimeoutFaultRecoverBusOff)
   ASSERT_TRUE(waitFor([] { return !state().bus_off; }, 2.0));
   ros::WallDuration(0.2).sleep();
   ASSERT_TRUE(call("winch/recover", &message)) << message;
+  ASSERT_TRUE(waitSafety(WinchState::SAFETY_READY, 3.0)) << state().stop_reason;
+  ASSERT_TRUE(call("winch/enable", &message)) << message;
   ASSERT_TRUE(waitSafety(WinchState::SAFETY_ENABLED, 3.0)) << state().stop_reason;
   command(pub, -10.0, 0.3);
   EXPECT_NEAR(state().drives[3].motor_velocity_rad_s, -10.0, 0.3);
 
-  // 7. Disable, and diagnostics were published.
+  // 7. A nonsense speed is rejected whole: the drives hold zero, the count is published.
+  command(pub, 1e6, 0.2);
+  EXPECT_NEAR(state().drives[0].motor_velocity_rad_s, 0.0, 0.1);
+  EXPECT_EQ(state().safety, WinchState::SAFETY_ENABLED);
+  ASSERT_TRUE(waitFor(
+      []
+      {
+        std::lock_guard<std::mutex> l(g_mutex);
+        return g_rejected_commands > 0;
+      },
+      3.0));
+
+  // 8. Disable, and diagnostics were published.
   EXPECT_TRUE(call("winch/disable"));
   ASSERT_TRUE(waitSafety(WinchState::SAFETY_READY, 1.0));
   ASSERT_TRUE(waitFor(

@@ -43,15 +43,16 @@ protected:
       drives_->stop();
     master_.reset();
     drives_.reset();
-    hub_->stop();
-    hub_thread_.join();
+    if (hub_)
+    {
+      hub_->stop();
+      hub_thread_.join();
+    }
   }
   void start(std::vector<uint8_t> sim_nodes = {1, 2, 3, 4},
              DriveModelParams params = DriveModelParams())
   {
-    drives_ =
-        std::make_unique<DriveSimRunner>(std::make_unique<UnixCanBus>(path_), sim_nodes, params);
-    drives_->start();
+    startDrives(sim_nodes, params);
     master_ = std::make_unique<CanopenWinchMaster>(config_, std::make_unique<UnixCanBus>(path_));
     master_->setCycleCallback(
         [this](const CycleState& s)
@@ -61,8 +62,16 @@ protected:
             incomplete_++;
           if (s.safety == SafetyState::kStopped)
             stopped_cycles_++;
+          last_complete_ = s.complete;
         });
     master_->start();
+  }
+  void startDrives(std::vector<uint8_t> sim_nodes = {1, 2, 3, 4},
+                   DriveModelParams params = DriveModelParams())
+  {
+    drives_ =
+        std::make_unique<DriveSimRunner>(std::make_unique<UnixCanBus>(path_), sim_nodes, params);
+    drives_->start();
   }
   bool waitFor(const std::function<bool()>& condition, double timeout_s)
   {
@@ -85,6 +94,16 @@ protected:
     ASSERT_TRUE(waitSafety(SafetyState::kReady, 3.0)) << describe();
     const ServiceResult r = master_->enable();
     ASSERT_TRUE(r.success) << r.message;
+    ASSERT_TRUE(waitSafety(SafetyState::kEnabled, 1.0)) << describe();
+  }
+  /// Recover, then enable again (a stop always clears the enable request).
+  void recoverAndEnable()
+  {
+    const ServiceResult r = master_->recover();
+    ASSERT_TRUE(r.success) << r.message;
+    ASSERT_TRUE(waitSafety(SafetyState::kReady, 3.0)) << describe();
+    const ServiceResult e = master_->enable();
+    ASSERT_TRUE(e.success) << e.message;
     ASSERT_TRUE(waitSafety(SafetyState::kEnabled, 1.0)) << describe();
   }
   /// Sends the same command every 10 ms for `duration_s`; returns the time of the first.
@@ -124,6 +143,7 @@ protected:
   std::unique_ptr<DriveSimRunner> drives_;
   std::unique_ptr<CanopenWinchMaster> master_;
   std::atomic<int> cycles_{0}, incomplete_{0}, stopped_cycles_{0};
+  std::atomic<bool> last_complete_{false};
 };
 }  // namespace
 
@@ -219,8 +239,8 @@ TEST_F(MasterTest, CommandTimeoutGivesZeroVelocityWithoutLatching)
   EXPECT_GT(drive(2).loopTargetRadS(), 19.9);
   // Non-finite commands are rejected and do not refresh the timeout.
   const std::array<double, 4> bad = {1.0, NAN, 1.0, 1.0};
-  EXPECT_FALSE(master_->setCommand(bad.data(), 4, true));
-  EXPECT_FALSE(master_->setCommand(bad.data(), 3, true));
+  EXPECT_EQ(master_->setCommand(bad.data(), 4, true), CommandResult::kNonFinite);
+  EXPECT_EQ(master_->setCommand(bad.data(), 3, true), CommandResult::kWrongCount);
 }
 
 TEST_F(MasterTest, DriveFaultStopsAllUntilRecover)
@@ -247,9 +267,16 @@ TEST_F(MasterTest, DriveFaultStopsAllUntilRecover)
   EXPECT_EQ(drive(1).state(), cia::State::kOperationEnabled);  // halted, still holding
   EXPECT_EQ(drive(2).state(), cia::State::kFault);
   EXPECT_FALSE(master_->enable().success);
+  EXPECT_FALSE(master_->latest().enable_requested);  // the stop cleared it
   const ServiceResult r = master_->recover();
   ASSERT_TRUE(r.success) << r.message;
   EXPECT_NE(r.message.find("fault reset of drives 2"), std::string::npos) << r.message;
+  // Recovered, but motion needs an explicit enable: the old command does not come back.
+  ASSERT_TRUE(waitSafety(SafetyState::kReady, 1.0)) << describe();
+  command({80, 80, 80, 80}, 0.2);
+  EXPECT_EQ(master_->latest().safety, SafetyState::kReady);
+  EXPECT_EQ(drive(2).loopTargetRadS(), 0.0);
+  ASSERT_TRUE(master_->enable().success);
   ASSERT_TRUE(waitSafety(SafetyState::kEnabled, 1.0)) << describe();
   EXPECT_EQ(drive(1).loopTargetRadS(), 0.0);  // no motion before a new command
   command({30, 30, 30, 30}, 0.05);
@@ -304,9 +331,7 @@ TEST_F(MasterTest, BusOffFromTheHubStopsAndRecovers)
   EXPECT_NE(std::string(master_->latest().stop_reason.data()).find("bus-off"), std::string::npos);
   ASSERT_TRUE(waitFor([&] { return !master_->latest().bus_off; }, 1.0));
   usleep(50000);
-  const ServiceResult r = master_->recover();
-  ASSERT_TRUE(r.success) << r.message;
-  ASSERT_TRUE(waitSafety(SafetyState::kEnabled, 3.0)) << describe();
+  recoverAndEnable();
   command({25, 25, 25, 25}, 0.05);
   EXPECT_GT(drive(4).loopTargetRadS(), 24.9);
 }
@@ -330,6 +355,8 @@ TEST_F(MasterTest, HeartbeatLossStopsAllAndRecoverRestartsTheDrive)
   const ServiceResult r = master_->recover();
   ASSERT_TRUE(r.success) << r.message;
   EXPECT_NE(r.message.find("restarting drives 3"), std::string::npos) << r.message;
+  ASSERT_TRUE(waitSafety(SafetyState::kReady, 2.0)) << describe();
+  ASSERT_TRUE(master_->enable().success);
   ASSERT_TRUE(waitSafety(SafetyState::kEnabled, 2.0)) << describe();
 }
 
@@ -348,10 +375,8 @@ TEST_F(MasterTest, SilentDriveStopsAllAndFaultsItselfThenRecovers)
   ASSERT_TRUE(waitFor([&] { return drive(4).state() == cia::State::kFault; }, 1.0));
   EXPECT_NEAR(drive(4).motorVelocityRadS(), 0.0, 0.1);
   usleep(400000);  // silence over
-  const ServiceResult r = master_->recover();
-  ASSERT_TRUE(r.success) << r.message;
   // Restarted, reconfigured and fault-reset by the same recover.
-  ASSERT_TRUE(waitSafety(SafetyState::kEnabled, 3.0)) << describe();
+  recoverAndEnable();
   command({15, 15, 15, 15}, 0.05);
   EXPECT_GT(drive(4).loopTargetRadS(), 14.9);
 }
@@ -392,4 +417,141 @@ TEST_F(MasterTest, MissingDriveBlocksEnable)
   const ServiceResult r = master_->enable();
   EXPECT_FALSE(r.success);
   EXPECT_NE(r.message.find("drive 4"), std::string::npos) << r.message;
+}
+
+TEST_F(MasterTest, DriveWithLostHeartbeatIsBroughtToZeroToo)
+{
+  start();
+  enableAll();
+  command({10, 10, 10, 10}, 0.2);
+  drives_->withSimulator(
+      [](DriveSimulator& sim, double now, const FrameSink& sink)
+      { sim.find(2)->injectFault(InjectedFault::kHeartbeatLoss, 0.0, now, sink); });
+  // The controller keeps commanding: the latched stop must win for every drive.
+  command({10, 10, 10, 10}, 1.0);
+  const CycleState s = master_->latest();
+  ASSERT_EQ(s.safety, SafetyState::kStopped) << describe();
+  EXPECT_NE(std::string(s.stop_reason.data()).find("drive 2 heartbeat lost"), std::string::npos)
+      << s.stop_reason.data();
+  for (uint8_t n = 1; n <= 4; ++n)
+  {
+    const SimulatedDrive d = drive(n);
+    EXPECT_EQ(d.loopTargetRadS(), 0.0) << "drive " << int(n);
+    EXPECT_NEAR(d.motorVelocityRadS(), 0.0, 0.05) << "drive " << int(n);
+  }
+  // Drive 2 still hears the bus and confirmed its halt: no need to silence the master.
+  EXPECT_EQ(drive(2).state(), cia::State::kOperationEnabled);
+  EXPECT_TRUE(s.master_heartbeat);
+  EXPECT_FALSE(s.enable_requested);
+}
+
+TEST_F(MasterTest, DriveThatCannotTransmitIsStoppedByItsOwnWatchdog)
+{
+  start();
+  enableAll();
+  command({10, 10, 10, 10}, 0.2);
+  drives_->withSimulator(
+      [](DriveSimulator& sim, double now, const FrameSink& sink)
+      { sim.find(2)->injectFault(InjectedFault::kTransmitLoss, 0.0, now, sink); });
+  command({10, 10, 10, 10}, 0.8);
+  const CycleState s = master_->latest();
+  ASSERT_EQ(s.safety, SafetyState::kStopped) << describe();
+  EXPECT_NE(std::string(s.stop_reason.data()).find("drive 2"), std::string::npos)
+      << s.stop_reason.data();
+  EXPECT_NEAR(drive(2).motorVelocityRadS(), 0.0, 0.05);
+  // Its stop cannot be confirmed: the master stops its heartbeat, the drive's consumer
+  // watchdog (0x1016, 250 ms) faults it.
+  EXPECT_FALSE(s.master_heartbeat);
+  ASSERT_TRUE(waitFor([&] { return drive(2).state() == cia::State::kFault; }, 1.0));
+  EXPECT_EQ(drive(2).errorCode(), 0x8130);
+}
+
+TEST_F(MasterTest, StopClearsEnableAndRecoverWaitsForTheDrives)
+{
+  start();
+  enableAll();
+  command({40, 40, 40, 40}, 0.2);
+  drives_->stop();
+  drives_.reset();  // the drive process is gone
+  ASSERT_TRUE(waitSafety(SafetyState::kStopped, 1.0)) << describe();
+  EXPECT_FALSE(master_->latest().enable_requested);
+  ServiceResult r = master_->recover();
+  EXPECT_FALSE(r.success) << r.message;
+  EXPECT_NE(r.message.find("drive 1"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("absent"), std::string::npos) << r.message;
+  EXPECT_EQ(master_->latest().safety, SafetyState::kStopped);
+  // The drives come back (a new process: power-on and boot-up).
+  startDrives();
+  ASSERT_TRUE(waitFor([&] { return (r = master_->recover()).success; }, 2.0)) << r.message;
+  ASSERT_TRUE(waitSafety(SafetyState::kReady, 3.0)) << describe();
+  // The last command does not resume by itself, and neither does a new one before enable.
+  command({40, 40, 40, 40}, 0.3);
+  EXPECT_EQ(master_->latest().safety, SafetyState::kReady);
+  for (uint8_t n = 1; n <= 4; ++n)
+    EXPECT_EQ(drive(n).loopTargetRadS(), 0.0) << "drive " << int(n);
+  ASSERT_TRUE(master_->enable().success);
+  ASSERT_TRUE(waitSafety(SafetyState::kEnabled, 1.0)) << describe();
+  command({40, 40, 40, 40}, 0.05);
+  EXPECT_GT(drive(1).loopTargetRadS(), 39.9);
+}
+
+TEST_F(MasterTest, CommandsBeyondTheMotorLimitAreRejectedAndTheDrivesHoldZero)
+{
+  start();
+  enableAll();
+  const double limit = 4000.0 * 2.0 * M_PI / 60.0;
+  command({50, 50, 50, 50}, 0.1);
+  ASSERT_GT(drive(1).loopTargetRadS(), 49.9);
+  for (double bad : {1e308, 1e6, 500.0, -440.0})
+  {
+    const std::array<double, 4> v = {50.0, bad, 50.0, 50.0};
+    EXPECT_EQ(master_->setCommand(v.data(), 4, true), CommandResult::kBeyondLimit) << bad;
+  }
+  usleep(15000);  // zero goes out at once, not after the command timeout
+  for (uint8_t n = 1; n <= 4; ++n)
+    EXPECT_EQ(drive(n).loopTargetRadS(), 0.0) << "drive " << int(n);
+  CycleState s = master_->latest();
+  EXPECT_EQ(s.rejected_commands, 4u);
+  EXPECT_NE(std::string(s.last_rejection.data()).find("beyond"), std::string::npos)
+      << s.last_rejection.data();
+  EXPECT_EQ(s.safety, SafetyState::kEnabled);  // not a latched stop
+  // Within the margin (5 %): accepted, limited to the motor's speed.
+  const std::array<double, 4> near_limit = {430.0, 430.0, -430.0, 10.0};
+  EXPECT_EQ(master_->setCommand(near_limit.data(), 4, true), CommandResult::kAccepted);
+  usleep(15000);
+  EXPECT_NEAR(drive(1).loopTargetRadS(), limit, 0.01);
+  EXPECT_NEAR(drive(3).loopTargetRadS(), -limit, 0.01);
+  // A stamp in the future beyond the clock tolerance (50 ms) is rejected as well.
+  const std::array<double, 4> v = {20.0, 20.0, 20.0, 20.0};
+  EXPECT_EQ(master_->setCommand(v.data(), 4, true, -0.2), CommandResult::kStampInFuture);
+  usleep(15000);
+  EXPECT_EQ(drive(1).loopTargetRadS(), 0.0);
+  EXPECT_EQ(master_->setCommand(v.data(), 4, true, -0.01), CommandResult::kAccepted);
+  EXPECT_EQ(master_->setCommand(v.data(), 4, true, 10.0), CommandResult::kStale);
+  usleep(15000);  // the state of the next cycle carries the counts
+  s = master_->latest();
+  EXPECT_EQ(s.rejected_commands, 6u) << s.last_rejection.data();
+}
+
+TEST_F(MasterTest, StateKeepsComingAtTheSyncRateWhenTheBusIsLost)
+{
+  start();
+  enableAll();
+  command({20, 20, 20, 20}, 0.1);
+  hub_->stop();
+  hub_thread_.join();
+  hub_.reset();  // the bus is gone (sockets closed, socket file removed)
+  usleep(300000);
+  const int c0 = cycles_;
+  usleep(1000000);
+  const int n = cycles_ - c0;
+  EXPECT_GE(n, 80) << "state cycles in 1 s without a bus";
+  EXPECT_LE(n, 110);
+  const CycleState s = master_->latest();
+  EXPECT_FALSE(last_complete_);
+  EXPECT_EQ(s.safety, SafetyState::kStopped);
+  EXPECT_NE(std::string(s.stop_reason.data()).find("bus"), std::string::npos)
+      << s.stop_reason.data();
+  const ServiceResult r = master_->recover();
+  EXPECT_FALSE(r.success) << r.message;
 }

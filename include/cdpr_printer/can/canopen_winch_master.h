@@ -4,7 +4,14 @@
 // Threads: a SYNC thread (absolute deadlines, optional SCHED_FIFO) sends SYNC then
 // the RPDOs; a receive thread handles every frame, runs the per-drive boot and SDO
 // sequence, checks timeouts and calls the cycle callback. Commands also go out
-// immediately (event-driven RPDOs, transmission type 255) to cut latency.
+// immediately (event-driven RPDOs, transmission type 255) to cut latency. A cycle the
+// receive thread has not closed by the next SYNC is closed and published by the SYNC
+// thread, so that the state keeps its rate whatever happens to the bus.
+//
+// Safety latch: any stop brings every drive that hears the bus to zero (halt, then quick
+// stop, then disable voltage while it does not confirm standstill) and clears the enable
+// request; while a stopped drive cannot be reached, the master's heartbeat stops so that
+// the drive's own consumer watchdog (0x1016) stops it.
 #ifndef CDPR_PRINTER_CAN_CANOPEN_WINCH_MASTER_H
 #define CDPR_PRINTER_CAN_CANOPEN_WINCH_MASTER_H
 
@@ -44,7 +51,8 @@ public:
 
   void start() override;
   void stop() override;
-  bool setCommand(const double* velocities_rad_s, int count, bool enable) override;
+  CommandResult setCommand(const double* velocities_rad_s, int count, bool enable,
+                           double age_s = 0.0) override;
   ServiceResult enable() override;
   ServiceResult disable() override;
   ServiceResult recover() override;
@@ -68,8 +76,13 @@ private:
     int64_t sdo_sent_ns = 0;
     int sdo_attempts = 0;
     canopen::NmtState nmt = canopen::NmtState::kUnknown;
-    int64_t last_heartbeat_ns = 0;
-    bool heartbeat_seen = false;
+    int64_t last_heartbeat_ns = 0;  // 0: never heard
+    bool heartbeat_seen = false;      // since the last (re)boot
+    int64_t last_rx_ns = 0;           // any frame
+    // Latched stop: 1 halt, 2 quick stop, 3 disable voltage (escalated while unconfirmed).
+    int stop_step = 0;
+    int64_t stop_step_ns = 0;
+    bool stop_confirmed = false;
     uint16_t statusword = 0;
     cia402::State state = cia402::State::kUnknown;
     bool have_position = false;
@@ -115,7 +128,15 @@ private:
   void latch(const char* format, ...) __attribute__((format(printf, 2, 3)));
   void setDriveFault(Drive& d, const char* format, ...) __attribute__((format(printf, 3, 4)));
   void buildRpdos(int64_t now_ns, OutFrames& out, bool from_sync);
-  bool closeCycleIfDue(int64_t now_ns);
+  uint16_t stopControlword(const Drive& d) const;
+  bool standstill(const Drive& d) const;
+  void superviseStop(int64_t now_ns);
+  bool heartbeatAllowed(int64_t now_ns) const;
+  void reject(CommandResult result, const char* format, ...) __attribute__((format(printf, 3, 4)));
+  /// Closes the open cycle into `out` when all replies are in or its reply time is over
+  /// (`force`: now). Returns true if it closed one.
+  bool closeCycleIfDue(int64_t now_ns, bool force, CycleState& out);
+  void publish(const CycleState& s);
   void fillState(CycleState& s, int64_t now_ns) const;
   void sendAll(const OutFrames& out);
   Drive* findDrive(uint8_t node_id);
@@ -133,8 +154,13 @@ private:
   bool enable_requested_ = false;
   int64_t recovered_ns_ = 0;
 
+  uint64_t rejected_commands_ = 0;
+  std::array<char, 128> last_rejection_{};
+
   // Safety latch.
   bool latched_ = false;
+  int64_t latched_ns_ = 0;
+  bool master_heartbeat_ = true;
   std::array<char, 192> stop_reason_{};
   bool bus_off_ = false;
   bool bus_error_passive_ = false;
@@ -151,7 +177,9 @@ private:
   uint64_t cycle_overruns_ = 0;
   PeriodStatsAccumulator jitter_;
   CycleState latest_;
-  CycleState publish_;
+  CycleState publish_rx_;    // filled by the receive thread
+  CycleState publish_sync_;  // filled by the SYNC thread when the receive thread is late
+  std::mutex callback_mutex_;
   CycleCallback callback_;
   std::string realtime_status_;
 

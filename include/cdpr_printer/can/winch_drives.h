@@ -61,6 +61,8 @@ struct DriveStatus
   uint32_t missed_syncs = 0;
   uint64_t rx_frames = 0;
   uint64_t rejected_samples = 0;  ///< implausible PDO values (corrupted frames)
+  /// Latched stop: the drive reported standstill (or power off) since the stop began.
+  bool stop_confirmed = false;
   std::array<char, 128> fault_text{};
 };
 
@@ -69,7 +71,7 @@ struct CycleState
   uint64_t sync_sequence = 0;
   /// CLOCK_REALTIME time of the SYNC, ns.
   int64_t sync_stamp_ns = 0;
-  /// Every operational drive answered this SYNC.
+  /// Every drive is operational and answered this SYNC.
   bool complete = false;
   /// SYNC to the last reply (or to the timeout), s.
   double reply_delay_s = 0.0;
@@ -82,10 +84,26 @@ struct CycleState
   std::array<char, 128> bus_text{};     ///< last bus error frame, decoded
   PeriodStatistics sync_jitter;
   uint64_t tx_frames = 0, rx_frames = 0, rx_error_frames = 0, tx_failures = 0;
+  uint64_t rx_malformed = 0;
   uint64_t cycle_overruns = 0;
+  /// The master produces its heartbeat (false while a stopped drive cannot be reached).
+  bool master_heartbeat = true;
+  uint64_t rejected_commands = 0;
+  std::array<char, 128> last_rejection{};  ///< why the last command was rejected
   int drive_count = 0;
   std::array<DriveStatus, kMaxDrives> drives{};
 };
+
+enum class CommandResult : uint8_t
+{
+  kAccepted = 0,
+  kWrongCount,      ///< not one velocity per drive
+  kNonFinite,       ///< NaN or infinite velocity
+  kBeyondLimit,     ///< |velocity| above the motor's limit plus the configured margin
+  kStampInFuture,   ///< stamped further in the future than the clock tolerance
+  kStale,           ///< older than the command timeout
+};
+const char* toString(CommandResult result);
 
 struct ServiceResult
 {
@@ -101,9 +119,12 @@ public:
   /// Starts the bus threads (boot and configuration happen in the background).
   virtual void start() = 0;
   virtual void stop() = 0;
-  /// Motor velocities in rad/s (count = number of drives) and the motion flag.
-  /// Non-finite values reject the whole command (returns false, timeout not refreshed).
-  virtual bool setCommand(const double* velocities_rad_s, int count, bool enable) = 0;
+  /// Motor velocities in rad/s (count = number of drives), the motion flag and the age of
+  /// the command (machine s since its stamp; negative: stamped in the future; 0: unstamped).
+  /// A command that is not kAccepted is rejected whole, counted, and the drives hold zero
+  /// until a valid one arrives.
+  virtual CommandResult setCommand(const double* velocities_rad_s, int count, bool enable,
+                                   double age_s = 0.0) = 0;
   virtual ServiceResult enable() = 0;
   virtual ServiceResult disable() = 0;
   virtual ServiceResult recover() = 0;
