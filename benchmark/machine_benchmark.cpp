@@ -33,7 +33,7 @@ void BM_MachineStep100Hz(benchmark::State& state)
   machine.start(sink);
   for (int i = 0; i < core::kNumCables; ++i)
   {
-    can::SimulatedDrive& drive = machine.drives().at(i);
+    sim::SimulatedDrive& drive = machine.drives().at(i);
     drive.writeObject(can::cia402::kModesOfOperation, 0, 3, 1, machine.time(), sink);
     for (uint32_t controlword : {0x06u, 0x07u, 0x0Fu})
     {

@@ -2,8 +2,8 @@
 file(GLOB CDPR_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/sim/*.cpp)
 add_library(cdpr_sim ${CDPR_SIM_SOURCES})
 target_include_directories(cdpr_sim PUBLIC ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIR})
-# The machine simulator embeds the simulated CiA 402 drives of the CAN layer.
-target_link_libraries(cdpr_sim PUBLIC cdpr_core cdpr_can NLopt::nlopt)
+# The simulated CiA 402 drives speak the CAN layer's codec; their runner has a thread.
+target_link_libraries(cdpr_sim PUBLIC cdpr_core cdpr_can NLopt::nlopt Threads::Threads)
 
 cdpr_add_unit_tests(sim cdpr_sim cdpr_can cdpr_core)
 if(CATKIN_ENABLE_TESTING)

@@ -10,10 +10,8 @@
 #include <std_srvs/Trigger.h>
 
 #include <atomic>
-#include <chrono>
-#include <condition_variable>
-#include <deque>
 #include <cmath>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -24,6 +22,7 @@
 #include "cdpr_printer/ros/parameters.h"
 #include "cdpr_printer/ros/sim_conversions.h"
 #include "cdpr_printer/sim/machine_simulator.h"
+#include "cdpr_printer/sim/sync_stepper.h"
 
 using namespace cdpr_printer;
 namespace cros = cdpr_printer::ros_io;
@@ -62,8 +61,9 @@ public:
     // With a master on the bus, the machine advances one step per SYNC: its time is the
     // master's (run time_scale times faster than the wall clock). Without SYNCs for
     // free_run_after wall seconds, it steps on its own at `speedup`.
-    step_on_sync_ = cros::boolParam(pnh, "step_on_sync", true);
-    free_run_after_s_ = cros::doubleParam(pnh, "free_run_after", 0.5, 0.01, 60.0);
+    stepper_ = std::make_unique<sim::SyncStepper>(
+        *machine_, cros::boolParam(pnh, "step_on_sync", true),
+        cros::doubleParam(pnh, "free_run_after", 0.5, 0.01, 60.0));
     const std::string bus_url = cros::stringParam(pnh, "bus", "unix:///tmp/cdpr_can.sock");
     bus_ = openBusWhenReady(bus_url, cros::doubleParam(pnh, "bus_wait", 10.0, 0.0, 300.0));
 
@@ -94,7 +94,7 @@ public:
       }
     };
     {
-      std::lock_guard<std::mutex> drives_lock(drives_mutex_);
+      std::lock_guard<std::mutex> drives_lock(stepper_->drivesMutex());
       std::lock_guard<std::mutex> lock(mutex_);
       machine_->start(sink_);
     }
@@ -109,6 +109,7 @@ public:
   ~WinchSimNode()
   {
     running_ = false;
+    stepper_->wake();
     if (rx_thread_.joinable())
     {
       rx_thread_.join();
@@ -130,20 +131,12 @@ public:
       {
         break;
       }
-      const bool synced =
-          step_on_sync_ && ::ros::WallTime::now().toSec() - last_sync_wall_s_ < free_run_after_s_;
-      if (synced)
+      if (stepper_->synced())
       {
-        // The receive thread runs the drives (answers every SYNC at once, keeps their timers
-        // on time) and queues their motor angles per step; the plant and sensors follow
-        // here, in order, so that a slow step or a slow subscriber never delays the bus.
+        // The bus thread runs the drives and queues their samples (sim::SyncStepper); the
+        // plant and sensors follow here, in order.
         std::deque<sim::DriveSample> samples;
-        {
-          std::unique_lock<std::mutex> lock(step_mutex_);
-          step_cv_.wait_for(lock, std::chrono::milliseconds(20),
-                            [this] { return !pending_samples_.empty() || !running_; });
-          samples.swap(pending_samples_);
-        }
+        stepper_->takeSamples(samples, 0.02);
         if (samples.size() > 100)
         {
           ROS_WARN_THROTTLE(5.0, "winch_sim: the plant is %zu steps behind the drives",
@@ -152,18 +145,12 @@ public:
         for (const sim::DriveSample& sample : samples)
         {
           stepAndPublish(sample, &next_structure_s_);
-          ++sync_steps_;
         }
         next = ::ros::WallTime::now();
         continue;
       }
       next += ::ros::WallDuration(period_s);
-      sim::DriveSample sample;
-      {
-        std::lock_guard<std::mutex> lock(drives_mutex_);
-        sample = machine_->advanceDrives(sink_);
-      }
-      stepAndPublish(sample, &next_structure_s_);
+      stepAndPublish(stepper_->freeRunSample(sink_), &next_structure_s_);
       ++steps;
       const ::ros::WallTime now = ::ros::WallTime::now();
       if (now < next)
@@ -182,7 +169,7 @@ public:
         "winch_sim: %.1f s simulated in %.1f s wall (%.2fx real time; %ld free-run steps, "
         "%ld late; %ld steps on SYNC)",
         machine_->time(), wall_s, wall_s > 0 ? machine_->time() / wall_s : 0.0, steps, late_steps,
-        sync_steps_.load());
+        static_cast<long>(stepper_->syncSteps()));
     saveStructure(structure_file_);
   }
 
@@ -225,25 +212,7 @@ private:
       const can::BusResult r = bus_->receive(frame, 20000000);
       if (r.ok())
       {
-        const bool is_sync = frame.id == 0x080 && !frame.rtr && !frame.error && frame.dlc <= 1;
-        sim::DriveSample sample;
-        {
-          std::lock_guard<std::mutex> lock(drives_mutex_);
-          // A SYNC samples the drives at the current time (their TPDOs go out now), then
-          // the drives move on by one step.
-          machine_->handleFrame(frame, sink_);
-          if (is_sync && step_on_sync_)
-          {
-            sample = machine_->advanceDrives(sink_);
-          }
-        }
-        if (is_sync && step_on_sync_)
-        {
-          last_sync_wall_s_ = ::ros::WallTime::now().toSec();
-          std::lock_guard<std::mutex> lock(step_mutex_);
-          pending_samples_.push_back(sample);
-          step_cv_.notify_one();
-        }
+        stepper_->onFrame(frame, sink_);
       }
       else if (r.status == can::BusStatus::kClosed)
       {
@@ -363,7 +332,7 @@ private:
     }
     request.duration_s = req.duration_s;
     request.clear = req.clear;
-    std::lock_guard<std::mutex> drives_lock(drives_mutex_);
+    std::lock_guard<std::mutex> drives_lock(stepper_->drivesMutex());
     std::lock_guard<std::mutex> lock(mutex_);
     const sim::FaultResult result = machine_->injectFault(request, sink_);
     res.success = result.ok;
@@ -437,16 +406,9 @@ private:
   double structure_min_height_m_ = 0.0005;
   double duration_s_ = 0.0;
   std::string structure_file_;
-  bool step_on_sync_ = true;
-  double free_run_after_s_ = 0.5;
-  std::atomic<double> last_sync_wall_s_{-1e9};
-  std::atomic<long> sync_steps_{0};
-  std::mutex step_mutex_;
-  std::condition_variable step_cv_;
-  std::deque<sim::DriveSample> pending_samples_;
-  // drives_mutex_: the drives (bus thread); mutex_: plant, sensors and messages (stepping
-  // thread). Whoever needs both takes drives_mutex_ first.
-  std::mutex drives_mutex_;
+  // The drives' lock is the stepper's; mutex_: plant, sensors and messages (stepping
+  // thread). Whoever needs both takes the drives' lock first.
+  std::unique_ptr<sim::SyncStepper> stepper_;
   // Touched by the stepping thread (run()) only.
   double next_structure_s_ = 5.0;
 

@@ -97,9 +97,9 @@ SensorsConfig withPlantFlow(SensorsConfig sensors, const PlantConfig& plant)
   return sensors;
 }
 
-can::DriveModelParams driveParams(const core::Geometry& geometry, const MachineConfig& machine)
+DriveModelParams driveParams(const core::Geometry& geometry, const MachineConfig& machine)
 {
-  can::DriveModelParams params = can::driveModelFromGeometry(geometry);
+  DriveModelParams params = driveModelFromGeometry(geometry);
   params.velocity_time_constant_s = machine.velocity_time_constant_s;
   return params;
 }
@@ -319,18 +319,18 @@ FaultResult MachineSimulator::injectFault(const FaultRequest& request, const can
       case FaultKind::kDriveSilence:
       case FaultKind::kHeartbeatLoss:
       {
-        can::SimulatedDrive& drive = drives_.at(target);
+        SimulatedDrive& drive = drives_.at(target);
         if (request.clear)
         {
           drive.clearInjectedFault();
         }
         else
         {
-          const can::InjectedFault fault =
+          const InjectedFault fault =
               request.kind == FaultKind::kDriveFault
-                  ? can::InjectedFault::kDriveFault
-                  : (request.kind == FaultKind::kDriveSilence ? can::InjectedFault::kSilence
-                                                              : can::InjectedFault::kHeartbeatLoss);
+                  ? InjectedFault::kDriveFault
+                  : (request.kind == FaultKind::kDriveSilence ? InjectedFault::kSilence
+                                                              : InjectedFault::kHeartbeatLoss);
           drive.injectFault(fault, request.duration_s, drive_time_s_, sink);
         }
         break;

@@ -21,7 +21,7 @@
 #include "cdpr_printer/can/can_bus.h"
 #include "cdpr_printer/can/can_hub.h"
 #include "cdpr_printer/can/canopen_winch_master.h"
-#include "cdpr_printer/can/drive_simulator.h"
+#include "cdpr_printer/sim/drive_sim_runner.h"
 #include "cdpr_printer/core/config.h"
 
 using namespace cdpr_printer;
@@ -86,7 +86,7 @@ int main(int argc, char** argv)
     const core::Geometry geometry = core::loadGeometryFile(core::defaultGeometryPath());
     std::unique_ptr<can::CanHub> hub;
     std::thread hub_thread;
-    std::unique_ptr<can::DriveSimRunner> drives;
+    std::unique_ptr<sim::DriveSimRunner> drives;
     const std::vector<uint8_t> nodes = {1, 2, 3, 4};
     if (url.empty())
     {
@@ -94,8 +94,8 @@ int main(int argc, char** argv)
       url = "unix://" + path;
       hub = std::make_unique<can::CanHub>(path);
       hub_thread = std::thread([&] { hub->run(); });
-      drives = std::make_unique<can::DriveSimRunner>(can::openBus(url), nodes,
-                                                     can::driveModelFromGeometry(geometry));
+      drives = std::make_unique<sim::DriveSimRunner>(can::openBus(url), nodes,
+                                                     sim::driveModelFromGeometry(geometry));
       drives->start();
     }
     can::WinchDriverConfig config;

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "cdpr_printer/can/can_bus.h"
-#include "cdpr_printer/can/drive_simulator.h"
+#include "cdpr_printer/sim/drive_sim_runner.h"
 #include "cdpr_printer/core/config.h"
 
 using namespace cdpr_printer;
@@ -87,7 +87,7 @@ int main(int argc, char** argv)
   {
     const core::Geometry geometry =
         core::loadGeometryFile(geometry_path.empty() ? core::defaultGeometryPath() : geometry_path);
-    can::DriveModelParams params = can::driveModelFromGeometry(geometry);
+    sim::DriveModelParams params = sim::driveModelFromGeometry(geometry);
     if (time_constant_s > 0.0)
       params.velocity_time_constant_s = time_constant_s;
     else if (time_constant_s == 0.0 || time_constant_s < -1.0)
@@ -106,7 +106,7 @@ int main(int argc, char** argv)
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
     std::signal(SIGPIPE, SIG_IGN);
 
-    can::DriveSimRunner runner(can::openBus(url), nodes, params);
+    sim::DriveSimRunner runner(can::openBus(url), nodes, params);
     runner.start();
     std::fprintf(stderr, "cdpr_drive_sim: %zu drive(s) on %s (%.0f rpm max, %d counts/turn)\n",
                  nodes.size(), url.c_str(), params.max_speed_rpm, params.encoder_counts_per_turn);

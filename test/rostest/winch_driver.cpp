@@ -15,7 +15,7 @@
 #include "cdpr_printer/WinchState.h"
 #include "cdpr_printer/can/can_hub.h"
 #include "cdpr_printer/can/canopen.h"
-#include "cdpr_printer/can/drive_simulator.h"
+#include "cdpr_printer/sim/drive_simulator.h"
 #include "cdpr_printer/can/unix_can_bus.h"
 
 using cdpr_printer::WinchCommand;
@@ -151,7 +151,7 @@ TEST(WinchDriverRostest, BootEnableFollowTimeoutFaultRecoverBusOff)
   // 4. Drive fault on drive 2, injected over the bus by SDO (object 0x2000 = 1).
   can::UnixCanBus injector(bus_path);
   command(pub, 20.0, 0.2);
-  ASSERT_TRUE(injector.send(can::canopen::makeSdoDownload(2, can::kSimFaultObject, 0, 1, 1)).ok());
+  ASSERT_TRUE(injector.send(can::canopen::makeSdoDownload(2, cdpr_printer::sim::kSimFaultObject, 0, 1, 1)).ok());
   command(pub, 20.0, 0.3);
   s = state();
   EXPECT_EQ(s.safety, WinchState::SAFETY_STOPPED);

@@ -10,10 +10,11 @@
 
 #include "cdpr_printer/can/can_hub.h"
 #include "cdpr_printer/can/canopen_winch_master.h"
-#include "cdpr_printer/can/drive_simulator.h"
+#include "cdpr_printer/sim/drive_sim_runner.h"
 #include "cdpr_printer/can/unix_can_bus.h"
 
 using namespace cdpr_printer::can;
+using namespace cdpr_printer::sim;
 namespace cia = cdpr_printer::can::cia402;
 
 namespace

@@ -33,7 +33,7 @@ protected:
   // Brings a drive to operation enabled in profile velocity by SDO-equivalent writes.
   void enable(int index, double rpm)
   {
-    can::SimulatedDrive& drive = machine_.drives().at(index);
+    sim::SimulatedDrive& drive = machine_.drives().at(index);
     const double t = machine_.time();
     ASSERT_EQ(drive.writeObject(can::cia402::kModesOfOperation, 0, 3, 1, t, sink_), 0u);
     for (uint32_t controlword : {0x06u, 0x07u, 0x0Fu})

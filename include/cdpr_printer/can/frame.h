@@ -8,6 +8,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 
 namespace cdpr_printer
 {
@@ -35,6 +36,9 @@ inline bool operator!=(const Frame& a, const Frame& b)
 {
   return !(a == b);
 }
+
+/// Where frames produced by a model go (a bus, or a test's vector).
+using FrameSink = std::function<void(const Frame&)>;
 
 /// Kernel representation. Identifiers are masked to 11/29 bits, dlc clamped to 8.
 struct can_frame toKernelFrame(const Frame& frame);

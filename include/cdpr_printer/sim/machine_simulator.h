@@ -1,11 +1,11 @@
-// The whole simulated machine, stepped by its user: four CiA 402 drives (can::DriveSimulator)
+// The whole simulated machine, stepped by its user: four CiA 402 drives (sim::DriveSimulator)
 // whose motor angles turn the winches of the plant (sim::Plant), the drum sensors, room and
 // deposition (sim::DrumSensors), and fault injection. ROS-free and free of wall time: the
 // winch_sim node steps it against /clock, a headless closed-loop tool steps it in-process.
 #ifndef CDPR_PRINTER_SIM_MACHINE_SIMULATOR_H
 #define CDPR_PRINTER_SIM_MACHINE_SIMULATOR_H
 
-#include "cdpr_printer/can/drive_simulator.h"
+#include "cdpr_printer/sim/drive_simulator.h"
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/sim/drum_sensors.h"
 #include "cdpr_printer/sim/plant.h"
@@ -129,8 +129,8 @@ public:
   Plant& plant() { return plant_; }
   const DrumSensors& sensors() const { return sensors_; }
   DrumSensors& sensors() { return sensors_; }
-  const can::DriveSimulator& drives() const { return drives_; }
-  can::DriveSimulator& drives() { return drives_; }
+  const DriveSimulator& drives() const { return drives_; }
+  DriveSimulator& drives() { return drives_; }
   const MachineConfig& config() const { return machine_config_; }
   const core::Geometry& geometry() const { return geometry_; }
   /// Latest scan of a lidar with the faults applied (NaN bursts).
@@ -146,7 +146,7 @@ private:
   MachineConfig machine_config_;
   Plant plant_;
   DrumSensors sensors_;
-  can::DriveSimulator drives_;
+  DriveSimulator drives_;
   std::array<LaserScanData, kNumLidars> scans_;
   DrumKinematics kinematics_;
   double time_s_ = 0.0;

@@ -1,23 +1,19 @@
-// Simulated CiA 402 drives (PBLCB60 controller + PBL60 motor + encoder), ROS-free.
+// Simulated CiA 402 drives (PBLCB60 controller + PBL60 motor + encoder), ROS-free. Not part
+// of the production CAN library: the simulator, the drive simulator tool and tests use it.
 //
 // The model has no clock of its own: every call takes the current time `now_s`
 // (any monotonic time base: wall clock in cdpr_drive_sim, simulated time in the
 // plant simulator), so the same drives run in real time or stepped by sim time.
 // Frames the drives send go to a caller-supplied sink (the bus, or a test vector).
-#ifndef CDPR_PRINTER_CAN_DRIVE_SIMULATOR_H
-#define CDPR_PRINTER_CAN_DRIVE_SIMULATOR_H
+#ifndef CDPR_PRINTER_SIM_DRIVE_SIMULATOR_H
+#define CDPR_PRINTER_SIM_DRIVE_SIMULATOR_H
 
 #include <array>
-#include <atomic>
 #include <cstdint>
-#include <functional>
-#include <memory>
-#include <mutex>
-#include <thread>
 #include <vector>
 
-#include "cdpr_printer/can/can_bus.h"
 #include "cdpr_printer/can/canopen.h"
+#include "cdpr_printer/can/frame.h"
 #include "cdpr_printer/can/cia402.h"
 
 namespace cdpr_printer
@@ -26,8 +22,11 @@ namespace core
 {
 struct Geometry;
 }
-namespace can
+namespace sim
 {
+using can::Frame;
+using can::FrameSink;
+
 struct DriveModelParams
 {
   /// Motor speed limit (PBL60-118: 4000 rpm), from motor.max_speed_rpm.
@@ -62,8 +61,6 @@ enum class InjectedFault : uint8_t
 constexpr uint16_t kSimFaultObject = 0x2000;
 constexpr uint16_t kSimFaultDurationObject = 0x2001;
 
-using FrameSink = std::function<void(const Frame&)>;
-
 class SimulatedDrive
 {
 public:
@@ -96,8 +93,8 @@ public:
   int32_t velocityActualCentiRpm() const;
   int32_t targetVelocityCentiRpm() const { return target_velocity_; }
 
-  cia402::State state() const { return machine_.state(); }
-  canopen::NmtState nmtState() const { return nmt_; }
+  can::cia402::State state() const { return machine_.state(); }
+  can::canopen::NmtState nmtState() const { return nmt_; }
   uint16_t statusword() const;
   uint16_t errorCode() const { return error_code_; }
   int8_t modeOfOperation() const { return mode_; }
@@ -129,22 +126,24 @@ private:
   };
   void resetCommunication();
   void resetApplication();
-  void handleSdo(const canopen::SdoMessage& request, double now_s, const FrameSink& sink);
+  void handleSdo(const can::canopen::SdoMessage& request, double now_s, const FrameSink& sink);
   void handleSync(const FrameSink& sink);
   void applyRpdo(const Pdo& pdo, const Frame& frame, double now_s, const FrameSink& sink);
   void applyControlword(uint16_t controlword);
   void raiseFault(uint16_t error_code, uint8_t error_register, const FrameSink& sink);
   void emit(const Frame& frame, const FrameSink& sink);
+  // The object dictionary (drive_object_dictionary.cpp) is a table of these objects.
+  friend struct DriveObjects;
   uint32_t writePdoParameter(bool receive, int number, uint8_t subindex, uint32_t value);
   uint32_t writePdoMapping(bool receive, int number, uint8_t subindex, uint32_t value);
-  bool mappable(bool receive, uint32_t entry) const;
+  static bool mappable(bool receive, uint32_t entry);
   bool silenced() const { return fault_ == InjectedFault::kSilence; }
   bool mute() const { return silenced() || fault_ == InjectedFault::kTransmitLoss; }
 
   uint8_t node_id_;
   DriveModelParams params_;
-  cia402::StateMachine machine_;
-  canopen::NmtState nmt_ = canopen::NmtState::kBootUp;
+  can::cia402::StateMachine machine_;
+  can::canopen::NmtState nmt_ = can::canopen::NmtState::kBootUp;
   bool powered_ = false;
   double time_s_ = 0.0;
 
@@ -194,37 +193,7 @@ private:
   std::vector<SimulatedDrive> drives_;
 };
 
-/// Runner: a thread receiving from the bus and advancing the drives (at least every
-/// `max_step_s` of wall time when the bus is quiet) to the time given by `clock`
-/// (default: the monotonic clock since construction; a simulator may pass its sim time).
-class DriveSimRunner
-{
-public:
-  using Clock = std::function<double()>;
-  DriveSimRunner(std::unique_ptr<CanBus> bus, const std::vector<uint8_t>& node_ids,
-                 const DriveModelParams& params = DriveModelParams(), double max_step_s = 0.001,
-                 Clock clock = nullptr);
-  ~DriveSimRunner();
-  void start();
-  void stop();
-  /// Runs f(simulator, now_s, sink) under the runner's lock (inspection, fault injection).
-  void withSimulator(const std::function<void(DriveSimulator&, double, const FrameSink&)>& f);
-  double nowS() const;
-
-private:
-  void loop();
-  std::unique_ptr<CanBus> bus_;
-  DriveSimulator simulator_;
-  double max_step_s_;
-  int64_t epoch_ns_;
-  Clock clock_;
-  FrameSink sink_;
-  std::mutex mutex_;
-  std::atomic<bool> running_{false};
-  std::thread thread_;
-};
-
-}  // namespace can
+}  // namespace sim
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_CAN_DRIVE_SIMULATOR_H
+#endif  // CDPR_PRINTER_SIM_DRIVE_SIMULATOR_H

@@ -5,10 +5,11 @@
 #include <cmath>
 #include <vector>
 
-#include "cdpr_printer/can/drive_simulator.h"
+#include "cdpr_printer/sim/drive_simulator.h"
 #include "cdpr_printer/core/config.h"
 
 using namespace cdpr_printer::can;
+using namespace cdpr_printer::sim;
 using namespace cdpr_printer::can::canopen;
 namespace cia = cdpr_printer::can::cia402;
 
