@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "cdpr_printer/can/error_frame.h"
+#include "cdpr_printer/can/pdo_mapping.h"
 
 namespace cdpr_printer
 {
@@ -33,129 +34,22 @@ void clearText(std::array<char, N>& buffer)
   buffer[0] = '\0';
 }
 
-uint32_t ms(double s)
-{
-  return static_cast<uint32_t>(std::lround(s * 1000.0));
-}
 }  // namespace
-
-const char* toString(DriveLink link)
-{
-  switch (link)
-  {
-    case DriveLink::kWaitingBootUp:
-      return "waiting for boot-up";
-    case DriveLink::kConfiguring:
-      return "configuring";
-    case DriveLink::kStarting:
-      return "starting";
-    case DriveLink::kOperational:
-      return "operational";
-    case DriveLink::kFailed:
-      return "failed";
-  }
-  return "invalid";
-}
-
-const char* toString(CommandResult result)
-{
-  switch (result)
-  {
-    case CommandResult::kAccepted:
-      return "accepted";
-    case CommandResult::kWrongCount:
-      return "wrong number of velocities";
-    case CommandResult::kNonFinite:
-      return "non-finite velocity";
-    case CommandResult::kBeyondLimit:
-      return "velocity beyond the motor limit";
-    case CommandResult::kStampInFuture:
-      return "stamp in the future";
-    case CommandResult::kStale:
-      return "older than the command timeout";
-  }
-  return "invalid";
-}
-
-const char* toString(SafetyState state)
-{
-  switch (state)
-  {
-    case SafetyState::kStarting:
-      return "starting";
-    case SafetyState::kReady:
-      return "ready";
-    case SafetyState::kEnabled:
-      return "enabled";
-    case SafetyState::kStopped:
-      return "stopped";
-  }
-  return "invalid";
-}
-
-std::vector<SdoStep> makeConfigurationSteps(uint8_t n, const WinchDriverConfig& c)
-{
-  const uint32_t kInvalid = 0x80000000u;
-  std::vector<SdoStep> s;
-  auto w = [&](uint16_t index, uint8_t sub, uint32_t value, uint8_t size) {
-    s.push_back({true, index, sub, value, size, 0});
-  };
-  auto r = [&](uint16_t index, uint8_t sub, uint32_t expected, uint32_t mask, uint8_t size) {
-    s.push_back({false, index, sub, expected, size, mask});
-  };
-  r(0x1000, 0, 0x0192, 0xFFFF, 4);  // device type: profile 402
-  w(0x1017, 0, ms(c.drive_heartbeat_period_s), 2);
-  w(0x1016, 1,
-    c.drive_master_timeout_s > 0.0
-        ? (static_cast<uint32_t>(c.master_node_id) << 16) | ms(c.drive_master_timeout_s)
-        : 0u,
-    4);
-  w(cia::kTargetVelocity, 0, 0, 4);
-  w(cia::kModesOfOperation, 0, static_cast<uint8_t>(cia::kModeProfileVelocity), 1);
-  // RPDO1: controlword + target velocity, applied on reception (type 255).
-  w(0x1400, 1, kInvalid | (kCobRpdoBase[0] + n), 4);
-  w(0x1400, 2, 255, 1);
-  w(0x1600, 0, 0, 1);
-  w(0x1600, 1, PdoEntry{cia::kControlword, 0, 16}.encode(), 4);
-  w(0x1600, 2, PdoEntry{cia::kTargetVelocity, 0, 32}.encode(), 4);
-  w(0x1600, 0, 2, 1);
-  w(0x1400, 1, kCobRpdoBase[0] + n, 4);
-  for (int i = 1; i < 4; ++i)
-  {
-    w(static_cast<uint16_t>(0x1400 + i), 1, kInvalid | (kCobRpdoBase[i] + n), 4);
-  }
-  // TPDO1: statusword + position actual; TPDO2: velocity actual; both on every SYNC.
-  w(0x1800, 1, kInvalid | (kCobTpdoBase[0] + n), 4);
-  w(0x1800, 2, 1, 1);
-  w(0x1A00, 0, 0, 1);
-  w(0x1A00, 1, PdoEntry{cia::kStatusword, 0, 16}.encode(), 4);
-  w(0x1A00, 2, PdoEntry{cia::kPositionActual, 0, 32}.encode(), 4);
-  w(0x1A00, 0, 2, 1);
-  w(0x1800, 1, kCobTpdoBase[0] + n, 4);
-  w(0x1801, 1, kInvalid | (kCobTpdoBase[1] + n), 4);
-  w(0x1801, 2, 1, 1);
-  w(0x1A01, 0, 0, 1);
-  w(0x1A01, 1, PdoEntry{cia::kVelocityActual, 0, 32}.encode(), 4);
-  w(0x1A01, 0, 1, 1);
-  w(0x1801, 1, kCobTpdoBase[1] + n, 4);
-  for (int i = 2; i < 4; ++i)
-  {
-    w(static_cast<uint16_t>(0x1800 + i), 1, kInvalid | (kCobTpdoBase[i] + n), 4);
-  }
-  r(cia::kModesOfOperationDisplay, 0, static_cast<uint8_t>(cia::kModeProfileVelocity), 0xFF, 1);
-  return s;
-}
 
 CanopenWinchMaster::CanopenWinchMaster(const WinchDriverConfig& config, std::unique_ptr<CanBus> bus)
   : config_(config), bus_(std::move(bus)), jitter_(config.sync_period_s)
 {
   validateWinchDriverConfig(config_);
   clock_epoch_ns_ = detail::monotonicNowNs();
-  drives_.resize(config_.node_ids.size());
-  for (std::size_t i = 0; i < drives_.size(); ++i)
+  NodeTiming timing;
+  timing.boot_timeout_ns = toNs(config_.boot_timeout_s);
+  timing.sdo_timeout_ns = toNs(config_.sdo_timeout_s);
+  timing.sdo_retries = config_.sdo_retries;
+  timing.heartbeat_timeout_ns = toNs(config_.heartbeat_timeout_s * lossScale());
+  drives_.reserve(config_.node_ids.size());
+  for (uint8_t id : config_.node_ids)
   {
-    drives_[i].node_id = config_.node_ids[i];
-    drives_[i].steps = makeConfigurationSteps(config_.node_ids[i], config_);
+    drives_.emplace_back(id, makeConfigurationSteps(id, config_), timing, config_);
   }
   enable_requested_ = config_.enable_on_start;
   fillState(latest_, nowNs());
@@ -172,7 +66,7 @@ void CanopenWinchMaster::start()
   {
     return;
   }
-  OutFrames out;
+  FrameBatch out;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const int64_t now = nowNs();
@@ -203,11 +97,7 @@ void CanopenWinchMaster::stop()
   // Leave the drives standing still, powered down to ready-to-switch-on.
   for (const auto& d : drives_)
   {
-    Frame f;
-    f.id = kCobRpdoBase[0] + d.node_id;
-    f.dlc = 6;
-    putLe(f.data, 0, cia::kCmdShutdown, 2);
-    bus_->send(f);
+    bus_->send(makeCommandRpdo(d.node.id(), cia::kCmdShutdown, 0));
   }
 }
 
@@ -215,7 +105,7 @@ CanopenWinchMaster::Drive* CanopenWinchMaster::findDrive(uint8_t node_id)
 {
   for (auto& d : drives_)
   {
-    if (d.node_id == node_id)
+    if (d.node.id() == node_id)
     {
       return &d;
     }
@@ -235,7 +125,7 @@ void CanopenWinchMaster::latch(const char* format, ...)
   enable_requested_ = false;
   for (auto& d : drives_)
   {
-    d.stop_step = 1;
+    d.stop_step = StopStep::kHalt;
     d.stop_step_ns = latched_ns_;
     d.stop_confirmed = false;
   }
@@ -261,94 +151,14 @@ void CanopenWinchMaster::reject(CommandResult result, const char* format, ...)
   have_command_ = false;
 }
 
-void CanopenWinchMaster::setDriveFault(Drive& d, const char* format, ...)
+void CanopenWinchMaster::restartBoot(Drive& d, int64_t now_ns, FrameBatch& out)
 {
-  va_list args;
-  va_start(args, format);
-  vformatInto(d.fault_text, format, args);
-  va_end(args);
-}
-
-void CanopenWinchMaster::restartBoot(Drive& d, int64_t now_ns, OutFrames& out)
-{
-  d.link = DriveLink::kWaitingBootUp;
-  d.link_since_ns = now_ns;
-  d.step = 0;
-  d.sdo_pending = false;
-  d.sdo_attempts = 0;
-  d.heartbeat_seen = false;
-  d.nmt = NmtState::kUnknown;
-  d.have_position = false;
+  d.node.restartBoot(now_ns, out);
+  d.profile.forgetPosition();
   d.missed_syncs = 0;
-  out.push(makeNmt(NmtCommand::kResetCommunication, d.node_id));
 }
 
-void CanopenWinchMaster::sendNextSdo(Drive& d, int64_t now_ns, OutFrames& out)
-{
-  if (d.step >= d.steps.size())
-  {
-    d.sdo_pending = false;
-    d.link = DriveLink::kStarting;
-    d.link_since_ns = now_ns;
-    out.push(makeNmt(NmtCommand::kStart, d.node_id));
-    return;
-  }
-  const SdoStep& s = d.steps[d.step];
-  out.push(s.write ? makeSdoDownload(d.node_id, s.index, s.subindex, s.value, s.size)
-                   : makeSdoUpload(d.node_id, s.index, s.subindex));
-  d.sdo_pending = true;
-  d.sdo_sent_ns = now_ns;
-  d.sdo_attempts++;
-}
-
-void CanopenWinchMaster::handleSdoReply(Drive& d, const Frame& frame, int64_t now_ns,
-                                        OutFrames& out)
-{
-  SdoMessage m;
-  if (!d.sdo_pending || d.link != DriveLink::kConfiguring || !parseSdo(frame, m))
-  {
-    return;  // late answer to a timed-out request, or not ours
-  }
-  const SdoStep& s = d.steps[d.step];
-  if (m.index != s.index || m.subindex != s.subindex)
-  {
-    return;
-  }
-  if (m.type == SdoMessage::Type::kAbort)
-  {
-    setDriveFault(d, "SDO abort 0x%08X (%s) %s 0x%04X:%02X", m.value, sdoAbortText(m.value),
-                  s.write ? "writing" : "reading", s.index, s.subindex);
-    d.link = DriveLink::kFailed;
-    d.sdo_pending = false;
-    latch("drive %u configuration failed: %s", d.node_id, d.fault_text.data());
-    return;
-  }
-  const bool ok_type = s.write ? m.type == SdoMessage::Type::kDownloadResponse
-                               : m.type == SdoMessage::Type::kUploadResponse;
-  if (!ok_type)
-  {
-    setDriveFault(d, "unexpected SDO answer (command 0x%02X) for 0x%04X:%02X", m.command, s.index,
-                  s.subindex);
-    d.link = DriveLink::kFailed;
-    d.sdo_pending = false;
-    latch("drive %u configuration failed: %s", d.node_id, d.fault_text.data());
-    return;
-  }
-  if (!s.write && (m.value & s.mask) != (s.value & s.mask))
-  {
-    setDriveFault(d, "0x%04X:%02X reads 0x%X, expected 0x%X (mask 0x%X)", s.index, s.subindex,
-                  m.value, s.value, s.mask);
-    d.link = DriveLink::kFailed;
-    d.sdo_pending = false;
-    latch("drive %u configuration failed: %s", d.node_id, d.fault_text.data());
-    return;
-  }
-  d.step++;
-  d.sdo_attempts = 0;
-  sendNextSdo(d, now_ns, out);
-}
-
-void CanopenWinchMaster::handleFrame(const Frame& frame, int64_t now_ns, OutFrames& out)
+void CanopenWinchMaster::handleFrame(const Frame& frame, int64_t now_ns, FrameBatch& out)
 {
   if (frame.error)
   {
@@ -378,155 +188,61 @@ void CanopenWinchMaster::handleFrame(const Frame& frame, int64_t now_ns, OutFram
   {
     return;
   }
-  const uint8_t node = frame.id & 0x7F;
-  const uint32_t function = frame.id & 0x780;
-  Drive* d = findDrive(node);
+  Drive* d = findDrive(frame.id & 0x7F);
   if (d == nullptr)
   {
     return;
   }
-  d->rx_frames++;
-  d->last_rx_ns = now_ns;
+  RemoteNode& node = d->node;
+  node.noteRx(now_ns);
+  const uint32_t function = frame.id & 0x780;
+  // CANopen layer: NMT error control, SDO (boot configuration), EMCY.
   if (function == kCobHeartbeatBase)
   {
-    uint8_t id;
-    NmtState state;
-    if (!parseHeartbeat(frame, id, state))
+    if (node.onHeartbeat(frame, now_ns, out))
     {
-      return;
-    }
-    d->last_heartbeat_ns = now_ns;
-    d->heartbeat_seen = true;
-    d->nmt = state;
-    if (state == NmtState::kBootUp)
-    {
-      // Before operation a boot-up (re)starts the configuration: the drive may have sent
-      // its power-on boot-up and then the one answering our reset communication.
-      if (d->link == DriveLink::kWaitingBootUp || d->link == DriveLink::kConfiguring ||
-          d->link == DriveLink::kStarting)
-      {
-        d->link = DriveLink::kConfiguring;
-        d->link_since_ns = now_ns;
-        d->step = 0;
-        d->sdo_attempts = 0;
-        clearText(d->fault_text);
-        sendNextSdo(*d, now_ns, out);
-      }
-      else if (d->link != DriveLink::kFailed)
-      {
-        setDriveFault(*d, "unexpected boot-up (the drive restarted)");
-        d->link = DriveLink::kFailed;
-        latch("drive %u restarted (boot-up while %s)", node, "in use");
-      }
-      return;
-    }
-    if (d->link == DriveLink::kStarting && state == NmtState::kOperational)
-    {
-      d->link = DriveLink::kOperational;
-    }
-    else if (d->link == DriveLink::kOperational && state != NmtState::kOperational)
-    {
-      setDriveFault(*d, "left NMT operational (heartbeat: %s)", toString(state));
-      d->link = DriveLink::kFailed;
-      latch("drive %u left NMT operational (%s)", node, toString(state));
+      latch("%s", node.failure());
     }
     return;
   }
   if (function == kCobSdoTxBase)
   {
-    handleSdoReply(*d, frame, now_ns, out);
+    if (node.onSdo(frame, now_ns, out))
+    {
+      latch("%s", node.failure());
+    }
     return;
   }
   if (function == kCobEmcyBase)
   {
-    Emcy e;
-    if (!parseEmcy(frame, e))
+    if (node.onEmcy(frame))
     {
-      return;
-    }
-    d->emcy_code = e.error_code;
-    if (e.error_code != 0)
-    {
-      setDriveFault(*d, "EMCY 0x%04X (%s), error register 0x%02X", e.error_code,
-                    emcyText(e.error_code), e.error_register);
-      latch("drive %u EMCY 0x%04X (%s)", node, e.error_code, emcyText(e.error_code));
+      latch("%s", node.failure());
     }
     return;
   }
-  const bool tpdo1 = frame.id == kCobTpdoBase[0] + node;
-  const bool tpdo2 = frame.id == kCobTpdoBase[1] + node;
-  if (!tpdo1 && !tpdo2)
+  // CiA 402 layer: the process data of kWinchPdos.
+  const bool status = frame.id == kWinchPdos[kTpdoStatus].cobId(node.id());
+  const bool velocity = frame.id == kWinchPdos[kTpdoVelocity].cobId(node.id());
+  if (!status && !velocity)
   {
     return;
   }
-  if (d->link == DriveLink::kStarting)
+  node.onPdo();
+  if (status)
   {
-    d->link = DriveLink::kOperational;  // PDOs only flow in NMT operational
-  }
-  if (tpdo1)
-  {
-    if (frame.dlc != 6)
+    const Cia402Drive::Sample sample = d->profile.onStatusPosition(frame, now_ns);
+    if (sample == Cia402Drive::Sample::kRejected)
     {
-      d->rejected++;
       return;
     }
-    const uint16_t sw = static_cast<uint16_t>(getLe(frame.data, 0, 2));
-    const cia::State state = cia::decodeStatusword(sw);
-    const int32_t count = static_cast<int32_t>(getLe(frame.data, 2, 4));
-    if (state == cia::State::kUnknown)
+    if (sample == Cia402Drive::Sample::kFault)
     {
-      d->rejected++;
-      return;
-    }
-    if (d->have_position)
-    {
-      // Wrap-safe increment, and a plausibility bound: a corrupted frame must not make
-      // the winch angle jump (max speed over the elapsed time, 50 % margin + 64 counts).
-      const int32_t delta =
-          static_cast<int32_t>(static_cast<uint32_t>(count) - static_cast<uint32_t>(d->last_count));
-      const double dt = (now_ns - d->last_count_ns) * 1e-9;
-      const double max_delta =
-          config_.max_speed_rpm / 60.0 * config_.encoder_counts_per_turn * dt * 1.5 + 64.0;
-      if (std::abs(static_cast<double>(delta)) > max_delta)
+      if (node.faultText()[0] == '\0')
       {
-        d->rejected++;
-        return;
+        node.setFaultText("CiA 402 %s", cia::toString(d->profile.state()));
       }
-      d->total_counts += delta;
-    }
-    else
-    {
-      d->total_counts = count;
-      d->have_position = true;
-    }
-    d->last_count = count;
-    d->last_count_ns = now_ns;
-    d->statusword = sw;
-    d->state = state;
-    const bool faulted = state == cia::State::kFault || state == cia::State::kFaultReactionActive;
-    if (d->reset_phase > 0 && !faulted && d->reset_phase >= 3)
-    {
-      d->reset_phase = 0;
-    }
-    if (!faulted)
-    {
-      d->reset_on_start = false;
-    }
-    else if (d->reset_phase == 0 && d->reset_on_start)
-    {
-      // A drive restarted by recover() that faulted itself meanwhile (e.g. it lost the
-      // master's heartbeat while silent): the recover covers its fault reset too.
-      d->reset_on_start = false;
-      d->reset_phase = 1;
-      d->reset_deadline_ns = now_ns + toNs(1.0);
-    }
-    if (faulted && d->reset_phase == 0)
-    {
-      if (d->fault_text[0] == '\0')
-      {
-        setDriveFault(*d, "CiA 402 %s", cia::toString(state));
-      }
-      latch("drive %u in CiA 402 fault (%s)", node, d->fault_text.data());
+      latch("drive %u in CiA 402 fault (%s)", node.id(), node.faultText().data());
     }
     if (cycle_open_)
     {
@@ -536,18 +252,10 @@ void CanopenWinchMaster::handleFrame(const Frame& frame, int64_t now_ns, OutFram
   }
   else
   {
-    if (frame.dlc != 4)
+    if (d->profile.onVelocity(frame) == Cia402Drive::Sample::kRejected)
     {
-      d->rejected++;
       return;
     }
-    const double v = cia::centiRpmToRadPerSec(static_cast<int32_t>(getLe(frame.data, 0, 4)));
-    if (std::abs(v) > 1.5 * config_.max_speed_rpm * 2.0 * cia::kPi / 60.0)
-    {
-      d->rejected++;
-      return;
-    }
-    d->velocity_rad_s = v;
     if (cycle_open_)
     {
       d->got_tpdo2 = true;
@@ -556,91 +264,21 @@ void CanopenWinchMaster::handleFrame(const Frame& frame, int64_t now_ns, OutFram
   }
 }
 
-void CanopenWinchMaster::runTimers(int64_t now_ns, OutFrames& out)
+void CanopenWinchMaster::runTimers(int64_t now_ns, FrameBatch& out)
 {
   for (auto& d : drives_)
   {
-    switch (d.link)
+    if (d.node.runTimers(now_ns, out))
     {
-      case DriveLink::kWaitingBootUp:
-        if (now_ns - d.link_since_ns > toNs(config_.boot_timeout_s))
-        {
-          restartBoot(d, now_ns, out);  // ask again: the drive may still be powering up
-          setDriveFault(d, "no boot-up within %.2f s of NMT reset communication (retrying)",
-                        config_.boot_timeout_s);
-        }
-        break;
-      case DriveLink::kConfiguring:
-        if (d.sdo_pending && now_ns - d.sdo_sent_ns > toNs(config_.sdo_timeout_s))
-        {
-          const SdoStep& s = d.steps[d.step];
-          if (d.sdo_attempts <= config_.sdo_retries)
-          {
-            out.push(makeSdoAbort(d.node_id, s.index, s.subindex, kAbortTimeout, false));
-            sendNextSdo(d, now_ns, out);
-          }
-          else
-          {
-            out.push(makeSdoAbort(d.node_id, s.index, s.subindex, kAbortTimeout, false));
-            setDriveFault(d, "SDO timeout (%d attempts of %.0f ms) %s 0x%04X:%02X", d.sdo_attempts,
-                          config_.sdo_timeout_s * 1e3, s.write ? "writing" : "reading", s.index,
-                          s.subindex);
-            d.sdo_pending = false;
-            d.link = DriveLink::kFailed;
-            latch("drive %u configuration failed: %s", d.node_id, d.fault_text.data());
-          }
-        }
-        break;
-      case DriveLink::kStarting:
-        if (now_ns - d.link_since_ns > toNs(config_.boot_timeout_s))
-        {
-          setDriveFault(d, "not operational %.2f s after NMT start", config_.boot_timeout_s);
-          d.link = DriveLink::kFailed;
-          latch("drive %u did not start", d.node_id);
-        }
-        break;
-      case DriveLink::kOperational:
-      case DriveLink::kFailed:
-        break;
+      latch("%s", d.node.failure());
     }
-    if (d.link != DriveLink::kWaitingBootUp && d.link != DriveLink::kFailed && d.heartbeat_seen &&
-        now_ns - d.last_heartbeat_ns > toNs(config_.heartbeat_timeout_s * lossScale()))
+    if (d.profile.faultResetFailed(now_ns))
     {
-      setDriveFault(d, "heartbeat lost (none for %.0f ms)", (now_ns - d.last_heartbeat_ns) * 1e-6);
-      d.link = DriveLink::kFailed;
-      latch("drive %u heartbeat lost", d.node_id);
-    }
-    if (d.reset_phase > 0 && now_ns > d.reset_deadline_ns)
-    {
-      d.reset_phase = 0;
-      if (d.state == cia::State::kFault || d.state == cia::State::kFaultReactionActive)
-      {
-        setDriveFault(d, "fault reset failed: still in CiA 402 fault");
-        latch("drive %u fault reset failed", d.node_id);
-      }
+      d.node.setFaultText("fault reset failed: still in CiA 402 fault");
+      latch("drive %u fault reset failed", d.node.id());
     }
   }
   superviseStop(now_ns);
-}
-
-bool CanopenWinchMaster::standstill(const Drive& d) const
-{
-  // Only a statusword received after the stop began counts.
-  if (!d.have_position || d.last_count_ns < latched_ns_)
-  {
-    return false;
-  }
-  switch (d.state)
-  {
-    case cia::State::kOperationEnabled:
-    case cia::State::kQuickStopActive:
-    case cia::State::kFaultReactionActive:
-      return (d.statusword & cia::kSwSpeedZero) != 0;
-    case cia::State::kUnknown:
-      return false;
-    default:
-      return true;  // power stage off: no torque, nothing to stop
-  }
 }
 
 void CanopenWinchMaster::superviseStop(int64_t now_ns)
@@ -652,14 +290,14 @@ void CanopenWinchMaster::superviseStop(int64_t now_ns)
   const int64_t timeout = toNs(config_.stop_confirm_timeout_s * lossScale());
   for (auto& d : drives_)
   {
-    d.stop_confirmed = standstill(d);
+    d.stop_confirmed = d.profile.standstillSince(latched_ns_);
     if (d.stop_confirmed)
     {
       d.stop_step_ns = now_ns;  // the escalation clock counts unconfirmed time only
     }
-    else if (d.stop_step < 3 && now_ns - d.stop_step_ns > timeout)
+    else if (d.stop_step < StopStep::kDisableVoltage && now_ns - d.stop_step_ns > timeout)
     {
-      d.stop_step++;
+      d.stop_step = static_cast<StopStep>(static_cast<int>(d.stop_step) + 1);
       d.stop_step_ns = now_ns;
     }
   }
@@ -674,12 +312,13 @@ bool CanopenWinchMaster::heartbeatAllowed(int64_t now_ns) const
   const int64_t timeout = toNs(config_.stop_confirm_timeout_s * lossScale());
   for (const auto& d : drives_)
   {
-    if (d.stop_confirmed || d.link == DriveLink::kWaitingBootUp)
+    if (d.stop_confirmed || d.node.link() == DriveLink::kWaitingBootUp)
     {
       continue;  // stopped, or restarted and not yet configured (PDOs off)
     }
-    const bool silent = now_ns - d.last_rx_ns > timeout;
-    const bool exhausted = d.stop_step >= 3 && now_ns - d.stop_step_ns > timeout;
+    const bool silent = now_ns - d.node.lastRxNs() > timeout;
+    const bool exhausted =
+        d.stop_step == StopStep::kDisableVoltage && now_ns - d.stop_step_ns > timeout;
     if (silent || exhausted)
     {
       return false;
@@ -688,33 +327,13 @@ bool CanopenWinchMaster::heartbeatAllowed(int64_t now_ns) const
   return true;
 }
 
-uint16_t CanopenWinchMaster::stopControlword(const Drive& d) const
-{
-  const bool powered = d.state == cia::State::kOperationEnabled ||
-                       d.state == cia::State::kQuickStopActive;
-  if (d.stop_step >= 3)
-  {
-    return cia::kCmdDisableVoltage;
-  }
-  if (d.stop_step == 2 && powered)
-  {
-    return cia::kCmdQuickStop;
-  }
-  // Halt: stop, but stay powered, so that the winch holds the load at zero speed.
-  if (d.state == cia::State::kOperationEnabled)
-  {
-    return static_cast<uint16_t>(cia::kCmdEnableOperation | cia::kCwHalt);
-  }
-  return cia::nextControlword(d.state, false, false);
-}
-
-void CanopenWinchMaster::buildRpdos(int64_t now_ns, OutFrames& out, bool from_sync)
+void CanopenWinchMaster::buildRpdos(int64_t now_ns, FrameBatch& out, bool from_sync)
 {
   bool all_enabled = true;
   for (const auto& d : drives_)
   {
-    all_enabled = all_enabled && d.link == DriveLink::kOperational &&
-                  d.state == cia::State::kOperationEnabled;
+    all_enabled = all_enabled && d.node.link() == DriveLink::kOperational &&
+                  d.profile.state() == cia::State::kOperationEnabled;
   }
   const bool command_valid = have_command_ && command_ns_ >= recovered_ns_ &&
                              now_ns - command_ns_ <= toNs(commandTimeoutS());
@@ -723,8 +342,9 @@ void CanopenWinchMaster::buildRpdos(int64_t now_ns, OutFrames& out, bool from_sy
   {
     Drive& d = drives_[i];
     // Stopped: every drive that may hear its RPDO gets the stop, the lost one included.
+    const DriveLink link = d.node.link();
     const bool addressed =
-        latched_ ? d.link != DriveLink::kWaitingBootUp : d.link == DriveLink::kOperational;
+        latched_ ? link != DriveLink::kWaitingBootUp : link == DriveLink::kOperational;
     if (!addressed)
     {
       d.commanded_rad_s = 0.0;
@@ -734,26 +354,11 @@ void CanopenWinchMaster::buildRpdos(int64_t now_ns, OutFrames& out, bool from_sy
     double target = 0.0;
     if (latched_)
     {
-      cw = stopControlword(d);
+      cw = d.profile.stopControlword(d.stop_step);
     }
     else
     {
-      if (d.reset_phase == 1)
-      {
-        cw = cia::kCmdDisableVoltage;  // low level first: the reset acts on the rising edge
-        if (from_sync)
-          d.reset_phase = 2;
-      }
-      else if (d.reset_phase == 2)
-      {
-        cw = cia::kCmdFaultReset;
-        if (from_sync)
-          d.reset_phase = 3;
-      }
-      else
-      {
-        cw = cia::nextControlword(d.state, enable_requested_, false);
-      }
+      cw = d.profile.controlword(enable_requested_, from_sync);
       if (enable_requested_ && all_enabled && command_valid && command_enable_)
       {
         // setCommand rejected anything beyond the margin: this only trims the margin.
@@ -762,16 +367,11 @@ void CanopenWinchMaster::buildRpdos(int64_t now_ns, OutFrames& out, bool from_sy
     }
     const int32_t centi_rpm = cia::radPerSecToCentiRpm(target);
     d.commanded_rad_s = cia::centiRpmToRadPerSec(centi_rpm);
-    Frame f;
-    f.id = kCobRpdoBase[0] + d.node_id;
-    f.dlc = 6;
-    putLe(f.data, 0, cw, 2);
-    putLe(f.data, 2, static_cast<uint32_t>(centi_rpm), 4);
-    out.push(f);
+    out.push(makeCommandRpdo(d.node.id(), cw, centi_rpm));
   }
 }
 
-void CanopenWinchMaster::sendAll(const OutFrames& out)
+void CanopenWinchMaster::sendAll(const FrameBatch& out)
 {
   for (int i = 0; i < out.count; ++i)
   {
@@ -832,7 +432,7 @@ void CanopenWinchMaster::syncLoop()
     const int64_t wake = nowNs();
     bus_->send(sync);
     const int64_t real = detail::realtimeNowNs();
-    OutFrames out;
+    FrameBatch out;
     bool publish_late = false;
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -906,7 +506,7 @@ bool CanopenWinchMaster::closeCycleIfDue(int64_t now_ns, bool force, CycleState&
   bool all_operational = true;
   for (const auto& d : drives_)
   {
-    if (d.link != DriveLink::kOperational)
+    if (d.node.link() != DriveLink::kOperational)
     {
       all_operational = false;
     }
@@ -930,7 +530,7 @@ bool CanopenWinchMaster::closeCycleIfDue(int64_t now_ns, bool force, CycleState&
   }
   for (auto& d : drives_)
   {
-    if (d.link != DriveLink::kOperational)
+    if (d.node.link() != DriveLink::kOperational)
     {
       continue;
     }
@@ -940,9 +540,12 @@ bool CanopenWinchMaster::closeCycleIfDue(int64_t now_ns, bool force, CycleState&
     }
     else if (++d.missed_syncs > static_cast<uint32_t>(config_.max_missed_syncs * lossScale()))
     {
-      setDriveFault(d, "no TPDO answer to %u consecutive SYNCs", d.missed_syncs);
-      d.link = DriveLink::kFailed;
-      latch("drive %u stopped answering SYNC", d.node_id);
+      char text[64];
+      std::snprintf(text, sizeof(text), "no TPDO answer to %u consecutive SYNCs", d.missed_syncs);
+      char failure[64];
+      std::snprintf(failure, sizeof(failure), "drive %u stopped answering SYNC", d.node.id());
+      d.node.fail(text, failure);
+      latch("%s", failure);
     }
   }
   fillState(out, now_ns);
@@ -960,9 +563,9 @@ void CanopenWinchMaster::fillState(CycleState& s, int64_t now_ns) const
   bool all_enabled = true;
   for (const auto& d : drives_)
   {
-    all_operational = all_operational && d.link == DriveLink::kOperational;
-    all_enabled = all_enabled && d.link == DriveLink::kOperational &&
-                  d.state == cia::State::kOperationEnabled;
+    all_operational = all_operational && d.node.link() == DriveLink::kOperational;
+    all_enabled = all_enabled && d.node.link() == DriveLink::kOperational &&
+                  d.profile.state() == cia::State::kOperationEnabled;
   }
   s.safety = latched_ ? SafetyState::kStopped
                       : (all_enabled && enable_requested_
@@ -992,24 +595,24 @@ void CanopenWinchMaster::fillState(CycleState& s, int64_t now_ns) const
   {
     const Drive& d = drives_[i];
     DriveStatus& o = s.drives[i];
-    o.node_id = d.node_id;
-    o.link = d.link;
-    o.nmt = d.nmt;
-    o.state = d.state;
-    o.statusword = d.statusword;
-    o.encoder_count = d.last_count;
-    o.motor_angle_rad = static_cast<double>(d.total_counts) * rad_per_count;
-    o.velocity_rad_s = d.velocity_rad_s;
+    o.node_id = d.node.id();
+    o.link = d.node.link();
+    o.nmt = d.node.nmt();
+    o.state = d.profile.state();
+    o.statusword = d.profile.statusword();
+    o.encoder_count = d.profile.lastCount();
+    o.motor_angle_rad = static_cast<double>(d.profile.totalCounts()) * rad_per_count;
+    o.velocity_rad_s = d.profile.velocityRadS();
     o.commanded_rad_s = d.commanded_rad_s;
     o.fresh = d.got_tpdo1 && d.got_tpdo2;
-    o.fault = d.link == DriveLink::kFailed || d.state == cia::State::kFault ||
-              d.state == cia::State::kFaultReactionActive || d.emcy_code != 0;
-    o.emcy_code = d.emcy_code;
+    o.fault =
+        d.node.link() == DriveLink::kFailed || d.profile.faulted() || d.node.emcyCode() != 0;
+    o.emcy_code = d.node.emcyCode();
     o.missed_syncs = d.missed_syncs;
-    o.rx_frames = d.rx_frames;
-    o.rejected_samples = d.rejected;
+    o.rx_frames = d.node.rxFrames();
+    o.rejected_samples = d.profile.rejected();
     o.stop_confirmed = latched_ && d.stop_confirmed;
-    o.fault_text = d.fault_text;
+    o.fault_text = d.node.faultText();
   }
 }
 
@@ -1031,7 +634,7 @@ void CanopenWinchMaster::receiveLoop()
     Frame frame;
     const BusResult r = bus_->receive(frame, timeout);
     const int64_t now = nowNs();
-    OutFrames out;
+    FrameBatch out;
     bool cycle_closed = false;
     bool reopen = false;
     {
@@ -1128,7 +731,7 @@ CommandResult CanopenWinchMaster::setCommand(const double* velocities_rad_s, int
       result = CommandResult::kStale;
     }
   }
-  OutFrames out;
+  FrameBatch out;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     switch (result)
@@ -1147,7 +750,7 @@ CommandResult CanopenWinchMaster::setCommand(const double* velocities_rad_s, int
         break;
       case CommandResult::kNonFinite:
       case CommandResult::kBeyondLimit:
-        reject(result, "drive %u: %g rad/s (limit %.1f rad/s + %.0f %%)", drives_[bad].node_id,
+        reject(result, "drive %u: %g rad/s (limit %.1f rad/s + %.0f %%)", drives_[bad].node.id(),
                velocities_rad_s[bad], limit, config_.command_speed_margin * 100.0);
         break;
       case CommandResult::kStampInFuture:
@@ -1174,10 +777,11 @@ ServiceResult CanopenWinchMaster::enable()
   }
   for (const auto& d : drives_)
   {
-    if (d.link != DriveLink::kOperational)
+    if (d.node.link() != DriveLink::kOperational)
     {
-      return {false, "drive " + std::to_string(d.node_id) + " is " + toString(d.link) +
-                         (d.fault_text[0] ? std::string(": ") + d.fault_text.data() : "")};
+      const char* fault = d.node.faultText().data();
+      return {false, "drive " + std::to_string(d.node.id()) + " is " + toString(d.node.link()) +
+                         (fault[0] ? std::string(": ") + fault : "")};
     }
   }
   enable_requested_ = true;
@@ -1193,7 +797,7 @@ ServiceResult CanopenWinchMaster::disable()
 
 ServiceResult CanopenWinchMaster::recover()
 {
-  OutFrames out;
+  FrameBatch out;
   std::string message;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -1212,16 +816,16 @@ ServiceResult CanopenWinchMaster::recover()
     {
       // Present: a recent heartbeat, and heard at all since the stop (a drive that went
       // away within its last heartbeat period has a recent heartbeat but nothing newer).
-      const bool heard_since_stop = !latched_ || d.last_rx_ns > latched_ns_;
-      if (d.last_heartbeat_ns == 0 || now - d.last_heartbeat_ns > presence || !heard_since_stop)
+      const int64_t heartbeat = d.node.lastHeartbeatNs();
+      const bool heard_since_stop = !latched_ || d.node.lastRxNs() > latched_ns_;
+      if (heartbeat == 0 || now - heartbeat > presence || !heard_since_stop)
       {
         char text[128];
-        if (d.last_heartbeat_ns == 0)
-          std::snprintf(text, sizeof(text), "drive %u is absent (never heard)", d.node_id);
+        if (heartbeat == 0)
+          std::snprintf(text, sizeof(text), "drive %u is absent (never heard)", d.node.id());
         else
-          std::snprintf(text, sizeof(text),
-                        "drive %u is absent (last heartbeat %.0f ms ago%s)", d.node_id,
-                        (now - d.last_heartbeat_ns) * 1e-6,
+          std::snprintf(text, sizeof(text), "drive %u is absent (last heartbeat %.0f ms ago%s)",
+                        d.node.id(), (now - heartbeat) * 1e-6,
                         heard_since_stop ? "" : ", nothing heard since the stop");
         absent += (absent.empty() ? "" : "; ") + std::string(text);
       }
@@ -1233,22 +837,20 @@ ServiceResult CanopenWinchMaster::recover()
     std::string rebooting, resetting;
     for (auto& d : drives_)
     {
-      d.stop_step = 0;
+      d.stop_step = StopStep::kNone;
       d.stop_confirmed = false;
-      if (d.link == DriveLink::kFailed)
+      if (d.node.link() == DriveLink::kFailed)
       {
         restartBoot(d, now, out);
-        d.reset_on_start = true;
-        rebooting += " " + std::to_string(d.node_id);
+        d.profile.resetWhenFaulted();
+        rebooting += " " + std::to_string(d.node.id());
       }
-      else if (d.state == cia::State::kFault || d.state == cia::State::kFaultReactionActive)
+      else if (d.profile.faulted())
       {
-        d.reset_phase = 1;
-        d.reset_deadline_ns = now + toNs(1.0);
-        resetting += " " + std::to_string(d.node_id);
+        d.profile.requestFaultReset(now);
+        resetting += " " + std::to_string(d.node.id());
       }
-      clearText(d.fault_text);
-      d.emcy_code = 0;
+      d.node.clearFault();
       d.missed_syncs = 0;
     }
     const bool was_latched = latched_;

@@ -1,5 +1,7 @@
-// CANopen master for the winch drives: boot-up, SDO configuration, NMT, CiA 402
-// profile velocity, SYNC producer, heartbeat monitoring and the safety latch.
+// The winch application on CANopen, layered as ros_canopen is: the bus (CanBus) -> the
+// CANopen master (SYNC and heartbeat producer here; per drive a RemoteNode: NMT, heartbeat
+// consumer, SDO boot configurator, EMCY) -> the CiA 402 profile (Cia402Drive: process data
+// of the PdoMap table, controlwords) -> this class: cycles, commands and the safety latch.
 //
 // Threads: a SYNC thread (absolute deadlines, optional SCHED_FIFO) sends SYNC then
 // the RPDOs; a receive thread handles every frame, runs the per-drive boot and SDO
@@ -22,6 +24,9 @@
 #include <vector>
 
 #include "cdpr_printer/can/can_bus.h"
+#include "cdpr_printer/can/canopen_node.h"
+#include "cdpr_printer/can/cia402_drive.h"
+#include "cdpr_printer/can/pdo_mapping.h"
 #include "cdpr_printer/can/winch_driver_config.h"
 #include "cdpr_printer/can/winch_drives.h"
 
@@ -29,19 +34,6 @@ namespace cdpr_printer
 {
 namespace can
 {
-/// One step of the SDO configuration of a drive.
-struct SdoStep
-{
-  bool write;
-  uint16_t index;
-  uint8_t subindex;
-  uint32_t value;  ///< written value, or the expected value of a read (under `mask`)
-  uint8_t size;
-  uint32_t mask;
-};
-/// The configuration sequence of a drive (see doc/can_protocol.md).
-std::vector<SdoStep> makeConfigurationSteps(uint8_t node_id, const WinchDriverConfig& config);
-
 class CanopenWinchMaster : public WinchDrives
 {
 public:
@@ -67,49 +59,20 @@ public:
 private:
   struct Drive
   {
-    uint8_t node_id = 0;
-    DriveLink link = DriveLink::kWaitingBootUp;
-    int64_t link_since_ns = 0;
-    std::vector<SdoStep> steps;  // sized at construction
-    std::size_t step = 0;
-    bool sdo_pending = false;
-    int64_t sdo_sent_ns = 0;
-    int sdo_attempts = 0;
-    canopen::NmtState nmt = canopen::NmtState::kUnknown;
-    int64_t last_heartbeat_ns = 0;  // 0: never heard
-    bool heartbeat_seen = false;      // since the last (re)boot
-    int64_t last_rx_ns = 0;           // any frame
-    // Latched stop: 1 halt, 2 quick stop, 3 disable voltage (escalated while unconfirmed).
-    int stop_step = 0;
-    int64_t stop_step_ns = 0;
-    bool stop_confirmed = false;
-    uint16_t statusword = 0;
-    cia402::State state = cia402::State::kUnknown;
-    bool have_position = false;
-    int32_t last_count = 0;
-    int64_t last_count_ns = 0;
-    int64_t total_counts = 0;
-    double velocity_rad_s = 0.0;
+    Drive(uint8_t id, std::vector<SdoStep> steps, const NodeTiming& timing,
+          const WinchDriverConfig& config)
+      : node(id, std::move(steps), timing)
+      , profile(config.max_speed_rpm, config.encoder_counts_per_turn)
+    {
+    }
+    RemoteNode node;      // CANopen layer
+    Cia402Drive profile;  // CiA 402 layer
     double commanded_rad_s = 0.0;
     bool got_tpdo1 = false, got_tpdo2 = false;
     uint32_t missed_syncs = 0;
-    uint64_t rx_frames = 0;
-    uint64_t rejected = 0;
-    uint16_t emcy_code = 0;
-    int reset_phase = 0;          // fault reset: 1 = send 0, 2 = send 0x80, then normal
-    bool reset_on_start = false;  // restarted by recover(): fault-reset it once operational
-    int64_t reset_deadline_ns = 0;
-    std::array<char, 128> fault_text{};
-  };
-  struct OutFrames
-  {
-    std::array<Frame, 3 * kMaxDrives + 4> frames;
-    int count = 0;
-    void push(const Frame& f)
-    {
-      if (count < static_cast<int>(frames.size()))
-        frames[count++] = f;
-    }
+    StopStep stop_step = StopStep::kNone;
+    int64_t stop_step_ns = 0;
+    bool stop_confirmed = false;
   };
 
   void syncLoop();
@@ -120,16 +83,11 @@ private:
   double lossScale() const;
   /// Monotonic (wall) time at which the machine clock reads machine_ns.
   int64_t wallNs(int64_t machine_ns) const;
-  void handleFrame(const Frame& frame, int64_t now_ns, OutFrames& out);
-  void handleSdoReply(Drive& d, const Frame& frame, int64_t now_ns, OutFrames& out);
-  void runTimers(int64_t now_ns, OutFrames& out);
-  void sendNextSdo(Drive& d, int64_t now_ns, OutFrames& out);
-  void restartBoot(Drive& d, int64_t now_ns, OutFrames& out);
+  void handleFrame(const Frame& frame, int64_t now_ns, FrameBatch& out);
+  void runTimers(int64_t now_ns, FrameBatch& out);
+  void restartBoot(Drive& d, int64_t now_ns, FrameBatch& out);
   void latch(const char* format, ...) __attribute__((format(printf, 2, 3)));
-  void setDriveFault(Drive& d, const char* format, ...) __attribute__((format(printf, 3, 4)));
-  void buildRpdos(int64_t now_ns, OutFrames& out, bool from_sync);
-  uint16_t stopControlword(const Drive& d) const;
-  bool standstill(const Drive& d) const;
+  void buildRpdos(int64_t now_ns, FrameBatch& out, bool from_sync);
   void superviseStop(int64_t now_ns);
   bool heartbeatAllowed(int64_t now_ns) const;
   void reject(CommandResult result, const char* format, ...) __attribute__((format(printf, 3, 4)));
@@ -138,7 +96,7 @@ private:
   bool closeCycleIfDue(int64_t now_ns, bool force, CycleState& out);
   void publish(const CycleState& s);
   void fillState(CycleState& s, int64_t now_ns) const;
-  void sendAll(const OutFrames& out);
+  void sendAll(const FrameBatch& out);
   Drive* findDrive(uint8_t node_id);
 
   WinchDriverConfig config_;
