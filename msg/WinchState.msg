@@ -8,13 +8,13 @@ uint8 SAFETY_ENABLED=2             # all in operation enabled: commands are appl
 uint8 SAFETY_STOPPED=3             # a fault stopped all drives: call recover
 
 uint64 sync_sequence               # SYNC number since the driver started
-bool complete                      # every operational drive answered this SYNC
+bool complete                      # every drive is operational and answered this SYNC
 float64 reply_delay_s              # SYNC to the last reply (or to the timeout)
 uint8 safety
 string safety_text
 string stop_reason                 # why SAFETY_STOPPED (first cause)
 bool enable_requested
-bool command_timeout               # no valid command within command_timeout: zero speed
+bool command_timeout               # no valid command in force (timed out or rejected): zero speed
 bool bus_off
 bool bus_error_passive
 WinchDriveState[] drives           # cable order
