@@ -5,7 +5,7 @@ Header header                      # stamp: time of the SYNC
 uint8 SAFETY_STARTING=0            # drives booting / being configured
 uint8 SAFETY_READY=1               # all operational, motion not enabled
 uint8 SAFETY_ENABLED=2             # all in operation enabled: commands are applied
-uint8 SAFETY_STOPPED=3             # a fault stopped all drives: call recover
+uint8 SAFETY_STOPPED=3             # a fault stopped all drives: call recover, then enable
 
 uint64 sync_sequence               # SYNC number since the driver started
 bool complete                      # every drive is operational and answered this SYNC
