@@ -50,6 +50,7 @@ MachineConfig readMachineConfig(const core::YamlReader& root, const core::Geomet
   c.start_slack_extra_m = start.inRange("slack_extra", 0.0, 1.0);
   c.step_s = r.inRange("step", 1e-4, 0.1);
   c.nan_burst_points = static_cast<int>(r.integer("nan_burst_points", 1, 100000));
+  root.rejectUnknownKeys();
   return c;
 }
 }  // namespace
@@ -97,9 +98,9 @@ SensorsConfig withPlantFlow(SensorsConfig sensors, const PlantConfig& plant)
   return sensors;
 }
 
-can::DriveModelParams driveParams(const core::Geometry& geometry, const MachineConfig& machine)
+DriveModelParams driveParams(const core::Geometry& geometry, const MachineConfig& machine)
 {
-  can::DriveModelParams params = can::driveModelFromGeometry(geometry);
+  DriveModelParams params = driveModelFromGeometry(geometry);
   params.velocity_time_constant_s = machine.velocity_time_constant_s;
   return params;
 }
@@ -319,18 +320,18 @@ FaultResult MachineSimulator::injectFault(const FaultRequest& request, const can
       case FaultKind::kDriveSilence:
       case FaultKind::kHeartbeatLoss:
       {
-        can::SimulatedDrive& drive = drives_.at(target);
+        SimulatedDrive& drive = drives_.at(target);
         if (request.clear)
         {
           drive.clearInjectedFault();
         }
         else
         {
-          const can::InjectedFault fault =
+          const InjectedFault fault =
               request.kind == FaultKind::kDriveFault
-                  ? can::InjectedFault::kDriveFault
-                  : (request.kind == FaultKind::kDriveSilence ? can::InjectedFault::kSilence
-                                                              : can::InjectedFault::kHeartbeatLoss);
+                  ? InjectedFault::kDriveFault
+                  : (request.kind == FaultKind::kDriveSilence ? InjectedFault::kSilence
+                                                              : InjectedFault::kHeartbeatLoss);
           drive.injectFault(fault, request.duration_s, drive_time_s_, sink);
         }
         break;

@@ -1,10 +1,19 @@
-// CANopen master for the winch drives: boot-up, SDO configuration, NMT, CiA 402
-// profile velocity, SYNC producer, heartbeat monitoring and the safety latch.
+// The winch application on CANopen, layered as ros_canopen is: the bus (CanBus) -> the
+// CANopen master (SYNC and heartbeat producer here; per drive a RemoteNode: NMT, heartbeat
+// consumer, SDO boot configurator, EMCY) -> the CiA 402 profile (Cia402Drive: process data
+// of the PdoMap table, controlwords) -> this class: cycles, commands and the safety latch.
 //
 // Threads: a SYNC thread (absolute deadlines, optional SCHED_FIFO) sends SYNC then
 // the RPDOs; a receive thread handles every frame, runs the per-drive boot and SDO
 // sequence, checks timeouts and calls the cycle callback. Commands also go out
-// immediately (event-driven RPDOs, transmission type 255) to cut latency.
+// immediately (event-driven RPDOs, transmission type 255) to cut latency. A cycle the
+// receive thread has not closed by the next SYNC is closed and published by the SYNC
+// thread, so that the state keeps its rate whatever happens to the bus.
+//
+// Safety latch: any stop brings every drive that hears the bus to zero (halt, then quick
+// stop, then disable voltage while it does not confirm standstill) and clears the enable
+// request; while a stopped drive cannot be reached, the master's heartbeat stops so that
+// the drive's own consumer watchdog (0x1016) stops it.
 #ifndef CDPR_PRINTER_CAN_CANOPEN_WINCH_MASTER_H
 #define CDPR_PRINTER_CAN_CANOPEN_WINCH_MASTER_H
 
@@ -15,6 +24,9 @@
 #include <vector>
 
 #include "cdpr_printer/can/can_bus.h"
+#include "cdpr_printer/can/canopen_node.h"
+#include "cdpr_printer/can/cia402_drive.h"
+#include "cdpr_printer/can/pdo_mapping.h"
 #include "cdpr_printer/can/winch_driver_config.h"
 #include "cdpr_printer/can/winch_drives.h"
 
@@ -22,19 +34,6 @@ namespace cdpr_printer
 {
 namespace can
 {
-/// One step of the SDO configuration of a drive.
-struct SdoStep
-{
-  bool write;
-  uint16_t index;
-  uint8_t subindex;
-  uint32_t value;  ///< written value, or the expected value of a read (under `mask`)
-  uint8_t size;
-  uint32_t mask;
-};
-/// The configuration sequence of a drive (see doc/can_protocol.md).
-std::vector<SdoStep> makeConfigurationSteps(uint8_t node_id, const WinchDriverConfig& config);
-
 class CanopenWinchMaster : public WinchDrives
 {
 public:
@@ -44,7 +43,8 @@ public:
 
   void start() override;
   void stop() override;
-  bool setCommand(const double* velocities_rad_s, int count, bool enable) override;
+  CommandResult setCommand(const double* velocities_rad_s, int count, bool enable,
+                           double age_s = 0.0) override;
   ServiceResult enable() override;
   ServiceResult disable() override;
   ServiceResult recover() override;
@@ -59,44 +59,20 @@ public:
 private:
   struct Drive
   {
-    uint8_t node_id = 0;
-    DriveLink link = DriveLink::kWaitingBootUp;
-    int64_t link_since_ns = 0;
-    std::vector<SdoStep> steps;  // sized at construction
-    std::size_t step = 0;
-    bool sdo_pending = false;
-    int64_t sdo_sent_ns = 0;
-    int sdo_attempts = 0;
-    canopen::NmtState nmt = canopen::NmtState::kUnknown;
-    int64_t last_heartbeat_ns = 0;
-    bool heartbeat_seen = false;
-    uint16_t statusword = 0;
-    cia402::State state = cia402::State::kUnknown;
-    bool have_position = false;
-    int32_t last_count = 0;
-    int64_t last_count_ns = 0;
-    int64_t total_counts = 0;
-    double velocity_rad_s = 0.0;
+    Drive(uint8_t id, std::vector<SdoStep> steps, const NodeTiming& timing,
+          const WinchDriverConfig& config)
+      : node(id, std::move(steps), timing)
+      , profile(config.max_speed_rpm, config.encoder_counts_per_turn)
+    {
+    }
+    RemoteNode node;      // CANopen layer
+    Cia402Drive profile;  // CiA 402 layer
     double commanded_rad_s = 0.0;
     bool got_tpdo1 = false, got_tpdo2 = false;
     uint32_t missed_syncs = 0;
-    uint64_t rx_frames = 0;
-    uint64_t rejected = 0;
-    uint16_t emcy_code = 0;
-    int reset_phase = 0;          // fault reset: 1 = send 0, 2 = send 0x80, then normal
-    bool reset_on_start = false;  // restarted by recover(): fault-reset it once operational
-    int64_t reset_deadline_ns = 0;
-    std::array<char, 128> fault_text{};
-  };
-  struct OutFrames
-  {
-    std::array<Frame, 3 * kMaxDrives + 4> frames;
-    int count = 0;
-    void push(const Frame& f)
-    {
-      if (count < static_cast<int>(frames.size()))
-        frames[count++] = f;
-    }
+    StopStep stop_step = StopStep::kNone;
+    int64_t stop_step_ns = 0;
+    bool stop_confirmed = false;
   };
 
   void syncLoop();
@@ -107,17 +83,20 @@ private:
   double lossScale() const;
   /// Monotonic (wall) time at which the machine clock reads machine_ns.
   int64_t wallNs(int64_t machine_ns) const;
-  void handleFrame(const Frame& frame, int64_t now_ns, OutFrames& out);
-  void handleSdoReply(Drive& d, const Frame& frame, int64_t now_ns, OutFrames& out);
-  void runTimers(int64_t now_ns, OutFrames& out);
-  void sendNextSdo(Drive& d, int64_t now_ns, OutFrames& out);
-  void restartBoot(Drive& d, int64_t now_ns, OutFrames& out);
+  void handleFrame(const Frame& frame, int64_t now_ns, FrameBatch& out);
+  void runTimers(int64_t now_ns, FrameBatch& out);
+  void restartBoot(Drive& d, int64_t now_ns, FrameBatch& out);
   void latch(const char* format, ...) __attribute__((format(printf, 2, 3)));
-  void setDriveFault(Drive& d, const char* format, ...) __attribute__((format(printf, 3, 4)));
-  void buildRpdos(int64_t now_ns, OutFrames& out, bool from_sync);
-  bool closeCycleIfDue(int64_t now_ns);
+  void buildRpdos(int64_t now_ns, FrameBatch& out, bool from_sync);
+  void superviseStop(int64_t now_ns);
+  bool heartbeatAllowed(int64_t now_ns) const;
+  void reject(CommandResult result, const char* format, ...) __attribute__((format(printf, 3, 4)));
+  /// Closes the open cycle into `out` when all replies are in or its reply time is over
+  /// (`force`: now). Returns true if it closed one.
+  bool closeCycleIfDue(int64_t now_ns, bool force, CycleState& out);
+  void publish(const CycleState& s);
   void fillState(CycleState& s, int64_t now_ns) const;
-  void sendAll(const OutFrames& out);
+  void sendAll(const FrameBatch& out);
   Drive* findDrive(uint8_t node_id);
 
   WinchDriverConfig config_;
@@ -133,8 +112,13 @@ private:
   bool enable_requested_ = false;
   int64_t recovered_ns_ = 0;
 
+  uint64_t rejected_commands_ = 0;
+  std::array<char, 128> last_rejection_{};
+
   // Safety latch.
   bool latched_ = false;
+  int64_t latched_ns_ = 0;
+  bool master_heartbeat_ = true;
   std::array<char, 192> stop_reason_{};
   bool bus_off_ = false;
   bool bus_error_passive_ = false;
@@ -151,7 +135,9 @@ private:
   uint64_t cycle_overruns_ = 0;
   PeriodStatsAccumulator jitter_;
   CycleState latest_;
-  CycleState publish_;
+  CycleState publish_rx_;    // filled by the receive thread
+  CycleState publish_sync_;  // filled by the SYNC thread when the receive thread is late
+  std::mutex callback_mutex_;
   CycleCallback callback_;
   std::string realtime_status_;
 
