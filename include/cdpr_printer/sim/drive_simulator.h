@@ -37,7 +37,7 @@ struct DriveModelParams
   double stop_time_constant_s = 0.01;
   /// Encoder resolution (winch.encoder_counts_per_motor_turn).
   int encoder_counts_per_turn = 4096;
-  /// 0x1017 after reset (issue: 100 ms).
+  /// 0x1017 after reset (the drive's own heartbeat period, ms).
   uint16_t default_heartbeat_ms = 100;
   /// 0x6502 bit mask (bit 2 = profile velocity). Without bit 2, writing 0x6060 = 3 aborts.
   uint32_t supported_modes = 1u << 2;
