@@ -1,6 +1,7 @@
 #include "cdpr_printer/ros/winch_conversions.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/core/yaml_reader.h"
@@ -47,6 +48,61 @@ void toMessage(const can::CycleState& s, const ::ros::Time& stamp, WinchState& m
     m.rx_frames = d.rx_frames;
     m.rejected_samples = d.rejected_samples;
   }
+}
+
+bool fromMessage(const WinchState& msg, can::CycleState& s, std::string* error)
+{
+  if (msg.drives.size() > static_cast<std::size_t>(can::kMaxDrives) ||
+      msg.safety > static_cast<uint8_t>(can::SafetyState::kStopped))
+  {
+    if (error)
+    {
+      *error = "WinchState with " + std::to_string(msg.drives.size()) + " drives or safety " +
+               std::to_string(msg.safety) + " out of range";
+    }
+    return false;
+  }
+  s.sync_sequence = msg.sync_sequence;
+  s.sync_stamp_ns = static_cast<int64_t>(msg.header.stamp.toNSec());
+  s.complete = msg.complete;
+  s.reply_delay_s = msg.reply_delay_s;
+  s.safety = static_cast<can::SafetyState>(msg.safety);
+  s.enable_requested = msg.enable_requested;
+  s.command_timeout = msg.command_timeout;
+  s.bus_off = msg.bus_off;
+  s.bus_error_passive = msg.bus_error_passive;
+  std::snprintf(s.stop_reason.data(), s.stop_reason.size(), "%s", msg.stop_reason.c_str());
+  s.drive_count = static_cast<int>(msg.drives.size());
+  for (std::size_t i = 0; i < msg.drives.size(); ++i)
+  {
+    const WinchDriveState& m = msg.drives[i];
+    can::DriveStatus& d = s.drives[i];
+    d.node_id = m.node_id;
+    d.link = m.link <= static_cast<uint8_t>(can::DriveLink::kFailed)
+                 ? static_cast<can::DriveLink>(m.link)
+                 : can::DriveLink::kFailed;
+    // Only the NMT states of CiA 301; anything else reads as not heard.
+    const uint8_t nmt = m.nmt_state;
+    d.nmt = nmt == 0x00 || nmt == 0x04 || nmt == 0x05 || nmt == 0x7F
+                ? static_cast<can::canopen::NmtState>(nmt)
+                : can::canopen::NmtState::kUnknown;
+    d.state = m.cia402_state <= static_cast<uint8_t>(can::cia402::State::kFault)
+                  ? static_cast<can::cia402::State>(m.cia402_state)
+                  : can::cia402::State::kUnknown;
+    d.statusword = m.statusword;
+    d.encoder_count = m.encoder_count;
+    d.motor_angle_rad = m.motor_angle_rad;
+    d.velocity_rad_s = m.motor_velocity_rad_s;
+    d.commanded_rad_s = m.commanded_velocity_rad_s;
+    d.fresh = m.fresh;
+    d.fault = m.fault;
+    d.emcy_code = m.emcy_code;
+    std::snprintf(d.fault_text.data(), d.fault_text.size(), "%s", m.fault_text.c_str());
+    d.missed_syncs = m.missed_syncs;
+    d.rx_frames = m.rx_frames;
+    d.rejected_samples = m.rejected_samples;
+  }
+  return true;
 }
 
 CommandCheck checkCommand(const WinchCommand& msg, const ::ros::Time& now, double max_age_s)

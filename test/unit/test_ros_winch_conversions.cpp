@@ -186,10 +186,12 @@ TEST(RosWinchConversions, OutOfRangeDriveEnumsBecomeTheSafeValue)
   toMessage(sampleCycle(2), ::ros::Time(1.0), msg);
   msg.drives[0].link = 200;
   msg.drives[1].cia402_state = 99;
+  msg.drives[1].nmt_state = 3;  // no NMT state of CiA 301
   can::CycleState out;
   ASSERT_TRUE(fromMessage(msg, out));
   EXPECT_EQ(out.drives[0].link, can::DriveLink::kFailed);
   EXPECT_EQ(out.drives[1].state, can::cia402::State::kUnknown);
+  EXPECT_EQ(out.drives[1].nmt, can::canopen::NmtState::kUnknown);
 }
 
 WinchCommand command(double v0, double v1, double v2, double v3, bool enable)

@@ -21,6 +21,10 @@ namespace ros_io
 /// Fills `msg` (reusing its drive array: no allocation once sized) from a cycle.
 void toMessage(const can::CycleState& state, const ::ros::Time& stamp, WinchState& msg);
 
+/// Drive states of a message back into core types (for consumers of /winch/state).
+/// Returns false (with a reason) when the message has more drives than kMaxDrives.
+bool fromMessage(const WinchState& msg, can::CycleState& state, std::string* error = nullptr);
+
 struct CommandCheck
 {
   bool valid = false;
