@@ -1,4 +1,4 @@
-#include "cdpr_printer/can/drive_simulator.h"
+#include "cdpr_printer/sim/drive_simulator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +7,10 @@
 
 namespace cdpr_printer
 {
-namespace can
+namespace sim
 {
-using namespace canopen;
-namespace cia = cia402;
+using namespace can::canopen;
+namespace cia = can::cia402;
 
 namespace
 {
@@ -18,6 +18,7 @@ constexpr double kTwoPi = 2.0 * cia::kPi;
 constexpr double kRpmToRadS = kTwoPi / 60.0;
 // Below this speed the fault reaction counts as finished (0.5 rpm).
 constexpr double kStoppedRadS = 0.5 * kRpmToRadS;
+
 }  // namespace
 
 DriveModelParams driveModelFromGeometry(const core::Geometry& geometry)
@@ -83,7 +84,7 @@ void SimulatedDrive::powerOn(double now_s, const FrameSink& sink)
 
 void SimulatedDrive::emit(const Frame& frame, const FrameSink& sink)
 {
-  if (silenced() || !powered_)
+  if (mute() || !powered_)
   {
     return;
   }
@@ -166,7 +167,7 @@ void SimulatedDrive::advanceTo(double now_s, const FrameSink& sink)
   }
 
   // Injected fault durations.
-  if ((fault_ == InjectedFault::kSilence || fault_ == InjectedFault::kHeartbeatLoss) &&
+  if (fault_ != InjectedFault::kNone && fault_ != InjectedFault::kDriveFault &&
       fault_until_s_ > 0.0 && now_s >= fault_until_s_)
   {
     clearInjectedFault();
@@ -229,6 +230,7 @@ void SimulatedDrive::injectFault(InjectedFault fault, double duration_s, double 
       return;
     case InjectedFault::kSilence:
     case InjectedFault::kHeartbeatLoss:
+    case InjectedFault::kTransmitLoss:
       fault_ = fault;
       fault_until_s_ = duration_s > 0.0 ? now_s + duration_s : 0.0;
       return;
@@ -439,368 +441,6 @@ void SimulatedDrive::handleSdo(const SdoMessage& request, double now_s, const Fr
   }
 }
 
-bool SimulatedDrive::mappable(bool receive, uint32_t entry) const
-{
-  const PdoEntry e = PdoEntry::decode(entry);
-  if (e.subindex != 0)
-  {
-    return false;
-  }
-  if (receive)
-  {
-    return (e.index == cia::kControlword && e.bits == 16) ||
-           (e.index == cia::kTargetVelocity && e.bits == 32) ||
-           (e.index == cia::kModesOfOperation && e.bits == 8);
-  }
-  return (e.index == cia::kStatusword && e.bits == 16) ||
-         (e.index == cia::kPositionActual && e.bits == 32) ||
-         (e.index == cia::kVelocityActual && e.bits == 32) ||
-         (e.index == cia::kModesOfOperationDisplay && e.bits == 8) ||
-         (e.index == cia::kErrorCode && e.bits == 16) || (e.index == 0x1001 && e.bits == 8);
-}
-
-uint32_t SimulatedDrive::readObject(uint16_t index, uint8_t sub, uint32_t& value,
-                                    uint8_t& size) const
-{
-  auto one = [&](uint32_t v, uint8_t s) -> uint32_t
-  {
-    if (sub != 0)
-    {
-      return kAbortNoSubIndex;
-    }
-    value = v;
-    size = s;
-    return 0;
-  };
-  // PDO communication parameters (0x1400-0x1403 receive, 0x1800-0x1803 transmit).
-  const auto pdo_parameter = [&](const Pdo& p) -> uint32_t
-  {
-    switch (sub)
-    {
-      case 0:
-        value = 2;
-        size = 1;
-        return 0;
-      case 1:
-        value = p.cob_id;
-        size = 4;
-        return 0;
-      case 2:
-        value = p.transmission_type;
-        size = 1;
-        return 0;
-      default:
-        return kAbortNoSubIndex;
-    }
-  };
-  if (index >= 0x1400 && index <= 0x1403)
-  {
-    return pdo_parameter(rpdo_[index - 0x1400]);
-  }
-  if (index >= 0x1800 && index <= 0x1803)
-  {
-    return pdo_parameter(tpdo_[index - 0x1800]);
-  }
-  if ((index >= 0x1600 && index <= 0x1603) || (index >= 0x1A00 && index <= 0x1A03))
-  {
-    const Pdo& p = index < 0x1A00 ? rpdo_[index - 0x1600] : tpdo_[index - 0x1A00];
-    if (sub == 0)
-    {
-      value = p.count;
-      size = 1;
-      return 0;
-    }
-    if (sub <= 8)
-    {
-      value = p.mapping[sub - 1];
-      size = 4;
-      return 0;
-    }
-    return kAbortNoSubIndex;
-  }
-  switch (index)
-  {
-    case 0x1000:
-      return one(0x00020192, 4);  // CiA 402 device, servo drive
-    case 0x1001:
-      return one(error_register_, 1);
-    case 0x1016:
-      if (sub == 0)
-      {
-        value = 1;
-        size = 1;
-        return 0;
-      }
-      if (sub == 1)
-      {
-        value = consumer_heartbeat_;
-        size = 4;
-        return 0;
-      }
-      return kAbortNoSubIndex;
-    case 0x1017:
-      return one(heartbeat_ms_, 2);
-    case 0x1018:
-      if (sub == 0)
-      {
-        value = 4;
-        size = 1;
-        return 0;
-      }
-      if (sub == 1)
-      {
-        value = 0x00000CD9;
-        size = 4;
-        return 0;
-      }  // vendor: simulated
-      if (sub == 2)
-      {
-        value = 0x00060118;
-        size = 4;
-        return 0;
-      }  // product: PBLCB60-118 sim
-      if (sub == 3)
-      {
-        value = 0x00010000;
-        size = 4;
-        return 0;
-      }  // revision
-      if (sub == 4)
-      {
-        value = node_id_;
-        size = 4;
-        return 0;
-      }  // serial number
-      return kAbortNoSubIndex;
-    case cia::kErrorCode:
-      return one(error_code_, 2);
-    case cia::kControlword:
-      return one(controlword_, 2);
-    case cia::kStatusword:
-      return one(statusword(), 2);
-    case cia::kModesOfOperation:
-      return one(static_cast<uint8_t>(mode_), 1);
-    case cia::kModesOfOperationDisplay:
-      return one(static_cast<uint8_t>(mode_), 1);
-    case cia::kPositionActual:
-      return one(static_cast<uint32_t>(encoderCount()), 4);
-    case cia::kVelocityActual:
-      return one(static_cast<uint32_t>(velocityActualCentiRpm()), 4);
-    case cia::kTargetVelocity:
-      return one(static_cast<uint32_t>(target_velocity_), 4);
-    case cia::kSupportedDriveModes:
-      return one(params_.supported_modes, 4);
-    case kSimFaultObject:
-      return one(static_cast<uint8_t>(fault_), 1);
-    case kSimFaultDurationObject:
-      return one(fault_duration_ms_, 4);
-    default:
-      return kAbortNoObject;
-  }
-}
-
-uint32_t SimulatedDrive::writePdoParameter(bool receive, int number, uint8_t sub, uint32_t value)
-{
-  Pdo& p = receive ? rpdo_[number] : tpdo_[number];
-  if (sub == 0)
-  {
-    return kAbortReadOnly;
-  }
-  if (sub == 1)
-  {
-    const bool new_valid = (value & 0x80000000u) == 0;
-    if ((value & 0x20000000u) != 0)
-    {
-      return kAbortInvalidValue;  // 29-bit COB-IDs not supported
-    }
-    if (p.valid() && new_valid && (value & 0x7FF) != (p.cob_id & 0x7FF))
-    {
-      return kAbortInvalidValue;  // CiA 301: invalidate before changing the COB-ID
-    }
-    p.cob_id = value & 0xC00007FFu;
-    p.sync_count = 0;
-    p.rx_pending = false;
-    return 0;
-  }
-  if (sub == 2)
-  {
-    const bool ok =
-        receive ? (value <= 240 || value == 254 || value == 255) : (value >= 1 && value <= 240);
-    if (value > 0xFF || !ok)
-    {
-      return kAbortInvalidValue;
-    }
-    p.transmission_type = static_cast<uint8_t>(value);
-    return 0;
-  }
-  return kAbortNoSubIndex;
-}
-
-uint32_t SimulatedDrive::writePdoMapping(bool receive, int number, uint8_t sub, uint32_t value)
-{
-  Pdo& p = receive ? rpdo_[number] : tpdo_[number];
-  if (p.valid())
-  {
-    return kAbortDeviceState;  // mapping changes need an invalid PDO (CiA 301 7.5.2.36)
-  }
-  if (sub == 0)
-  {
-    if (value > 8)
-    {
-      return kAbortValueHigh;
-    }
-    int bits = 0;
-    for (uint32_t i = 0; i < value; ++i)
-    {
-      if (!mappable(receive, p.mapping[i]))
-      {
-        return kAbortNotMappable;
-      }
-      bits += PdoEntry::decode(p.mapping[i]).bits;
-    }
-    if (bits > 64)
-    {
-      return kAbortPdoLength;
-    }
-    p.count = static_cast<uint8_t>(value);
-    return 0;
-  }
-  if (sub > 8)
-  {
-    return kAbortNoSubIndex;
-  }
-  if (p.count != 0)
-  {
-    return kAbortDeviceState;  // sub 0 must be 0 while entries change
-  }
-  if (!mappable(receive, value))
-  {
-    return kAbortNotMappable;
-  }
-  p.mapping[sub - 1] = value;
-  return 0;
-}
-
-uint32_t SimulatedDrive::writeObject(uint16_t index, uint8_t sub, uint32_t value, uint8_t size,
-                                     double now_s, const FrameSink& sink)
-{
-  // Length check against the object's data type (size 0: not indicated, accept).
-  auto check = [&](uint8_t expected) -> uint32_t
-  {
-    if (size != 0 && size > expected)
-      return kAbortTypeLengthHigh;
-    if (size != 0 && size < expected)
-      return kAbortTypeLengthLow;
-    return 0;
-  };
-  uint32_t abort = 0;
-  if (index >= 0x1400 && index <= 0x1403)
-  {
-    if ((abort = check(sub == 1 ? 4 : 1)))
-      return abort;
-    return writePdoParameter(true, index - 0x1400, sub, value);
-  }
-  if (index >= 0x1800 && index <= 0x1803)
-  {
-    if ((abort = check(sub == 1 ? 4 : 1)))
-      return abort;
-    return writePdoParameter(false, index - 0x1800, sub, value);
-  }
-  if ((index >= 0x1600 && index <= 0x1603) || (index >= 0x1A00 && index <= 0x1A03))
-  {
-    if (sub > 8)
-      return kAbortNoSubIndex;
-    if ((abort = check(sub == 0 ? 1 : 4)))
-      return abort;
-    const bool receive = index < 0x1A00;
-    return writePdoMapping(receive, receive ? index - 0x1600 : index - 0x1A00, sub, value);
-  }
-  if (index == 0x1016)
-  {
-    if (sub == 0)
-      return kAbortReadOnly;
-    if (sub != 1)
-      return kAbortNoSubIndex;
-    if ((abort = check(4)))
-      return abort;
-    if ((value & 0xFF000000u) != 0)
-      return kAbortInvalidValue;
-    consumer_heartbeat_ = value;
-    consumer_last_s_ = -1.0;
-    return 0;
-  }
-  auto single = [&](uint8_t expected) -> uint32_t
-  {
-    if (sub != 0)
-      return kAbortNoSubIndex;
-    return check(expected);
-  };
-  switch (index)
-  {
-    case 0x1000:
-    case 0x1001:
-    case 0x1018:
-    case cia::kErrorCode:
-    case cia::kStatusword:
-    case cia::kModesOfOperationDisplay:
-    case cia::kPositionActual:
-    case cia::kVelocityActual:
-    case cia::kSupportedDriveModes:
-      if (index == 0x1018 && sub > 4)
-        return kAbortNoSubIndex;
-      if (index != 0x1018 && sub != 0)
-        return kAbortNoSubIndex;
-      return kAbortReadOnly;
-    case 0x1017:
-      if ((abort = single(2)))
-        return abort;
-      heartbeat_ms_ = static_cast<uint16_t>(value);
-      next_heartbeat_s_ = now_s + heartbeat_ms_ * 1e-3;
-      return 0;
-    case cia::kControlword:
-      if ((abort = single(2)))
-        return abort;
-      applyControlword(static_cast<uint16_t>(value));
-      if (reset_emcy_pending_)
-      {
-        reset_emcy_pending_ = false;
-        emit(makeEmcy(node_id_, 0x0000, 0x00), sink);  // CiA 301: EMCY "error reset"
-      }
-      return 0;
-    case cia::kModesOfOperation:
-    {
-      if ((abort = single(1)))
-        return abort;
-      const int8_t mode = static_cast<int8_t>(signExtend(value, 1));
-      if (mode != 0 && (mode < 1 || mode > 31 || !(params_.supported_modes & (1u << (mode - 1)))))
-      {
-        return kAbortInvalidValue;
-      }
-      mode_ = mode;
-      return 0;
-    }
-    case cia::kTargetVelocity:
-      if ((abort = single(4)))
-        return abort;
-      target_velocity_ = static_cast<int32_t>(value);
-      return 0;
-    case kSimFaultDurationObject:
-      if ((abort = single(4)))
-        return abort;
-      fault_duration_ms_ = value;
-      return 0;
-    case kSimFaultObject:
-      if ((abort = single(1)))
-        return abort;
-      if (value > 3)
-        return kAbortValueHigh;
-      injectFault(static_cast<InjectedFault>(value), fault_duration_ms_ * 1e-3, now_s, sink);
-      return 0;
-    default:
-      return kAbortNoObject;
-  }
-}
-
 // ---------------------------------------------------------------------------
 
 DriveSimulator::DriveSimulator(const std::vector<uint8_t>& node_ids, const DriveModelParams& params)
@@ -856,93 +496,5 @@ SimulatedDrive* DriveSimulator::find(uint8_t node_id)
   return nullptr;
 }
 
-// ---------------------------------------------------------------------------
-
-DriveSimRunner::DriveSimRunner(std::unique_ptr<CanBus> bus, const std::vector<uint8_t>& node_ids,
-                               const DriveModelParams& params, double max_step_s, Clock clock)
-  : bus_(std::move(bus))
-  , simulator_(node_ids, params)
-  , max_step_s_(max_step_s)
-  , epoch_ns_(detail::monotonicNowNs())
-  , clock_(std::move(clock))
-{
-  sink_ = [this](const Frame& f) { bus_->send(f); };
-}
-
-DriveSimRunner::~DriveSimRunner()
-{
-  stop();
-}
-
-double DriveSimRunner::nowS() const
-{
-  return clock_ ? clock_() : (detail::monotonicNowNs() - epoch_ns_) * 1e-9;
-}
-
-void DriveSimRunner::start()
-{
-  if (running_.exchange(true))
-  {
-    return;
-  }
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    simulator_.powerOn(nowS(), sink_);
-  }
-  thread_ = std::thread([this] { loop(); });
-}
-
-void DriveSimRunner::stop()
-{
-  running_ = false;
-  if (thread_.joinable())
-  {
-    thread_.join();
-  }
-}
-
-void DriveSimRunner::withSimulator(
-    const std::function<void(DriveSimulator&, double, const FrameSink&)>& f)
-{
-  std::lock_guard<std::mutex> lock(mutex_);
-  f(simulator_, nowS(), sink_);
-}
-
-void DriveSimRunner::loop()
-{
-  const int64_t step_ns = static_cast<int64_t>(max_step_s_ * 1e9);
-  while (running_)
-  {
-    Frame frame;
-    const BusResult r = bus_->receive(frame, step_ns);
-    std::lock_guard<std::mutex> lock(mutex_);
-    const double now = nowS();
-    if (r.ok())
-    {
-      simulator_.handleFrame(frame, now, sink_);
-    }
-    else
-    {
-      simulator_.advanceTo(now, sink_);
-      if (r.status == BusStatus::kClosed)
-      {
-        // The hub went away: try to rejoin, the drives keep running meanwhile.
-        try
-        {
-          bus_->reopen();
-        }
-        catch (const BusError&)
-        {
-          struct timespec ts
-          {
-            0, 100000000
-          };
-          nanosleep(&ts, nullptr);
-        }
-      }
-    }
-  }
-}
-
-}  // namespace can
+}  // namespace sim
 }  // namespace cdpr_printer
