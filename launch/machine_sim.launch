@@ -10,6 +10,7 @@
   <arg name="enable_on_start" default="false"/>
   <arg name="duration" default="0"/>
   <arg name="structure_file" default=""/>
+  <arg name="seed" default="0"/>  <!-- 0: the sensors file's seed -->
 
   <param name="/use_sim_time" value="true"/>
 
@@ -21,6 +22,7 @@
     <param name="speedup" value="$(arg speedup)"/>
     <param name="duration" value="$(arg duration)"/>
     <param name="structure_file" value="$(arg structure_file)"/>
+    <param name="seed" value="$(arg seed)"/>
   </node>
   <node pkg="cdpr_printer" type="winch_driver" name="winch_driver" output="screen" required="true">
     <param name="config" value="$(find cdpr_printer)/config/winch_driver.yaml"/>

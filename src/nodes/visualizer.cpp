@@ -1,7 +1,9 @@
 // visualizer: rviz markers of the machine on /cdpr/markers (ros_io::MachineMarkers), at 10 Hz.
 #include <cdpr_printer/CdprState.h>
 #include <cdpr_printer/ControllerStatus.h>
+#include <geometry_msgs/TransformStamped.h>
 #include <ros/ros.h>
+#include <tf2_ros/static_transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include <mutex>
@@ -31,6 +33,9 @@ int main(int argc, char** argv)
                                  cros::stringParam(pnh, "world_frame", "world"),
                                  cros::stringParam(pnh, "drum_frame", "drum"),
                                  static_cast<std::size_t>(cros::doubleParam(pnh, "trail_points", 20000, 2, 1e6)));
+    // The drum's sensor frames (fixed on the drum): where rviz draws the scans.
+    tf2_ros::StaticTransformBroadcaster static_tf;
+    static_tf.sendTransform(cros::drumSensorFrames(geometry, cros::stringParam(pnh, "drum_frame", "drum")));
     std::mutex mutex;
     const ::ros::Publisher pub = nh.advertise<visualization_msgs::MarkerArray>("cdpr/markers", 2);
     const ::ros::Subscriber state_sub = nh.subscribe<CdprState>(

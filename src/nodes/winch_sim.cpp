@@ -48,9 +48,15 @@ public:
         cros::stringParam(pnh, "sensors_config", sim::defaultSensorsConfigPath());
     const std::string machine_path =
         cros::stringParam(pnh, "machine_config", sim::defaultMachineConfigPath());
+    sim::SensorsConfig sensors = sim::loadSensorsConfigFile(sensors_path, geometry);
+    // ~seed (0: the file's) draws another run of every sensor's noise.
+    const double seed = cros::doubleParam(pnh, "seed", 0.0, 0.0, 4294967295.0);
+    if (seed > 0.0)
+    {
+      sensors.seed = static_cast<std::uint64_t>(seed);
+    }
     machine_ = std::make_unique<sim::MachineSimulator>(
-        geometry, sim::loadPlantConfigFile(plant_path, geometry),
-        sim::loadSensorsConfigFile(sensors_path, geometry),
+        geometry, sim::loadPlantConfigFile(plant_path, geometry), sensors,
         sim::loadMachineConfigFile(machine_path, geometry));
     speedup_ = cros::doubleParam(pnh, "speedup", 1.0, 0.1, 100.0);
     time_offset_s_ = cros::doubleParam(pnh, "time_offset", 1.0, 0.0, 1e9);

@@ -41,6 +41,34 @@ std_msgs::ColorRGBA errorColour(double error_m, double full_m)
 }
 }  // namespace
 
+std::vector<geometry_msgs::TransformStamped> drumSensorFrames(const core::Geometry& geometry,
+                                                              const std::string& drum_frame)
+{
+  std::vector<geometry_msgs::TransformStamped> frames;
+  auto add = [&](const std::string& child, const Eigen::Vector3d& p, const Eigen::Quaterniond& q)
+  {
+    geometry_msgs::TransformStamped t;
+    t.header.frame_id = drum_frame;
+    t.child_frame_id = child;
+    t.transform.translation.x = p.x();
+    t.transform.translation.y = p.y();
+    t.transform.translation.z = p.z();
+    t.transform.rotation.x = q.x();
+    t.transform.rotation.y = q.y();
+    t.transform.rotation.z = q.z();
+    t.transform.rotation.w = q.w();
+    frames.push_back(t);
+  };
+  const core::PlatformConfig& p = geometry.platform;
+  add("lidar_north", p.lidar_north.position_m, Eigen::Quaterniond::Identity());
+  add("lidar_south", p.lidar_south.position_m, Eigen::Quaterniond::Identity());
+  // Lidar y along the drum's z: a quarter turn about x.
+  add("lidar_vertical", p.lidar_vertical.position_m,
+      Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2.0, Eigen::Vector3d::UnitX())));
+  add("valve", Eigen::Vector3d(0.0, 0.0, -p.valve_below_b_m), Eigen::Quaterniond::Identity());
+  return frames;
+}
+
 MachineMarkers::MachineMarkers(const core::Geometry& geometry,
                                const control::Trajectory& trajectory, double path_height_m,
                                std::string world_frame, std::string drum_frame,

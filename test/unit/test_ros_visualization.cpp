@@ -4,7 +4,10 @@
 #include "cdpr_printer/core/ik.h"
 #include "test_support.h"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 using namespace cdpr_printer;
 namespace test = cdpr_printer::test;
@@ -76,4 +79,22 @@ TEST(MachineMarkers, CablesEndAtBAndTheSlackOneHasItsOwnColour)
   ASSERT_NE(find(a, "walls", 3), nullptr);  // the window
   ASSERT_NE(find(a, "trajectory", 0), nullptr);
   EXPECT_EQ(find(a, "drum", 0)->header.frame_id, "drum");
+}
+
+TEST(DrumSensorFrames, VerticalLidarRaysLieInTheDrumXZPlane)
+{
+  const auto frames = ros_io::drumSensorFrames(test::referenceGeometry(), "drum");
+  ASSERT_EQ(frames.size(), 4u);
+  const auto& v = frames[2];
+  EXPECT_EQ(v.child_frame_id, "lidar_vertical");
+  const Eigen::Quaterniond q(v.transform.rotation.w, v.transform.rotation.x,
+                             v.transform.rotation.y, v.transform.rotation.z);
+  // Ray at theta = -90 deg in the lidar frame looks down the drum axis.
+  const Eigen::Vector3d down = q * Eigen::Vector3d(0.0, -1.0, 0.0);
+  EXPECT_NEAR(down.z(), -1.0, 1e-12);
+  const Eigen::Vector3d ray = q * Eigen::Vector3d(std::cos(0.3), std::sin(0.3), 0.0);
+  EXPECT_NEAR(ray.x(), std::cos(0.3), 1e-12);
+  EXPECT_NEAR(ray.y(), 0.0, 1e-12);
+  EXPECT_NEAR(ray.z(), std::sin(0.3), 1e-12);
+  EXPECT_NEAR(v.transform.translation.x, 0.22, 1e-12);
 }

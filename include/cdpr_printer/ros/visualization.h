@@ -6,10 +6,12 @@
 
 #include <cdpr_printer/CdprState.h>
 #include <cdpr_printer/ControllerStatus.h>
+#include <geometry_msgs/TransformStamped.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include <deque>
 #include <string>
+#include <vector>
 
 #include "cdpr_printer/control/trajectory.h"
 #include "cdpr_printer/core/config.h"
@@ -19,6 +21,12 @@ namespace cdpr_printer
 {
 namespace ros_io
 {
+/// Fixed transforms from the drum frame to the lidar frames (lidar_north, lidar_south,
+/// lidar_vertical: the vertical lidar's scan plane is the drum's x-z plane, its ray at angle
+/// theta along (cos theta, 0, sin theta)) and to the valve, from the geometry.
+std::vector<geometry_msgs::TransformStamped> drumSensorFrames(const core::Geometry& geometry,
+                                                              const std::string& drum_frame);
+
 class MachineMarkers
 {
 public:
