@@ -28,6 +28,7 @@
   <depend>boost</depend>
   <depend>nlopt</depend>
   <depend>nlohmann-json-dev</depend>
+  <depend>libpcl-all-dev</depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>

@@ -1,0 +1,70 @@
+// Height of B and the fictive height of the structure from the vertical lidar.
+// The floor: the returns within a cone about the drum axis, levelled with the gravity
+// direction; the lowest level that holds a good share of them (a heap under part of the cone
+// sits above it), then the weighted level of the points within a few sigmas of it (or, by
+// configuration, a line through them evaluated under B, which cancels a small tilt error:
+// the levelled frame turns about B). z of B = floor z - that level. The fictive height: how high the structure seen
+// within a radius of B's vertical projection stands above the floor line.
+#ifndef CDPR_PRINTER_ESTIMATION_HEIGHT_ESTIMATOR_H
+#define CDPR_PRINTER_ESTIMATION_HEIGHT_ESTIMATOR_H
+
+#include "cdpr_printer/core/config.h"
+#include "cdpr_printer/estimation/estimation_config.h"
+#include "cdpr_printer/estimation/scan.h"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace cdpr_printer
+{
+namespace estimation
+{
+struct HeightResult
+{
+  bool ok = false;
+  std::string message;
+  /// z of B in the world (m) and its variance.
+  double z_m = 0.0;
+  double variance_m2 = 0.0;
+  int cone_points = 0;
+  int floor_points = 0;
+  /// Slope of the floor line in the levelled scan plane (dz/dx): a residual tilt.
+  double floor_slope = 0.0;
+  /// Height above the floor of the structure near B's vertical projection (0: none seen).
+  double fictive_height_m = 0.0;
+  double fictive_variance_m2 = 0.0;
+  int structure_points = 0;
+  DropCounts drops;
+  double time_s = 0.0;
+};
+
+class HeightEstimator
+{
+public:
+  HeightEstimator(const core::Geometry& geometry, const LidarModelConfig& lidar,
+                  const HeightEstimatorConfig& config);
+
+  HeightResult estimate(const LaserScan& scan, const Eigen::Vector3d& gravity_drum);
+
+  /// The scan's returns in the levelled frame (origin B, z up); false with the reason when the
+  /// scan is not the vertical lidar's or the gravity direction is unusable.
+  bool levelledPoints(const LaserScan& scan, const Eigen::Vector3d& gravity_drum,
+                      std::vector<SpacePoint>* out, DropCounts* drops, std::string* why) const;
+
+  const HeightEstimatorConfig& config() const { return config_; }
+
+private:
+  core::Geometry geometry_;
+  LidarModelConfig lidar_;
+  HeightEstimatorConfig config_;
+  std::vector<SpacePoint> points_;
+  std::vector<int> cone_;
+  std::vector<double> sorted_;
+};
+
+}  // namespace estimation
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_ESTIMATION_HEIGHT_ESTIMATOR_H

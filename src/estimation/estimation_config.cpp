@@ -1,0 +1,271 @@
+#include "cdpr_printer/estimation/estimation_config.h"
+
+#include <cmath>
+#include <initializer_list>
+
+namespace cdpr_printer
+{
+namespace estimation
+{
+using core::YamlReader;
+
+namespace
+{
+constexpr double kDeg = M_PI / 180.0;
+
+// A misspelt key would silently keep a default: reject keys we do not know.
+void onlyKeys(const YamlReader& r, std::initializer_list<const char*> allowed)
+{
+  for (const std::string& key : r.keys())
+  {
+    bool known = false;
+    for (const char* a : allowed)
+    {
+      known = known || key == a;
+    }
+    if (!known)
+    {
+      r.fail(key, "unknown key");
+    }
+  }
+}
+
+double positiveOr(const YamlReader& r, const std::string& key, double default_value)
+{
+  if (!r.has(key))
+  {
+    return default_value;
+  }
+  const double v = r.number(key);
+  if (!(v > 0.0))
+  {
+    r.fail(key, "must be > 0");
+  }
+  return v;
+}
+
+double nonNegativeOr(const YamlReader& r, const std::string& key, double default_value)
+{
+  if (!r.has(key))
+  {
+    return default_value;
+  }
+  const double v = r.number(key);
+  if (!(v >= 0.0))
+  {
+    r.fail(key, "must be >= 0");
+  }
+  return v;
+}
+
+double degreesOr(const YamlReader& r, const std::string& key, double lo_deg, double hi_deg,
+                 double default_rad)
+{
+  return r.has(key) ? r.inRange(key, lo_deg, hi_deg) * kDeg : default_rad;
+}
+
+bool section(const YamlReader& root, const std::string& name, YamlReader* out)
+{
+  if (!root.has(name))
+  {
+    return false;
+  }
+  *out = root.child(name);
+  if (!out->node().IsMap())
+  {
+    root.fail(name, "must be a map");
+  }
+  return true;
+}
+}  // namespace
+
+double LidarModelConfig::sigma(double range_m) const
+{
+  return std::hypot(range_sigma_abs_m, range_sigma_rel * range_m);
+}
+
+LidarModelConfig loadLidarModelConfig(const YamlReader& root)
+{
+  LidarModelConfig c;
+  YamlReader r = root;
+  if (!section(root, "lidar", &r))
+  {
+    return c;
+  }
+  onlyKeys(r, {"range_sigma_abs", "range_sigma_rel", "range", "drum_exclusion_radius",
+               "drum_exclusion_margin", "max_tilt_deg"});
+  c.range_sigma_abs_m = positiveOr(r, "range_sigma_abs", c.range_sigma_abs_m);
+  c.range_sigma_rel = nonNegativeOr(r, "range_sigma_rel", c.range_sigma_rel);
+  if (c.range_sigma_rel > 0.2)
+  {
+    r.fail("range_sigma_rel", "must be <= 0.2 (a fraction of the range)");
+  }
+  if (r.has("range"))
+  {
+    const Eigen::Vector2d range = r.interval("range");
+    if (!(range[0] >= 0.0))
+    {
+      r.fail("range", "the minimum range must be >= 0");
+    }
+    c.range_min_m = range[0];
+    c.range_max_m = range[1];
+  }
+  c.drum_exclusion_radius_m = nonNegativeOr(r, "drum_exclusion_radius", c.drum_exclusion_radius_m);
+  c.drum_exclusion_margin_m = nonNegativeOr(r, "drum_exclusion_margin", c.drum_exclusion_margin_m);
+  c.max_tilt_deg = r.has("max_tilt_deg") ? r.inRange("max_tilt_deg", 0.1, 60.0) : c.max_tilt_deg;
+  return c;
+}
+
+WallLocalizerConfig loadWallLocalizerConfig(const YamlReader& root)
+{
+  WallLocalizerConfig c;
+  YamlReader r = root;
+  if (!section(root, "wall_localizer", &r))
+  {
+    return c;
+  }
+  onlyKeys(r, {"yaw_range_deg",
+               "scans_per_fix",
+               "max_gap",
+               "gap_sigma",
+               "max_missing_rays",
+               "alignment_stride",
+               "alignment_sigma",
+               "min_cluster_points",
+               "min_cluster_length",
+               "outlier_sigma",
+               "merge_angle_deg",
+               "merge_offset",
+               "max_yaw_mismatch_deg",
+               "max_line_variance",
+               "duplicate_distance",
+               "duplicate_yaw_deg",
+               "max_candidates",
+               "workspace_margin",
+               "gate_sigma",
+               "gate_min",
+               "window_margin",
+               "max_iterations",
+               "min_points_per_direction",
+               "max_jump",
+               "max_yaw_jump_deg",
+               "confirm_max_distance"});
+  if (r.has("yaw_range_deg"))
+  {
+    const Eigen::Vector2d g = r.interval("yaw_range_deg");
+    if (g[0] < -180.0 || g[1] > 180.0)
+    {
+      r.fail("yaw_range_deg", "must lie within [-180, 180] degrees");
+    }
+    c.yaw_range_rad = g * kDeg;
+  }
+  c.scans_per_fix = static_cast<int>(r.integer("scans_per_fix", 1, 10, c.scans_per_fix));
+  c.max_gap_m = positiveOr(r, "max_gap", c.max_gap_m);
+  c.gap_sigma = nonNegativeOr(r, "gap_sigma", c.gap_sigma);
+  c.max_missing_rays = static_cast<int>(r.integer("max_missing_rays", 0, 100, c.max_missing_rays));
+  c.alignment_stride = static_cast<int>(r.integer("alignment_stride", 1, 200, c.alignment_stride));
+  c.alignment_sigma = positiveOr(r, "alignment_sigma", c.alignment_sigma);
+  c.min_cluster_points =
+      static_cast<int>(r.integer("min_cluster_points", 3, 100000, c.min_cluster_points));
+  c.min_cluster_length_m = nonNegativeOr(r, "min_cluster_length", c.min_cluster_length_m);
+  c.outlier_sigma = r.inRange("outlier_sigma", 1.0, 100.0, c.outlier_sigma);
+  c.merge_angle_rad = degreesOr(r, "merge_angle_deg", 0.0, 45.0, c.merge_angle_rad);
+  c.merge_offset_m = nonNegativeOr(r, "merge_offset", c.merge_offset_m);
+  c.max_yaw_mismatch_rad = degreesOr(r, "max_yaw_mismatch_deg", 0.0, 90.0, c.max_yaw_mismatch_rad);
+  c.max_line_variance_m2 = positiveOr(r, "max_line_variance", c.max_line_variance_m2);
+  c.duplicate_distance_m = nonNegativeOr(r, "duplicate_distance", c.duplicate_distance_m);
+  c.duplicate_yaw_rad = degreesOr(r, "duplicate_yaw_deg", 0.0, 90.0, c.duplicate_yaw_rad);
+  c.max_candidates = static_cast<int>(r.integer("max_candidates", 1, 1000, c.max_candidates));
+  c.workspace_margin_m = nonNegativeOr(r, "workspace_margin", c.workspace_margin_m);
+  c.gate_sigma = r.inRange("gate_sigma", 1.0, 100.0, c.gate_sigma);
+  c.gate_min_m = positiveOr(r, "gate_min", c.gate_min_m);
+  c.window_margin_m = nonNegativeOr(r, "window_margin", c.window_margin_m);
+  c.max_iterations = static_cast<int>(r.integer("max_iterations", 1, 100, c.max_iterations));
+  c.min_points_per_direction = static_cast<int>(
+      r.integer("min_points_per_direction", 3, 100000, c.min_points_per_direction));
+  c.max_jump_m = positiveOr(r, "max_jump", c.max_jump_m);
+  c.max_yaw_jump_rad = degreesOr(r, "max_yaw_jump_deg", 0.01, 180.0, c.max_yaw_jump_rad);
+  c.confirm_max_distance_m = positiveOr(r, "confirm_max_distance", c.confirm_max_distance_m);
+  return c;
+}
+
+HeightEstimatorConfig loadHeightEstimatorConfig(const YamlReader& root)
+{
+  HeightEstimatorConfig c;
+  YamlReader r = root;
+  if (!section(root, "height_estimator", &r))
+  {
+    return c;
+  }
+  onlyKeys(r, {"cone_half_angle_deg", "floor_support_fraction", "min_floor_points",
+               "floor_inlier_sigma", "floor_z", "extrapolate_under_b", "fictive_radius",
+               "structure_sigma", "min_structure_points"});
+  c.cone_half_angle_rad = degreesOr(r, "cone_half_angle_deg", 1.0, 80.0, c.cone_half_angle_rad);
+  c.floor_support_fraction =
+      r.inRange("floor_support_fraction", 0.01, 1.0, c.floor_support_fraction);
+  c.min_floor_points = static_cast<int>(r.integer("min_floor_points", 2, 10000, c.min_floor_points));
+  c.floor_inlier_sigma = r.inRange("floor_inlier_sigma", 1.0, 20.0, c.floor_inlier_sigma);
+  c.floor_z_m = r.inRange("floor_z", -10.0, 10.0, c.floor_z_m);
+  c.extrapolate_under_b = r.boolean("extrapolate_under_b", c.extrapolate_under_b);
+  c.fictive_radius_m = positiveOr(r, "fictive_radius", c.fictive_radius_m);
+  c.structure_sigma = r.inRange("structure_sigma", 0.0, 20.0, c.structure_sigma);
+  c.min_structure_points =
+      static_cast<int>(r.integer("min_structure_points", 1, 10000, c.min_structure_points));
+  return c;
+}
+
+StructureConfig loadStructureConfig(const YamlReader& root)
+{
+  StructureConfig c;
+  YamlReader r = root;
+  if (!section(root, "structure", &r))
+  {
+    return c;
+  }
+  onlyKeys(r, {"period", "voxel_size", "xy_margin", "z_range"});
+  c.period_s = r.has("period") ? r.inRange("period", 0.1, 3600.0) : c.period_s;
+  c.voxel_size_m = r.has("voxel_size") ? r.inRange("voxel_size", 0.001, 1.0) : c.voxel_size_m;
+  c.xy_margin_m = nonNegativeOr(r, "xy_margin", c.xy_margin_m);
+  if (r.has("z_range"))
+  {
+    c.z_range_m = r.interval("z_range");
+  }
+  return c;
+}
+
+namespace
+{
+LidarEstimationConfig loadAll(const YamlReader& root)
+{
+  if (!root.node().IsMap())
+  {
+    throw core::ConfigError(root.file(), "(root)", "(not a map)", "must be a map of sections");
+  }
+  LidarEstimationConfig c;
+  c.lidar = loadLidarModelConfig(root);
+  c.wall_localizer = loadWallLocalizerConfig(root);
+  c.height_estimator = loadHeightEstimatorConfig(root);
+  c.structure = loadStructureConfig(root);
+  c.source = root.file();
+  return c;
+}
+}  // namespace
+
+LidarEstimationConfig loadLidarEstimationConfigFile(const std::string& path)
+{
+  return loadAll(YamlReader::fromFile(path));
+}
+
+LidarEstimationConfig loadLidarEstimationConfigString(const std::string& yaml_text,
+                                                      const std::string& source_name)
+{
+  return loadAll(YamlReader::fromString(yaml_text, source_name));
+}
+
+std::string defaultEstimationConfigPath()
+{
+  return core::configPath("estimation.yaml");
+}
+
+}  // namespace estimation
+}  // namespace cdpr_printer

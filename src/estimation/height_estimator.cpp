@@ -1,0 +1,215 @@
+#include "cdpr_printer/estimation/height_estimator.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+
+namespace cdpr_printer
+{
+namespace estimation
+{
+namespace
+{
+// Below this extent along the scan plane the floor's slope is not measurable: level fit.
+constexpr double kMinSpanForSlope_m = 0.15;
+}  // namespace
+
+HeightEstimator::HeightEstimator(const core::Geometry& geometry, const LidarModelConfig& lidar,
+                                 const HeightEstimatorConfig& config)
+  : geometry_(geometry), lidar_(lidar), config_(config)
+{
+}
+
+bool HeightEstimator::levelledPoints(const LaserScan& scan, const Eigen::Vector3d& gravity_drum,
+                                     std::vector<SpacePoint>* out, DropCounts* drops,
+                                     std::string* why) const
+{
+  out->clear();
+  if (scan.lidar != LidarId::kVertical)
+  {
+    *why = std::string("a ") + lidarName(scan.lidar) + " scan is not the vertical lidar's";
+    return false;
+  }
+  Eigen::Matrix3d level;
+  if (!levellingRotation(gravity_drum, lidar_.max_tilt_deg, &level, why))
+  {
+    return false;
+  }
+  preprocessVertical(scan, geometry_.platform.lidar_vertical.position_m, level, geometry_.platform,
+                     lidar_, out, drops);
+  return true;
+}
+
+HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vector3d& gravity_drum)
+{
+  HeightResult result;
+  result.time_s = scan.stamp_s;
+  std::string why;
+  if (!levelledPoints(scan, gravity_drum, &points_, &result.drops, &why))
+  {
+    result.message = why;
+    return result;
+  }
+  cone_.clear();
+  for (int k = 0; k < static_cast<int>(points_.size()); ++k)
+  {
+    if (points_[k].off_axis_rad <= config_.cone_half_angle_rad)
+    {
+      cone_.push_back(k);
+    }
+  }
+  result.cone_points = static_cast<int>(cone_.size());
+  const int support =
+      std::max(config_.min_floor_points,
+               static_cast<int>(std::ceil(config_.floor_support_fraction * cone_.size())));
+  if (static_cast<int>(cone_.size()) < support)
+  {
+    result.message = "floor not found: " + std::to_string(cone_.size()) +
+                     " returns within the cone (need " + std::to_string(support) + ")";
+    return result;
+  }
+  // The lowest level with enough support: slide a window of the noise's width up the
+  // sorted heights.
+  sorted_.clear();
+  double sigma_sum = 0.0;
+  for (int k : cone_)
+  {
+    sorted_.push_back(points_[k].p.z());
+    sigma_sum += points_[k].sigma_m;
+  }
+  std::sort(sorted_.begin(), sorted_.end());
+  const double sigma_typ = sigma_sum / cone_.size();
+  const double width = 2.0 * config_.floor_inlier_sigma * sigma_typ;
+  double level = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t i = 0, j = 0; i < sorted_.size(); ++i)
+  {
+    j = std::max(j, i);
+    while (j + 1 < sorted_.size() && sorted_[j + 1] <= sorted_[i] + width)
+    {
+      ++j;
+    }
+    if (static_cast<int>(j - i + 1) >= support)
+    {
+      level = sorted_[(i + j) / 2];
+      break;
+    }
+  }
+  if (!std::isfinite(level))
+  {
+    result.message = "floor not found: no level holds " + std::to_string(support) + " returns";
+    return result;
+  }
+  // Weighted line z = a + b x through the floor points, refitted with the points near it.
+  double a = level, b = 0.0;
+  Eigen::Matrix2d h = Eigen::Matrix2d::Identity();
+  double chi2 = 0.0;
+  int used = 0;
+  for (int iteration = 0; iteration < 5; ++iteration)
+  {
+    h.setZero();
+    Eigen::Vector2d g = Eigen::Vector2d::Zero();
+    double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
+    used = 0;
+    for (int k : cone_)
+    {
+      const SpacePoint& pt = points_[k];
+      // Vertical component of the range noise.
+      const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
+      const double r = pt.p.z() - (a + b * pt.p.x());
+      if (std::abs(r) > config_.floor_inlier_sigma * sz)
+      {
+        continue;
+      }
+      const double w = 1.0 / (sz * sz);
+      const Eigen::Vector2d j(1.0, pt.p.x());
+      h += w * j * j.transpose();
+      g += w * pt.p.z() * j;
+      x_min = std::min(x_min, pt.p.x());
+      x_max = std::max(x_max, pt.p.x());
+      ++used;
+    }
+    if (used < config_.min_floor_points)
+    {
+      result.message = "floor not found: " + std::to_string(used) + " returns near the floor level";
+      return result;
+    }
+    const double a_old = a, b_old = b;
+    if (config_.extrapolate_under_b && x_max - x_min >= kMinSpanForSlope_m)
+    {
+      const Eigen::Vector2d ab = h.ldlt().solve(g);
+      a = ab[0];
+      b = ab[1];
+    }
+    else
+    {
+      a = g[0] / h(0, 0);
+      b = 0.0;
+      h(0, 1) = h(1, 0) = 0.0;
+      h(1, 1) = 1.0;
+    }
+    if (std::abs(a - a_old) < 1e-6 && std::abs(b - b_old) < 1e-6)
+    {
+      break;
+    }
+  }
+  chi2 = 0.0;
+  for (int k : cone_)
+  {
+    const SpacePoint& pt = points_[k];
+    const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
+    const double r = pt.p.z() - (a + b * pt.p.x());
+    if (std::abs(r) <= config_.floor_inlier_sigma * sz)
+    {
+      chi2 += r * r / (sz * sz);
+    }
+  }
+  const Eigen::Matrix2d cov = h.inverse() * std::max(1.0, chi2 / std::max(1, used - 2));
+  result.floor_points = used;
+  result.floor_slope = b;
+  // Under B (x = 0 of the levelled frame) the floor is at z = a below B.
+  result.z_m = config_.floor_z_m - a;
+  result.variance_m2 = cov(0, 0);
+  result.ok = true;
+
+  // Structure near B's vertical projection.
+  sorted_.clear();
+  for (const SpacePoint& pt : points_)
+  {
+    // Above the valve's bottom it is not structure under the drum (ceiling, walls).
+    if (pt.p.head<2>().norm() > config_.fictive_radius_m ||
+        pt.p.z() > -geometry_.platform.valve_below_b_m)
+    {
+      continue;
+    }
+    const double height = pt.p.z() - (a + b * pt.p.x());
+    const double sz = std::max(lidar_.range_sigma_abs_m, pt.sigma_m * std::abs(std::cos(pt.off_axis_rad)));
+    if (height > config_.structure_sigma * sz)
+    {
+      sorted_.push_back(height);
+    }
+  }
+  result.structure_points = static_cast<int>(sorted_.size());
+  if (result.structure_points >= config_.min_structure_points)
+  {
+    // The top of what is seen: the median of its highest quarter (at least 3 points).
+    std::sort(sorted_.begin(), sorted_.end());
+    const std::size_t top = std::max<std::size_t>(3, sorted_.size() / 4);
+    const std::size_t first = sorted_.size() - std::min(top, sorted_.size());
+    result.fictive_height_m = sorted_[first + (sorted_.size() - first) / 2];
+    result.fictive_variance_m2 = sigma_typ * sigma_typ / (sorted_.size() - first) + cov(0, 0);
+  }
+  else
+  {
+    result.fictive_height_m = 0.0;
+    result.fictive_variance_m2 = cov(0, 0);
+  }
+  result.message = std::to_string(used) + " floor points of " + std::to_string(cone_.size()) +
+                   " in the cone, " + std::to_string(result.structure_points) +
+                   " structure points";
+  return result;
+}
+
+}  // namespace estimation
+}  // namespace cdpr_printer

@@ -1,0 +1,576 @@
+#include "cdpr_printer/estimation/wall_localizer.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace cdpr_printer
+{
+namespace estimation
+{
+namespace
+{
+double wrapAngle(double a)
+{
+  return std::remainder(a, 2.0 * M_PI);
+}
+
+Eigen::Vector2d rotate(double angle, const Eigen::Vector2d& v)
+{
+  const double c = std::cos(angle), s = std::sin(angle);
+  return Eigen::Vector2d(c * v.x() - s * v.y(), s * v.x() + c * v.y());
+}
+
+int lidarSlot(LidarId id)
+{
+  return id == LidarId::kSouth ? 1 : 0;
+}
+
+std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0)
+{
+  char buffer[256];
+  std::snprintf(buffer, sizeof(buffer), fmt, a, b, c);
+  return buffer;
+}
+
+struct RawCandidate
+{
+  Candidate candidate;
+  double score;
+};
+}  // namespace
+
+const char* wallName(Wall wall)
+{
+  switch (wall)
+  {
+    case Wall::kWest:
+      return "WEST";
+    case Wall::kEast:
+      return "EAST";
+    case Wall::kNorth:
+      return "NORTH";
+  }
+  return "unknown";
+}
+
+WallLocalizer::WallLocalizer(const core::Geometry& geometry, const LidarModelConfig& lidar,
+                             const WallLocalizerConfig& config)
+  : geometry_(geometry), lidar_(lidar), config_(config)
+{
+  const core::WallPlane* planes[3] = {&geometry.walls.west, &geometry.walls.east,
+                                      &geometry.walls.north};
+  for (int k = 0; k < 3; ++k)
+  {
+    const Eigen::Vector3d& n = planes[k]->normal;
+    const double horizontal = n.head<2>().norm();
+    if (!(horizontal > 0.999 * n.norm()))
+    {
+      throw core::ConfigError(geometry.source, "walls." + planes[k]->name + ".normal",
+                              core::formatNumber(n.z()),
+                              "the wall localiser needs vertical walls (normal z ~ 0)");
+    }
+    walls_[k].normal = n.head<2>() / horizontal;
+    walls_[k].offset = planes[k]->offset_m / horizontal;
+  }
+}
+
+bool WallLocalizer::inYawRange(double yaw, const Eigen::Vector2d& range) const
+{
+  const double y = wrapAngle(yaw);
+  return y >= range[0] && y <= range[1];
+}
+
+bool WallLocalizer::prepare(const std::vector<ScanInput>& scans, const LocalizeOptions& options,
+                            bool lines, ScanStatistics* stats, double* reference_time,
+                            std::string* message)
+{
+  *stats = ScanStatistics();
+  prepared_.clear();
+  for (auto& l : lines_)
+  {
+    l.clear();
+  }
+  std::array<std::vector<LineFit>, 2> raw;
+  double t_ref = options.reference_time_s;
+  if (!std::isfinite(t_ref))
+  {
+    t_ref = -std::numeric_limits<double>::infinity();
+    for (const ScanInput& in : scans)
+    {
+      if (in.scan && in.scan->size() > 0)
+      {
+        for (int i = 0; i < in.scan->size(); ++i)
+        {
+          t_ref = std::max(t_ref, in.scan->rayTime(i));
+        }
+      }
+    }
+    if (!std::isfinite(t_ref))
+    {
+      t_ref = 0.0;
+    }
+  }
+  *reference_time = t_ref;
+  DrumMotionSample ref_state;
+  bool have_motion = options.motion && *options.motion && (*options.motion)(t_ref, &ref_state);
+  if (options.motion && *options.motion && !have_motion)
+  {
+    *message += "drum state unknown at the reference time: scans taken as static; ";
+  }
+  const Eigen::Vector3d positions[2] = {geometry_.platform.lidar_north.position_m,
+                                        geometry_.platform.lidar_south.position_m};
+  for (const ScanInput& in : scans)
+  {
+    if (!in.scan || in.scan->lidar == LidarId::kVertical)
+    {
+      ++stats->scans_rejected;
+      *message += "a scan that is not from a horizontal lidar was ignored; ";
+      continue;
+    }
+    const LaserScan& scan = *in.scan;
+    stats->rays += scan.size();
+    Eigen::Matrix3d level;
+    std::string why;
+    if (!levellingRotation(in.gravity_drum, lidar_.max_tilt_deg, &level, &why))
+    {
+      ++stats->scans_rejected;
+      *message += std::string(lidarName(scan.lidar)) + " scan ignored: " + why + "; ";
+      continue;
+    }
+    const int slot = lidarSlot(scan.lidar);
+    preprocessHorizontal(scan, positions[slot], level, geometry_.platform, lidar_, &points_,
+                         &stats->drops);
+    stats->points += static_cast<int>(points_.size());
+    for (PlanarPoint& pt : points_)
+    {
+      Prepared p;
+      p.q = pt.q;
+      p.db.setZero();
+      p.ray = pt.ray;
+      p.sigma = pt.sigma_m;
+      p.z = pt.z_m;
+      DrumMotionSample s;
+      if (have_motion && (*options.motion)(pt.time_s, &s))
+      {
+        const double dyaw = s.yaw_rad - ref_state.yaw_rad;
+        p.q = rotate(dyaw, pt.q);
+        p.ray = rotate(dyaw, pt.ray);
+        p.db = (s.b_world - ref_state.b_world).head<2>();
+      }
+      else if (have_motion)
+      {
+        ++stats->rays_not_deskewed;
+      }
+      prepared_.push_back(p);
+      // The lines see the points where they were at the reference time (with the prior yaw
+      // for B's displacement; the refinement uses it exactly).
+      pt.q = p.q + rotate(-options.prior_yaw_rad, p.db);
+      pt.ray = p.ray;
+    }
+    if (lines)
+    {
+      scan_lines_.clear();
+      const Eigen::Vector2d viewpoint = (level * positions[slot]).head<2>();
+      extractLines(points_, scan.angle_increment, scan.size(), viewpoint, scan.lidar, config_,
+                   &clusters_, &scan_lines_);
+      raw[slot].insert(raw[slot].end(), scan_lines_.begin(), scan_lines_.end());
+    }
+  }
+  if (lines)
+  {
+    for (int slot = 0; slot < 2; ++slot)
+    {
+      // Best lines first, so that merging grows from them.
+      std::sort(raw[slot].begin(), raw[slot].end(),
+                [](const LineFit& a, const LineFit& b) { return a.points > b.points; });
+      mergeLines(raw[slot], positions[slot].head<2>(), config_, &lines_[slot]);
+      stats->lines += static_cast<int>(lines_[slot].size());
+    }
+  }
+  return !prepared_.empty();
+}
+
+bool WallLocalizer::residual(const Eigen::Vector2d& p, double z_world, double gate, Wall* wall,
+                             double* r) const
+{
+  const core::WallWindow& win = geometry_.walls.east_window;
+  const double m = config_.window_margin_m;
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k)
+  {
+    double s = walls_[k].normal.dot(p) - walls_[k].offset;
+    if (k == static_cast<int>(Wall::kEast) && win.depth_m > 0.0)
+    {
+      const bool y_in = p.y() > win.y_min_m + m && p.y() < win.y_max_m - m;
+      const bool y_out = p.y() < win.y_min_m - m || p.y() > win.y_max_m + m;
+      const bool z_known = std::isfinite(z_world);
+      const bool z_in = z_known && z_world > win.z_min_m + m && z_world < win.z_max_m - m;
+      const bool z_out = z_known && (z_world < win.z_min_m - m || z_world > win.z_max_m + m);
+      if (!(y_out || z_out))
+      {
+        if (!(y_in && z_in))
+        {
+          continue;  // at the window's edge, or height unknown: wall or recess?
+        }
+        s += win.depth_m;  // the recess is depth_m behind the wall plane
+      }
+    }
+    if (std::abs(s) < std::abs(best))
+    {
+      best = s;
+      *wall = static_cast<Wall>(k);
+    }
+  }
+  if (!(std::abs(best) <= gate))
+  {
+    return false;
+  }
+  *r = best;
+  return true;
+}
+
+WallLocalizer::RefineResult WallLocalizer::refine(const PlanarPose& initial,
+                                                  double b_height_m) const
+{
+  RefineResult out;
+  PlanarPose pose = initial;
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  double chi2 = 0.0, sum_sq = 0.0;
+  for (int iteration = 0; iteration < config_.max_iterations; ++iteration)
+  {
+    // Wide gates first: the pair's own solution may be a few centimetres off.
+    const double gate_scale = iteration == 0 ? 3.0 : (iteration == 1 ? 2.0 : 1.0);
+    h.setZero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    chi2 = sum_sq = 0.0;
+    out.used = out.north = out.side = 0;
+    const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+    const Eigen::Vector2d b(pose.x, pose.y);
+    for (const Prepared& pt : prepared_)
+    {
+      const Eigen::Vector2d rq(c * pt.q.x() - s * pt.q.y(), s * pt.q.x() + c * pt.q.y());
+      const Eigen::Vector2d p = b + pt.db + rq;
+      const double gate = gate_scale * std::max(config_.gate_min_m, config_.gate_sigma * pt.sigma);
+      Wall wall;
+      double r = 0.0;
+      if (!residual(p, b_height_m + pt.z, gate, &wall, &r))
+      {
+        continue;
+      }
+      const Eigen::Vector2d& n = walls_[static_cast<int>(wall)].normal;
+      const double cos_incidence = n.dot(Eigen::Vector2d(c * pt.ray.x() - s * pt.ray.y(),
+                                                         s * pt.ray.x() + c * pt.ray.y()));
+      // Range noise seen across the wall, with a floor for grazing rays (beam width).
+      const double w = 1.0 / (pt.sigma * pt.sigma * (cos_incidence * cos_incidence + 0.05));
+      const Eigen::Vector3d j(n.x(), n.y(), n.dot(Eigen::Vector2d(-rq.y(), rq.x())));
+      h += w * j * j.transpose();
+      g += w * r * j;
+      chi2 += w * r * r;
+      sum_sq += r * r;
+      ++out.used;
+      if (wall == Wall::kNorth)
+      {
+        ++out.north;
+      }
+      else
+      {
+        ++out.side;
+      }
+    }
+    if (out.north < config_.min_points_per_direction ||
+        out.side < config_.min_points_per_direction)
+    {
+      out.ok = false;
+      out.message = "not observable: " + std::to_string(out.north) + " points on NORTH, " +
+                    std::to_string(out.side) + " on WEST/EAST (need " +
+                    std::to_string(config_.min_points_per_direction) + " each)";
+      return out;
+    }
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(h);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0))
+    {
+      out.ok = false;
+      out.message = "not observable: singular normal equations";
+      return out;
+    }
+    const Eigen::Vector3d step = -ldlt.solve(g);
+    pose.x += step.x();
+    pose.y += step.y();
+    pose.yaw = wrapAngle(pose.yaw + step.z());
+    if (iteration >= 2 && step.head<2>().norm() < 1e-6 && std::abs(step.z()) < 1e-7)
+    {
+      break;
+    }
+  }
+  out.ok = true;
+  out.pose = pose;
+  const double dof = std::max(1, out.used - 3);
+  out.covariance = h.inverse() * std::max(1.0, chi2 / dof);
+  out.rms = std::sqrt(sum_sq / std::max(1, out.used));
+  return out;
+}
+
+LocalizeResult WallLocalizer::localize(const std::vector<ScanInput>& scans,
+                                       const LocalizeOptions& options)
+{
+  LocalizeResult result;
+  std::string message;
+  if (!prepare(scans, options, true, &result.stats, &result.reference_time_s, &message))
+  {
+    result.message = message + "no usable points";
+    return result;
+  }
+  const Eigen::Vector2d range =
+      options.yaw_range_rad.allFinite() ? options.yaw_range_rad : config_.yaw_range_rad;
+  auto yaw_for = [this](const LineFit& line, Wall wall)
+  {
+    // The line's normal points from the lidar to the wall, the wall's into the room.
+    const Eigen::Vector2d& n = walls_[static_cast<int>(wall)].normal;
+    return wrapAngle(std::atan2(-n.y(), -n.x()) - std::atan2(line.normal.y(), line.normal.x()));
+  };
+  auto weight = [](const LineFit& line)
+  {
+    // Inverse variance of the line's direction.
+    return line.points * line.length * line.length / std::max(line.variance, 1e-8);
+  };
+  auto constraint = [this](const LineFit& line, Wall wall, double yaw)
+  {
+    WallConstraint k;
+    k.wall = wall;
+    k.lidar = line.lidar;
+    const WallLine& w = walls_[static_cast<int>(wall)];
+    k.normal = w.normal;
+    // n . (B + R(yaw) centroid) = offset.
+    k.rhs = w.offset - w.normal.dot(rotate(yaw, line.centroid));
+    k.variance = line.variance;
+    k.points = line.points;
+    if (wall == Wall::kNorth)
+    {
+      k.coefficients = Eigen::Vector2d(w.normal.x() / w.normal.y(), -k.rhs / w.normal.y());
+    }
+    else
+    {
+      k.coefficients = Eigen::Vector2d(w.normal.y() / w.normal.x(), -k.rhs / w.normal.x());
+    }
+    return k;
+  };
+
+  std::vector<RawCandidate> raw;
+  const std::vector<LineFit>& north_lines = lines_[0];
+  for (const LineFit& lc : north_lines)
+  {
+    if (lc.lidar != LidarId::kNorth)
+    {
+      continue;
+    }
+    const double yaw_c = yaw_for(lc, Wall::kNorth);
+    if (!inYawRange(yaw_c, range))
+    {
+      continue;
+    }
+    for (int slot = 0; slot < 2; ++slot)
+    {
+      for (const LineFit& ld : lines_[slot])
+      {
+        if (&ld == &lc)
+        {
+          continue;
+        }
+        for (Wall wall : {Wall::kWest, Wall::kEast})
+        {
+          const double yaw_d = yaw_for(ld, wall);
+          const double mismatch = wrapAngle(yaw_d - yaw_c);
+          if (std::abs(mismatch) > config_.max_yaw_mismatch_rad)
+          {
+            continue;
+          }
+          const double wc = weight(lc), wd = weight(ld);
+          const double yaw = wrapAngle(yaw_c + wd / (wc + wd) * mismatch);
+          RawCandidate rc;
+          rc.candidate.c = constraint(lc, Wall::kNorth, yaw);
+          rc.candidate.d = constraint(ld, wall, yaw);
+          rc.candidate.c.yaw = yaw_c;
+          rc.candidate.d.yaw = yaw_d;
+          Eigen::Matrix2d a;
+          a.row(0) = rc.candidate.c.normal.transpose();
+          a.row(1) = rc.candidate.d.normal.transpose();
+          if (std::abs(a.determinant()) < 0.5)
+          {
+            continue;
+          }
+          const Eigen::Vector2d xy =
+              a.inverse() * Eigen::Vector2d(rc.candidate.c.rhs, rc.candidate.d.rhs);
+          rc.candidate.pose = PlanarPose{xy.x(), xy.y(), yaw};
+          rc.score = lc.variance + ld.variance;
+          raw.push_back(rc);
+        }
+      }
+    }
+  }
+  std::stable_sort(raw.begin(), raw.end(),
+                   [](const RawCandidate& a, const RawCandidate& b) { return a.score < b.score; });
+
+  auto same_pose = [](const PlanarPose& a, const PlanarPose& b, double dist, double yaw)
+  { return std::hypot(a.x - b.x, a.y - b.y) < dist && std::abs(wrapAngle(a.yaw - b.yaw)) < yaw; };
+
+  std::vector<Candidate> refined;
+  std::vector<PlanarPose> tried;
+  const core::WorkspaceConfig& ws = geometry_.workspace;
+  for (const RawCandidate& rc : raw)
+  {
+    // Pairs that start at the same place refine to the same pose: refine the best only.
+    bool seen = false;
+    for (const PlanarPose& t : tried)
+    {
+      seen = seen || same_pose(t, rc.candidate.pose, 0.10, 2.0 * M_PI / 180.0);
+    }
+    if (seen)
+    {
+      continue;
+    }
+    tried.push_back(rc.candidate.pose);
+    Candidate c = rc.candidate;
+    const RefineResult r = refine(c.pose, options.b_height_m);
+    if (r.ok)
+    {
+      c.pose = r.pose;
+      c.covariance = r.covariance;
+      c.refined = true;
+      c.points_used = r.used;
+      c.rms_m = r.rms;
+    }
+    const double margin = config_.workspace_margin_m;
+    c.plausible = c.refined && c.pose.x >= ws.min_m.x() - margin &&
+                  c.pose.x <= ws.max_m.x() + margin && c.pose.y >= ws.min_m.y() - margin &&
+                  c.pose.y <= ws.max_m.y() + margin;
+    bool duplicate = false;
+    for (const Candidate& other : refined)
+    {
+      duplicate = duplicate || same_pose(other.pose, c.pose, config_.duplicate_distance_m,
+                                         config_.duplicate_yaw_rad);
+    }
+    if (!duplicate)
+    {
+      refined.push_back(c);
+    }
+    if (static_cast<int>(tried.size()) >= 4 * config_.max_candidates)
+    {
+      break;
+    }
+  }
+  std::stable_sort(refined.begin(), refined.end(),
+                   [](const Candidate& a, const Candidate& b)
+                   {
+                     if (a.plausible != b.plausible)
+                     {
+                       return a.plausible;
+                     }
+                     return a.c.variance + a.d.variance < b.c.variance + b.d.variance;
+                   });
+  if (static_cast<int>(refined.size()) > config_.max_candidates)
+  {
+    refined.resize(config_.max_candidates);
+  }
+  result.candidates = refined;
+  result.ok = !refined.empty();
+  if (!result.ok)
+  {
+    message += std::to_string(result.stats.lines) + " lines, no (NORTH, WEST/EAST) pair with a yaw in [" +
+               format("%.1f, %.1f] deg", range[0] * 180.0 / M_PI, range[1] * 180.0 / M_PI);
+  }
+  else
+  {
+    message += std::to_string(refined.size()) + " candidate(s) from " +
+               std::to_string(result.stats.lines) + " lines";
+  }
+  result.message = message;
+  return result;
+}
+
+Fix WallLocalizer::track(const std::vector<ScanInput>& scans, const PlanarPose& predicted,
+                         const LocalizeOptions& options)
+{
+  Fix fix;
+  std::string message;
+  LocalizeOptions o = options;
+  o.prior_yaw_rad = predicted.yaw;
+  if (!prepare(scans, o, false, &fix.stats, &fix.reference_time_s, &message))
+  {
+    fix.message = message + "no usable points";
+    return fix;
+  }
+  const RefineResult r = refine(predicted, options.b_height_m);
+  fix.points_used = r.used;
+  fix.points_north = r.north;
+  fix.points_side = r.side;
+  if (!r.ok)
+  {
+    fix.message = message + r.message;
+    return fix;
+  }
+  const double jump = std::hypot(r.pose.x - predicted.x, r.pose.y - predicted.y);
+  const double yaw_jump = std::abs(wrapAngle(r.pose.yaw - predicted.yaw));
+  if (jump > config_.max_jump_m || yaw_jump > config_.max_yaw_jump_rad)
+  {
+    fix.message = message + format("fix refused: %.3f m and %.2f deg from the prediction", jump,
+                                   yaw_jump * 180.0 / M_PI);
+    fix.pose = r.pose;
+    return fix;
+  }
+  fix.ok = true;
+  fix.pose = r.pose;
+  fix.covariance = r.covariance;
+  fix.rms_m = r.rms;
+  fix.message = message + std::to_string(r.used) + " points";
+  return fix;
+}
+
+int WallLocalizer::choose(const std::vector<Candidate>& candidates, double x, double y,
+                          bool has_x, bool has_y, double* distance, std::string* message) const
+{
+  if (!has_x && !has_y)
+  {
+    *message = "no measurement: give x, y or both";
+    return -1;
+  }
+  if ((has_x && !std::isfinite(x)) || (has_y && !std::isfinite(y)))
+  {
+    *message = "the measurement is not a finite number";
+    return -1;
+  }
+  if (candidates.empty())
+  {
+    *message = "no candidate to confirm yet";
+    return -1;
+  }
+  int best = -1;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < candidates.size(); ++k)
+  {
+    const double dx = has_x ? candidates[k].pose.x - x : 0.0;
+    const double dy = has_y ? candidates[k].pose.y - y : 0.0;
+    const double d = std::hypot(dx, dy);
+    if (d < best_d)
+    {
+      best_d = d;
+      best = static_cast<int>(k);
+    }
+  }
+  *distance = best_d;
+  if (best_d > config_.confirm_max_distance_m)
+  {
+    *message = format("refused: the measurement is %.3f m from the nearest candidate (limit %.3f m)",
+                      best_d, config_.confirm_max_distance_m);
+    return -1;
+  }
+  *message = format("candidate %.0f chosen, %.3f m from the measurement", best, best_d);
+  return best;
+}
+
+}  // namespace estimation
+}  // namespace cdpr_printer

@@ -1,0 +1,119 @@
+// The structure model: vertical scans placed in the world with the state at their time,
+// cropped, voxel-filtered, one PCD file per layer.
+#include "cdpr_printer/estimation/height_estimator.h"
+#include "cdpr_printer/estimation/structure_model.h"
+#include "cdpr_printer/sim/deposition.h"
+
+#include <gtest/gtest.h>
+#include <pcl/io/pcd_io.h>
+
+#include "test_estimation_scan_sim.h"
+
+#include <cmath>
+#include <cstdio>
+
+using namespace cdpr_printer;
+using namespace cdpr_printer::estimation;
+using Eigen::Vector3d;
+
+TEST(StructureModel, ScansOfAHeapBuildItsCloudPerLayer)
+{
+  const core::Geometry& g = test::referenceGeometry();
+  const LidarEstimationConfig& config = test::shippedEstimationConfig();
+  sim::Room room(g, test::emptyRoom(), 1);
+  sim::HeightMap map(-1.0, -1.0, 1.0, 1.0, 0.01, 22.0);
+  for (double y = -0.595; y < 0.6; y += 0.01)
+  {
+    map.addVolume(0.505, y, 0.08 * 1e-4);  // a ridge 8 cm high, 1 cm wide, along y at x = 0.5
+  }
+  room.attachHeightMap(&map);
+  HeightEstimator height(g, config.lidar, config.height_estimator);
+  StructureModel model(g, config.structure);
+  // B moves along y at 3 cm/s over the ridge's line, the lidar (x + 0.22) scanning across it.
+  auto pose_at = [](double t) { return test::drumPose(Vector3d(0.28, -0.5 + 0.03 * t, 1.0), 0.0); };
+  const MotionAtTime motion = [&](double t, DrumMotionSample* s)
+  {
+    s->b_world = pose_at(t).b_world;
+    s->yaw_rad = 0.0;
+    return true;
+  };
+  std::vector<SpacePoint> points;
+  std::vector<Eigen::Vector3d> world;
+  int added = 0;
+  for (double t = 0.0; t < 30.0; t += 1.0)
+  {
+    if (!model.due(t))
+    {
+      continue;
+    }
+    const LaserScan scan = test::simulateScan(LidarId::kVertical, t, pose_at, room, 1, false);
+    DropCounts drops;
+    std::string why;
+    ASSERT_TRUE(height.levelledPoints(scan, test::gravityDrum(pose_at(t)), &points, &drops, &why));
+    ASSERT_EQ(placeInWorld(points, motion, 0.0, t, &world), static_cast<int>(points.size()));
+    model.addScan(world, t);
+    ++added;
+  }
+  EXPECT_EQ(added, 15);  // one scan every 2 s
+  EXPECT_EQ(model.scansInLayer(), 15);
+  // The ridge's top is in the cloud at its height and place; nothing outside the crop box.
+  int on_ridge = 0;
+  for (const pcl::PointXYZ& p : model.cloud().points)
+  {
+    EXPECT_GE(p.z, config.structure.z_range_m[0] - 1e-6);
+    EXPECT_LE(p.z, config.structure.z_range_m[1] + 1e-6);
+    if (std::abs(p.x - 0.505) < 0.01 && std::abs(p.z - 0.08) < 0.006)
+    {
+      ++on_ridge;
+    }
+  }
+  EXPECT_GE(on_ridge, 10);
+  // End of layer: the file holds the cloud, the next layer starts empty.
+  const std::size_t size = model.cloud().size();
+  const std::string dir = ::testing::TempDir();
+  std::string path, error;
+  ASSERT_TRUE(model.endLayer(dir, &path, &error)) << error;
+  EXPECT_NE(path.find("layer_001.pcd"), std::string::npos);
+  pcl::PointCloud<pcl::PointXYZ> read;
+  ASSERT_EQ(pcl::io::loadPCDFile(path, read), 0);
+  EXPECT_EQ(read.size(), size);
+  EXPECT_EQ(model.layer(), 2);
+  EXPECT_EQ(model.cloud().size(), 0u);
+  EXPECT_TRUE(model.endLayer(dir, &path, &error)) << error;  // an empty layer is a file too
+  EXPECT_NE(path.find("layer_002.pcd"), std::string::npos);
+  std::remove((dir + "/layer_001.pcd").c_str());
+  std::remove((dir + "/layer_002.pcd").c_str());
+  // An unwritable directory: said, and the layer is kept.
+  model.addScan({Vector3d(0.0, 0.0, 0.1)}, 100.0);
+  EXPECT_FALSE(model.endLayer("/nonexistent/dir", &path, &error));
+  EXPECT_NE(error.find("/nonexistent/dir/layer_003.pcd"), std::string::npos) << error;
+  EXPECT_EQ(model.layer(), 3);
+  EXPECT_EQ(model.cloud().size(), 1u);
+}
+
+TEST(StructureModel, VoxelFilterBoundsTheCloud)
+{
+  const core::Geometry& g = test::referenceGeometry();
+  StructureConfig c = test::shippedEstimationConfig().structure;
+  c.voxel_size_m = 0.02;
+  StructureModel model(g, c);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 2000; ++i)
+  {
+    points.emplace_back(0.001 * (i % 100), 0.001 * (i / 100), 0.05);
+  }
+  points.emplace_back(10.0, 0.0, 0.05);  // outside the printing area
+  points.emplace_back(0.0, 0.0, NAN);
+  for (int k = 0; k < 20; ++k)
+  {
+    EXPECT_EQ(model.addScan(points, 2.0 * k), 2000);
+  }
+  std::string path, error;
+  // A 0.1 m x 0.02 m patch in 2 cm voxels: a handful of voxels, not 40000 points.
+  EXPECT_LT(model.cloud().size(), 2000u);
+  ASSERT_TRUE(model.endLayer(::testing::TempDir(), &path, &error)) << error;
+  pcl::PointCloud<pcl::PointXYZ> read;
+  ASSERT_EQ(pcl::io::loadPCDFile(path, read), 0);
+  EXPECT_LE(read.size(), 20u);
+  std::remove(path.c_str());
+}
