@@ -32,6 +32,7 @@ wall_localizer:
   gate_min: 0.03                # ... (m, at least) are not used
   window_margin: 0.05           # m about the EAST window's edges where points are not used
   max_iterations: 10
+  yaw_rate_sigma_deg_s: 0.5     # prior of the yaw rate estimated over the scans (0: not estimated)
   min_points_per_direction: 30  # points needed on NORTH and on WEST/EAST
   max_jump: 0.15                # m: a tracked fix this far from the prediction is refused
   max_yaw_jump_deg: 3.0

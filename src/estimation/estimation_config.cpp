@@ -146,6 +146,7 @@ WallLocalizerConfig loadWallLocalizerConfig(const YamlReader& root)
                "gate_min",
                "window_margin",
                "max_iterations",
+               "yaw_rate_sigma_deg_s",
                "min_points_per_direction",
                "max_jump",
                "max_yaw_jump_deg",
@@ -181,6 +182,7 @@ WallLocalizerConfig loadWallLocalizerConfig(const YamlReader& root)
   c.gate_min_m = positiveOr(r, "gate_min", c.gate_min_m);
   c.window_margin_m = nonNegativeOr(r, "window_margin", c.window_margin_m);
   c.max_iterations = static_cast<int>(r.integer("max_iterations", 1, 100, c.max_iterations));
+  c.yaw_rate_sigma_rad_s = degreesOr(r, "yaw_rate_sigma_deg_s", 0.0, 90.0, c.yaw_rate_sigma_rad_s);
   c.min_points_per_direction = static_cast<int>(
       r.integer("min_points_per_direction", 3, 100000, c.min_points_per_direction));
   c.max_jump_m = positiveOr(r, "max_jump", c.max_jump_m);

@@ -154,6 +154,7 @@ bool WallLocalizer::prepare(const std::vector<ScanInput>& scans, const LocalizeO
       p.ray = pt.ray;
       p.sigma = pt.sigma_m;
       p.z = pt.z_m;
+      p.tau = pt.time_s - t_ref;
       DrumMotionSample s;
       if (have_motion && (*options.motion)(pt.time_s, &s))
       {
@@ -237,23 +238,33 @@ bool WallLocalizer::residual(const Eigen::Vector2d& p, double z_world, double ga
 WallLocalizer::RefineResult WallLocalizer::refine(const PlanarPose& initial,
                                                   double b_height_m) const
 {
+  // Unknowns: x, y, yaw at the reference time and the yaw rate w over the scans; a point
+  // taken tau before is turned by yaw + w tau. |w tau| stays below ~0.02 rad: R(w tau) q is
+  // expanded to the second order.
   RefineResult out;
   PlanarPose pose = initial;
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  double rate = 0.0;
+  const bool estimate_rate = config_.yaw_rate_sigma_rad_s > 0.0;
+  const double rate_weight =
+      estimate_rate ? 1.0 / (config_.yaw_rate_sigma_rad_s * config_.yaw_rate_sigma_rad_s) : 0.0;
+  Eigen::Matrix4d h = Eigen::Matrix4d::Zero();
   double chi2 = 0.0, sum_sq = 0.0;
   for (int iteration = 0; iteration < config_.max_iterations; ++iteration)
   {
     // Wide gates first: the pair's own solution may be a few centimetres off.
     const double gate_scale = iteration == 0 ? 3.0 : (iteration == 1 ? 2.0 : 1.0);
     h.setZero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    Eigen::Vector4d g = Eigen::Vector4d::Zero();
     chi2 = sum_sq = 0.0;
     out.used = out.north = out.side = 0;
     const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
     const Eigen::Vector2d b(pose.x, pose.y);
     for (const Prepared& pt : prepared_)
     {
-      const Eigen::Vector2d rq(c * pt.q.x() - s * pt.q.y(), s * pt.q.x() + c * pt.q.y());
+      const double e = rate * pt.tau;
+      const Eigen::Vector2d jq(-pt.q.y(), pt.q.x());
+      const Eigen::Vector2d q = pt.q * (1.0 - 0.5 * e * e) + e * jq;
+      const Eigen::Vector2d rq(c * q.x() - s * q.y(), s * q.x() + c * q.y());
       const Eigen::Vector2d p = b + pt.db + rq;
       const double gate = gate_scale * std::max(config_.gate_min_m, config_.gate_sigma * pt.sigma);
       Wall wall;
@@ -267,7 +278,8 @@ WallLocalizer::RefineResult WallLocalizer::refine(const PlanarPose& initial,
                                                          s * pt.ray.x() + c * pt.ray.y()));
       // Range noise seen across the wall, with a floor for grazing rays (beam width).
       const double w = 1.0 / (pt.sigma * pt.sigma * (cos_incidence * cos_incidence + 0.05));
-      const Eigen::Vector3d j(n.x(), n.y(), n.dot(Eigen::Vector2d(-rq.y(), rq.x())));
+      const double dyaw = n.dot(Eigen::Vector2d(-rq.y(), rq.x()));
+      const Eigen::Vector4d j(n.x(), n.y(), dyaw, estimate_rate ? pt.tau * dyaw : 0.0);
       h += w * j * j.transpose();
       g += w * r * j;
       chi2 += w * r * r;
@@ -291,17 +303,21 @@ WallLocalizer::RefineResult WallLocalizer::refine(const PlanarPose& initial,
                     std::to_string(config_.min_points_per_direction) + " each)";
       return out;
     }
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(h);
+    // The rate's prior (zero beyond what the motion callback told); without it, w is fixed.
+    h(3, 3) += estimate_rate ? rate_weight : 1.0;
+    g(3) += rate_weight * rate;
+    const Eigen::LDLT<Eigen::Matrix4d> ldlt(h);
     if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0))
     {
       out.ok = false;
       out.message = "not observable: singular normal equations";
       return out;
     }
-    const Eigen::Vector3d step = -ldlt.solve(g);
+    const Eigen::Vector4d step = -ldlt.solve(g);
     pose.x += step.x();
     pose.y += step.y();
     pose.yaw = wrapAngle(pose.yaw + step.z());
+    rate += step.w();
     if (iteration >= 2 && step.head<2>().norm() < 1e-6 && std::abs(step.z()) < 1e-7)
     {
       break;
@@ -309,8 +325,10 @@ WallLocalizer::RefineResult WallLocalizer::refine(const PlanarPose& initial,
   }
   out.ok = true;
   out.pose = pose;
-  const double dof = std::max(1, out.used - 3);
-  out.covariance = h.inverse() * std::max(1.0, chi2 / dof);
+  out.yaw_rate = rate;
+  const double dof = std::max(1, out.used - 4);
+  const Eigen::Matrix4d cov = h.inverse() * std::max(1.0, chi2 / dof);
+  out.covariance = cov.topLeftCorner<3, 3>();
   out.rms = std::sqrt(sum_sq / std::max(1, out.used));
   return out;
 }
@@ -443,6 +461,7 @@ LocalizeResult WallLocalizer::localize(const std::vector<ScanInput>& scans,
       c.refined = true;
       c.points_used = r.used;
       c.rms_m = r.rms;
+      c.yaw_rate = r.yaw_rate;
     }
     const double margin = config_.workspace_margin_m;
     c.plausible = c.refined && c.pose.x >= ws.min_m.x() - margin &&
@@ -526,6 +545,7 @@ Fix WallLocalizer::track(const std::vector<ScanInput>& scans, const PlanarPose& 
   fix.pose = r.pose;
   fix.covariance = r.covariance;
   fix.rms_m = r.rms;
+  fix.yaw_rate = r.yaw_rate;
   fix.message = message + std::to_string(r.used) + " points";
   return fix;
 }

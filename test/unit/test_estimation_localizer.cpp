@@ -265,7 +265,7 @@ TEST(WallLocalizer, MovingDrumDeskewedWithTheStateBetweenFixes)
   const sim::Room room(g, test::emptyRoom(), 1);
   const Vector3d b0(-0.6, -0.2, 1.0);
   const Vector3d v(0.03 * std::cos(0.6), 0.03 * std::sin(0.6), 0.0);
-  const double yaw_rate = 0.1 * kDeg;  // per second
+  const double yaw_rate = 0.2 * kDeg;  // per second: the simulated drum's fastest
   auto pose_at = [&](double t)
   { return test::drumPose(b0 + v * t, 1.0 * kDeg + yaw_rate * t, 0.2 * kDeg, 0.0); };
   Scans s;
@@ -300,6 +300,7 @@ TEST(WallLocalizer, MovingDrumDeskewedWithTheStateBetweenFixes)
   const Candidate& c = r.candidates.front();
   EXPECT_LT(std::hypot(c.pose.x - truth.x, c.pose.y - truth.y), 0.005);
   EXPECT_NEAR(c.pose.yaw, truth.yaw, 0.2 * kDeg);
+  EXPECT_NEAR(c.yaw_rate, yaw_rate, 0.05 * kDeg);  // no gyro: the localiser measured it
   // Tracking from a prediction 5 cm off converges to the same; 30 cm off is refused.
   const Fix fix = loc.track(s.inputs, PlanarPose{truth.x + 0.05, truth.y - 0.02, truth.yaw}, o);
   ASSERT_TRUE(fix.ok) << fix.message;

@@ -79,6 +79,8 @@ struct WallLocalizerConfig
   /// not used: they could be on the wall or in the recess.
   double window_margin_m = 0.05;
   int max_iterations = 10;
+  /// Prior sigma of the yaw rate estimated over the scans (rad/s); 0: not estimated.
+  double yaw_rate_sigma_rad_s = 0.5 * M_PI / 180.0;
   /// Points needed on the NORTH wall and on WEST/EAST for (x, y, yaw) to be observable.
   int min_points_per_direction = 30;
 

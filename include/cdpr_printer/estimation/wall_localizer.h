@@ -9,7 +9,9 @@
 // modelled or left out), which gives the covariance. Candidates are ranked by the variances
 // of their two lines; implausible ones (B outside the workspace, refinement failed) last.
 // Tracking: the same refinement from a predicted pose. Every point is moved back to one
-// reference time with the drum motion known between fixes (the encoder-driven state).
+// reference time with the drum motion known between fixes (the encoder-driven state); the
+// refinement also estimates the drum's yaw rate over the scans (the drum turns slowly while
+// they are taken), with a prior that keeps it small when the scans span little time.
 #ifndef CDPR_PRINTER_ESTIMATION_WALL_LOCALIZER_H
 #define CDPR_PRINTER_ESTIMATION_WALL_LOCALIZER_H
 
@@ -101,6 +103,8 @@ struct Candidate
   int points_used = 0;
   /// RMS of the refinement's residuals (m).
   double rms_m = 0.0;
+  /// Yaw rate over the scans beyond what the motion callback told (rad/s).
+  double yaw_rate = 0.0;
 };
 
 /// What the scans held.
@@ -136,6 +140,8 @@ struct Fix
   int points_north = 0;
   int points_side = 0;
   double rms_m = 0.0;
+  /// Yaw rate over the scans beyond what the motion callback told (rad/s).
+  double yaw_rate = 0.0;
   ScanStatistics stats;
 };
 
@@ -175,13 +181,15 @@ private:
     Eigen::Vector2d db;  // B(t) - B(t_ref), world
     Eigen::Vector2d ray;
     double sigma;
-    double z;  // height relative to B
+    double z;    // height relative to B
+    double tau;  // t - t_ref (s)
   };
   struct RefineResult
   {
     bool ok = false;
     std::string message;
     PlanarPose pose;
+    double yaw_rate = 0.0;
     Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
     int used = 0, north = 0, side = 0;
     double rms = 0.0;
