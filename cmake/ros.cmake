@@ -18,6 +18,18 @@ if(CDPR_ROS_SOURCES)
   list(APPEND CDPR_AREA_LIBS cdpr_ros)
 endif()
 
+# Unit tests of the conversions: test/unit/test_ros_<name>.cpp (messages generated first).
+cdpr_add_unit_tests(ros ${CDPR_AREA_LIBS} ${catkin_LIBRARIES})
+if(CATKIN_ENABLE_TESTING)
+  file(GLOB CDPR_ROS_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/test_ros_*.cpp)
+  foreach(test_source ${CDPR_ROS_TESTS})
+    get_filename_component(test_name ${test_source} NAME_WE)
+    if(TARGET ${test_name})
+      add_dependencies(${test_name} ${${PROJECT_NAME}_EXPORTED_TARGETS})
+    endif()
+  endforeach()
+endif()
+
 file(GLOB CDPR_NODE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/nodes/*.cpp)
 foreach(node_source ${CDPR_NODE_SOURCES})
   get_filename_component(node_name ${node_source} NAME_WE)

@@ -155,6 +155,8 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     }
   }
   chi2 = 0.0;
+  double time_sum = 0.0;
+  int timed = 0;
   for (int k : cone_)
   {
     const SpacePoint& pt = points_[k];
@@ -163,8 +165,11 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     if (std::abs(r) <= config_.floor_inlier_sigma * sz)
     {
       chi2 += r * r / (sz * sz);
+      time_sum += pt.time_s;
+      ++timed;
     }
   }
+  result.time_s = timed > 0 ? time_sum / timed : scan.stamp_s;
   const Eigen::Matrix2d cov = h.inverse() * std::max(1.0, chi2 / std::max(1, used - 2));
   result.floor_points = used;
   result.floor_slope = b;

@@ -1,6 +1,7 @@
 // Wall localisation on simulated scans of the reference room (truth known): the ranked
 // candidates at start-up, tilt, the EAST window, people, moving drum, tracking, confirmation.
 #include "cdpr_printer/estimation/wall_localizer.h"
+#include "cdpr_printer/estimation/wall_localizer_session.h"
 
 #include <gtest/gtest.h>
 
@@ -358,4 +359,98 @@ TEST(WallLocalizer, BlackoutsAndBadInputsAreReported)
   EXPECT_FALSE(upside.ok);
   EXPECT_EQ(upside.stats.scans_rejected, 2);
   EXPECT_NE(upside.message.find("gravity direction"), std::string::npos) << upside.message;
+}
+
+TEST(LocalizationSession, StartUpConfirmationThenTracking)
+{
+  const core::Geometry& g = test::referenceGeometry();
+  const LidarEstimationConfig& cfg = test::shippedEstimationConfig();
+  const sim::Room room(g, test::emptyRoom(), 1);
+  const Vector3d b0(0.2, 0.5, 1.0);
+  const Vector3d v(0.03, 0.0, 0.0);
+  // Static for 4 s, then moving at 3 cm/s along x.
+  auto pose_at = [&](double t) { return test::drumPose(b0 + v * std::max(0.0, t - 4.0), 1.5 * kDeg); };
+  LocalizationSession session(g, cfg.lidar, cfg.wall_localizer);
+  using Event = LocalizationSession::Event;
+  std::vector<Event> events;
+  std::string message;
+  auto feed = [&](double t0)
+  {
+    for (double t = t0 - 1.0; t <= t0 + 2.0; t += 0.01)
+    {
+      session.addGravity(t, test::gravityDrum(pose_at(t)));
+      session.addState(t, pose_at(t).b_world);  // the state between fixes
+    }
+    for (LidarId id : {LidarId::kNorth, LidarId::kSouth})
+    {
+      const double ts = t0 + (id == LidarId::kSouth ? 1.0 / 3.0 : 0.0);
+      events.push_back(session.addScan(
+          test::simulateScan(id, ts, pose_at, room, 900 + static_cast<int>(100 * ts)), 1.0));
+    }
+  };
+  feed(0.0);
+  feed(1.0);
+  EXPECT_EQ(events.back(), Event::kNone);  // 2 scans per lidar: not yet
+  EXPECT_FALSE(session.confirm(0.2, 0.5, true, true, &message));
+  EXPECT_NE(message.find("no candidate"), std::string::npos) << message;
+  feed(2.0);
+  ASSERT_EQ(events.back(), Event::kCandidates);
+  ASSERT_FALSE(session.candidates().empty()) << session.message();
+  EXPECT_FALSE(session.confirmed());
+  // A measurement 30 cm away is refused; one 3 mm away accepted.
+  EXPECT_FALSE(session.confirm(0.5, 0.5, true, true, &message));
+  EXPECT_NE(message.find("refused"), std::string::npos);
+  EXPECT_FALSE(session.confirmed());
+  ASSERT_TRUE(session.confirm(0.203, 0.5, true, false, &message)) << message;
+  EXPECT_TRUE(session.confirmed());
+  EXPECT_LT(std::hypot(session.lastFix().x - b0.x(), session.lastFix().y - b0.y()), 0.004);
+  EXPECT_FALSE(session.confirm(0.2, 0.5, true, true, &message));
+  EXPECT_EQ(message, "already confirmed");
+  // Tracking while it moves: a fix after every scan.
+  double worst = 0.0;
+  for (int k = 3; k < 12; ++k)
+  {
+    feed(k);
+    ASSERT_EQ(events.back(), Event::kFix) << session.message();
+    const Vector3d truth = pose_at(session.lastFixTime()).b_world;
+    worst = std::max(worst, std::hypot(session.lastFix().x - truth.x(), session.lastFix().y - truth.y()));
+  }
+  EXPECT_LT(worst, 0.01);
+  EXPECT_EQ(session.consecutiveFailures(), 0);
+  EXPECT_GE(session.fixes(), 18);
+}
+
+TEST(LocalizationSession, UnattendedStartWithAMeasurement)
+{
+  const core::Geometry& g = test::referenceGeometry();
+  const LidarEstimationConfig& cfg = test::shippedEstimationConfig();
+  const sim::Room room(g, test::emptyRoom(), 1);
+  const sim::DrumPose pose = test::drumPose(Vector3d(-0.7, 1.1, 1.2), -2.0 * kDeg);
+  for (double measured_x : {-0.698, -0.2})
+  {
+    LocalizationSession session(g, cfg.lidar, cfg.wall_localizer);
+    session.setUnattended(true, measured_x, false, 0.0);
+    LocalizationSession::Event last = LocalizationSession::Event::kNone;
+    for (int k = 0; k < 3; ++k)
+    {
+      for (LidarId id : {LidarId::kNorth, LidarId::kSouth})
+      {
+        last = session.addScan(
+            test::simulateScan(id, k, [&](double) { return pose; }, room, 40 + k), 1.0);
+      }
+    }
+    if (measured_x > -0.5)
+    {
+      // 50 cm from the only candidate: the unattended start refuses too.
+      EXPECT_EQ(last, LocalizationSession::Event::kCandidates);
+      EXPECT_FALSE(session.confirmed());
+      EXPECT_NE(session.message().find("refused"), std::string::npos) << session.message();
+    }
+    else
+    {
+      EXPECT_EQ(last, LocalizationSession::Event::kConfirmed) << session.message();
+      EXPECT_FALSE(session.tiltCorrected());  // no IMU given
+      EXPECT_LT(std::hypot(session.lastFix().x + 0.7, session.lastFix().y - 1.1), 0.004);
+    }
+  }
 }

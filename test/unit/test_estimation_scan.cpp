@@ -3,6 +3,7 @@
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/estimation/estimation_config.h"
 #include "cdpr_printer/estimation/scan.h"
+#include "cdpr_printer/estimation/scan_history.h"
 
 #include <gtest/gtest.h>
 
@@ -209,4 +210,59 @@ TEST(EstimationConfig, BadValuesNameFileKeyValueAndReason)
       EXPECT_NE(e.reason().find(c.reason), std::string::npos) << c.yaml << ": " << e.what();
     }
   }
+}
+
+TEST(ScanHistory, GravityMeanOverAScan)
+{
+  GravityHistory h(4);
+  EXPECT_FALSE(h.mean(0.0, 1.0, nullptr));
+  EXPECT_TRUE(h.add(0.0, Vector3d(0, 0, -9.8)));
+  EXPECT_TRUE(h.add(0.5, Vector3d(0.1, 0, -1)));
+  EXPECT_FALSE(h.add(0.4, Vector3d(0, 0, -1)));  // out of order
+  EXPECT_FALSE(h.add(0.6, Vector3d(0, 0, 0)));
+  EXPECT_FALSE(h.add(0.6, Vector3d(NAN, 0, -1)));
+  Vector3d g;
+  ASSERT_TRUE(h.mean(0.0, 1.0, &g));
+  EXPECT_NEAR(g.norm(), 1.0, 1e-12);
+  const Vector3d expected =
+      (Vector3d(0, 0, -1) + Vector3d(0.1, 0, -1).normalized()).normalized();  // mean direction
+  EXPECT_NEAR((g - expected).norm(), 0.0, 1e-12);
+  // No sample inside: the latest before.
+  ASSERT_TRUE(h.mean(0.7, 2.0, &g));
+  EXPECT_NEAR(g.x(), 0.1 / std::sqrt(1.01), 1e-12);
+  // Capacity 4: the oldest samples go.
+  for (int k = 1; k <= 4; ++k)
+  {
+    h.add(1.0 + k, Vector3d(0, 0.2, -1));
+  }
+  EXPECT_EQ(h.size(), 4u);
+  EXPECT_FALSE(h.mean(-1.0, 0.9, &g));
+  ASSERT_TRUE(h.mean(0.0, 10.0, &g));
+  EXPECT_NEAR((g - Vector3d(0, 0.2, -1).normalized()).norm(), 0.0, 1e-12);
+}
+
+TEST(ScanHistory, MotionInterpolatesWithinItsSpan)
+{
+  MotionHistory m(3);
+  DrumMotionSample s;
+  EXPECT_FALSE(m.at(0.0, &s));
+  EXPECT_TRUE(m.add(0.0, Vector3d(0, 0, 1)));
+  EXPECT_TRUE(m.add(1.0, Vector3d(1, 0, 1)));
+  EXPECT_FALSE(m.add(1.0, Vector3d(5, 0, 1)));  // not after the last
+  EXPECT_FALSE(m.add(2.0, Vector3d(NAN, 0, 1)));
+  ASSERT_TRUE(m.at(0.25, &s));
+  EXPECT_NEAR(s.b_world.x(), 0.25, 1e-12);
+  ASSERT_TRUE(m.at(1.2, &s));  // extrapolated within the limit
+  EXPECT_NEAR(s.b_world.x(), 1.2, 1e-12);
+  EXPECT_FALSE(m.at(1.6, &s));
+  EXPECT_FALSE(m.at(-0.6, &s));
+  m.add(2.0, Vector3d(1, 2, 1));
+  m.add(3.0, Vector3d(1, 4, 1));  // capacity 3: t = 0 is gone
+  EXPECT_EQ(m.size(), 3u);
+  EXPECT_FALSE(m.at(0.25, &s));
+  ASSERT_TRUE(m.at(2.5, &s));
+  EXPECT_NEAR(s.b_world.y(), 3.0, 1e-12);
+  ASSERT_TRUE(m.at(1.5, &s));
+  EXPECT_NEAR(s.b_world.y(), 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(m.latestTime(), 3.0);
 }

@@ -37,6 +37,7 @@ struct HeightResult
   double fictive_variance_m2 = 0.0;
   int structure_points = 0;
   DropCounts drops;
+  /// Mean time of the floor points (the time z refers to); the scan's stamp when not found.
   double time_s = 0.0;
 };
 

@@ -1,0 +1,62 @@
+// Short histories the lidar estimators read at each ray's time: the gravity direction from
+// the IMU (averaged over a scan) and B from the state between fixes (interpolated). Fixed
+// capacity ring buffers: no allocation after construction.
+#ifndef CDPR_PRINTER_ESTIMATION_SCAN_HISTORY_H
+#define CDPR_PRINTER_ESTIMATION_SCAN_HISTORY_H
+
+#include "cdpr_printer/estimation/scan.h"
+
+#include <Eigen/Core>
+
+#include <cstddef>
+#include <vector>
+
+namespace cdpr_printer
+{
+namespace estimation
+{
+/// Gravity direction samples (drum frame, unit, pointing down) with their times.
+class GravityHistory
+{
+public:
+  explicit GravityHistory(std::size_t capacity = 512);
+  /// Samples must come in time order; an older one, or a non-finite / zero one, is ignored
+  /// (returns false).
+  bool add(double t_s, const Eigen::Vector3d& gravity_drum);
+  /// Mean direction of the samples in [t0, t1]; the latest sample before t1 when none falls
+  /// inside. False when there is no sample at or before t1.
+  bool mean(double t0_s, double t1_s, Eigen::Vector3d* gravity_drum) const;
+  std::size_t size() const { return count_; }
+
+private:
+  std::vector<double> t_;
+  std::vector<Eigen::Vector3d> g_;
+  std::size_t head_ = 0, count_ = 0;
+};
+
+/// B in the world from the state between fixes, linearly interpolated in time.
+class MotionHistory
+{
+public:
+  explicit MotionHistory(std::size_t capacity = 1024);
+  bool add(double t_s, const Eigen::Vector3d& b_world);
+  /// B at t (interpolated; beyond the newest sample extrapolated with the recent velocity,
+  /// before the oldest held, for at most max_extrapolation_s). False outside, or when empty.
+  bool at(double t_s, DrumMotionSample* out) const;
+  void setMaxExtrapolation(double s) { max_extrapolation_s_ = s; }
+  std::size_t size() const { return count_; }
+  double latestTime() const;
+  void clear() { head_ = count_ = 0; }
+
+private:
+  std::size_t index(std::size_t k) const { return (head_ + k) % t_.size(); }
+  std::vector<double> t_;
+  std::vector<Eigen::Vector3d> b_;
+  std::size_t head_ = 0, count_ = 0;
+  double max_extrapolation_s_ = 0.5;
+};
+
+}  // namespace estimation
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_ESTIMATION_SCAN_HISTORY_H

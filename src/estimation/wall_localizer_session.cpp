@@ -1,0 +1,166 @@
+#include "cdpr_printer/estimation/wall_localizer_session.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cdpr_printer
+{
+namespace estimation
+{
+LocalizationSession::LocalizationSession(const core::Geometry& geometry,
+                                         const LidarModelConfig& lidar,
+                                         const WallLocalizerConfig& config)
+  : config_(config), localizer_(geometry, lidar, config)
+{
+}
+
+void LocalizationSession::setUnattended(bool has_x, double x, bool has_y, double y)
+{
+  unattended_ = true;
+  has_ux_ = has_x;
+  has_uy_ = has_y;
+  ux_ = x;
+  uy_ = y;
+}
+
+void LocalizationSession::setBHeight(double z_m, double variance_m2)
+{
+  if (std::isfinite(z_m) && std::isfinite(variance_m2))
+  {
+    b_height_ = z_m;
+    b_height_variance_ = variance_m2;
+  }
+}
+
+LocalizationSession::Event LocalizationSession::addScan(LaserScan scan, double scan_time_s)
+{
+  if (scan.lidar == LidarId::kVertical || scan.size() == 0)
+  {
+    return Event::kNone;
+  }
+  const double period = std::max(0.1, std::isfinite(scan_time_s) ? scan_time_s : 1.0);
+  Stored s;
+  const double t0 = scan.stamp_s;
+  tilt_corrected_ = gravity_.mean(t0, t0 + period, &s.gravity);
+  if (!tilt_corrected_)
+  {
+    s.gravity = Eigen::Vector3d(0.0, 0.0, -1.0);  // no IMU yet: taken as level
+  }
+  s.scan = std::move(scan);
+  std::deque<Stored>& q = scans_[s.scan.lidar == LidarId::kSouth ? 1 : 0];
+  q.push_back(std::move(s));
+  while (static_cast<int>(q.size()) > config_.scans_per_fix)
+  {
+    q.pop_front();
+  }
+  // Only the last few revolutions: after a blackout older scans would mislead.
+  const double window = (config_.scans_per_fix + 0.5) * period;
+  std::vector<ScanInput> inputs;
+  int per_lidar[2] = {0, 0};
+  double t_ref = -std::numeric_limits<double>::infinity();
+  for (int l = 0; l < 2; ++l)
+  {
+    for (const Stored& st : scans_[l])
+    {
+      if (t0 - st.scan.stamp_s <= window)
+      {
+        inputs.push_back(ScanInput{&st.scan, st.gravity});
+        t_ref = std::max({t_ref, st.scan.rayTime(0), st.scan.rayTime(st.scan.size() - 1)});
+        ++per_lidar[l];
+      }
+    }
+  }
+  LocalizeOptions o;
+  o.reference_time_s = t_ref;
+  o.b_height_m = b_height_;
+  const MotionAtTime motion = [this](double t, DrumMotionSample* m) { return motion_.at(t, m); };
+  if (motion_.size() > 0)
+  {
+    o.motion = &motion;
+  }
+  if (!confirmed())
+  {
+    if (per_lidar[0] < config_.scans_per_fix || per_lidar[1] < config_.scans_per_fix)
+    {
+      return Event::kNone;
+    }
+    const LocalizeResult r = localizer_.localize(inputs, o);
+    stats_ = r.stats;
+    message_ = r.message;
+    candidates_ = r.candidates;
+    candidates_t_ = r.reference_time_s;
+    if (!r.ok || !unattended_)
+    {
+      return Event::kCandidates;
+    }
+    std::string why = "unattended start on the best candidate";
+    double distance = 0.0;
+    int index = 0;
+    if (has_ux_ || has_uy_)
+    {
+      index = localizer_.choose(candidates_, ux_, uy_, has_ux_, has_uy_, &distance, &why);
+    }
+    if (index < 0)
+    {
+      message_ = "unattended start: " + why;
+      return Event::kCandidates;
+    }
+    choose(index, "unattended start: " + why);
+    return Event::kConfirmed;
+  }
+  // Prediction: the last fix moved by what the state says B did since.
+  PlanarPose predicted = last_fix_;
+  DrumMotionSample then, now;
+  if (motion_.at(last_fix_t_, &then) && motion_.at(t_ref, &now))
+  {
+    predicted.x += now.b_world.x() - then.b_world.x();
+    predicted.y += now.b_world.y() - then.b_world.y();
+  }
+  predicted.yaw += last_rate_ * (t_ref - last_fix_t_);
+  const Fix fix = localizer_.track(inputs, predicted, o);
+  stats_ = fix.stats;
+  message_ = fix.message;
+  if (!fix.ok)
+  {
+    ++failures_;
+    return Event::kNoFix;
+  }
+  failures_ = 0;
+  ++fixes_;
+  last_fix_ = fix.pose;
+  last_covariance_ = fix.covariance;
+  last_rate_ = fix.yaw_rate;
+  last_fix_t_ = fix.reference_time_s;
+  return Event::kFix;
+}
+
+bool LocalizationSession::confirm(double x, double y, bool has_x, bool has_y, std::string* message)
+{
+  if (confirmed())
+  {
+    *message = "already confirmed";
+    return false;
+  }
+  double distance = 0.0;
+  const int index = localizer_.choose(candidates_, x, y, has_x, has_y, &distance, message);
+  if (index < 0)
+  {
+    return false;
+  }
+  choose(index, *message);
+  return true;
+}
+
+void LocalizationSession::choose(int index, const std::string& message)
+{
+  chosen_ = index;
+  const Candidate& c = candidates_[index];
+  last_fix_ = c.pose;
+  last_covariance_ = c.covariance;
+  last_rate_ = c.yaw_rate;
+  last_fix_t_ = candidates_t_;
+  message_ = message;
+}
+
+}  // namespace estimation
+}  // namespace cdpr_printer
