@@ -152,7 +152,7 @@ bool WallLocalizer::prepare(const std::vector<ScanInput>& scans, const LocalizeO
       p.q = pt.q;
       p.db.setZero();
       p.ray = pt.ray;
-      p.sigma = pt.sigma_m;
+      p.range = pt.range_m;
       p.z = pt.z_m;
       p.tau = pt.time_s - t_ref;
       DrumMotionSample s;
@@ -202,6 +202,7 @@ bool WallLocalizer::residual(const Eigen::Vector2d& p, double z_world, double ga
   const core::WallWindow& win = geometry_.walls.east_window;
   const double m = config_.window_margin_m;
   double best = std::numeric_limits<double>::infinity();
+  double second = best;
   for (int k = 0; k < 3; ++k)
   {
     double s = walls_[k].normal.dot(p) - walls_[k].offset;
@@ -223,11 +224,17 @@ bool WallLocalizer::residual(const Eigen::Vector2d& p, double z_world, double ga
     }
     if (std::abs(s) < std::abs(best))
     {
+      second = best;
       best = s;
       *wall = static_cast<Wall>(k);
     }
+    else if (std::abs(s) < std::abs(second))
+    {
+      second = s;
+    }
   }
-  if (!(std::abs(best) <= gate))
+  // Near a corner a point could be on either wall: not used.
+  if (!(std::abs(best) <= gate) || std::abs(second) <= gate)
   {
     return false;
   }
@@ -266,7 +273,9 @@ WallLocalizer::RefineResult WallLocalizer::refine(const PlanarPose& initial,
       const Eigen::Vector2d q = pt.q * (1.0 - 0.5 * e * e) + e * jq;
       const Eigen::Vector2d rq(c * q.x() - s * q.y(), s * q.x() + c * q.y());
       const Eigen::Vector2d p = b + pt.db + rq;
-      const double gate = gate_scale * std::max(config_.gate_min_m, config_.gate_sigma * pt.sigma);
+      const double sigma_measured = lidar_.sigma(pt.range);
+      const double gate =
+          gate_scale * std::max(config_.gate_min_m, config_.gate_sigma * sigma_measured);
       Wall wall;
       double r = 0.0;
       if (!residual(p, b_height_m + pt.z, gate, &wall, &r))
@@ -276,8 +285,13 @@ WallLocalizer::RefineResult WallLocalizer::refine(const PlanarPose& initial,
       const Eigen::Vector2d& n = walls_[static_cast<int>(wall)].normal;
       const double cos_incidence = n.dot(Eigen::Vector2d(c * pt.ray.x() - s * pt.ray.y(),
                                                          s * pt.ray.x() + c * pt.ray.y()));
+      // The noise of the range the wall is at, not of the measured one: weights from the
+      // measured range would favour the short draws and pull every wall closer.
+      const double expected_range =
+          std::abs(cos_incidence) > 0.2 ? pt.range - r / cos_incidence : pt.range;
+      const double sigma = lidar_.sigma(expected_range);
       // Range noise seen across the wall, with a floor for grazing rays (beam width).
-      const double w = 1.0 / (pt.sigma * pt.sigma * (cos_incidence * cos_incidence + 0.05));
+      const double w = 1.0 / (sigma * sigma * (cos_incidence * cos_incidence + 0.05));
       const double dyaw = n.dot(Eigen::Vector2d(-rq.y(), rq.x()));
       const Eigen::Vector4d j(n.x(), n.y(), dyaw, estimate_rate ? pt.tau * dyaw : 0.0);
       h += w * j * j.transpose();

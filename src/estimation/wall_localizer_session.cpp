@@ -48,6 +48,25 @@ LocalizationSession::Event LocalizationSession::addScan(LaserScan scan, double s
   }
   s.scan = std::move(scan);
   std::deque<Stored>& q = scans_[s.scan.lidar == LidarId::kSouth ? 1 : 0];
+  int returns = 0;
+  for (float r : s.scan.ranges)
+  {
+    returns += (std::isfinite(r) && r > s.scan.range_min && r <= s.scan.range_max) ? 1 : 0;
+  }
+  if (returns < config_.min_points_per_direction)
+  {
+    // A dark lidar (blackout, covered): its older scans must not stand in for it.
+    q.clear();
+    ++dark_scans_;
+    message_ = std::string(lidarName(s.scan.lidar)) + " lidar: " + std::to_string(returns) +
+               " returns in its last scan";
+    if (confirmed())
+    {
+      ++failures_;
+      return Event::kNoFix;
+    }
+    return Event::kNone;
+  }
   q.push_back(std::move(s));
   while (static_cast<int>(q.size()) > config_.scans_per_fix)
   {

@@ -196,6 +196,7 @@ private:
     const est::ScanStatistics& s = session_.statistics();
     d.add("candidates", session_.candidates().size());
     d.add("fixes", session_.fixes());
+    d.add("dark scans", session_.darkScans());
     d.add("consecutive failures", session_.consecutiveFailures());
     d.add("last fix age (s)", session_.confirmed() ? age : -1.0);
     d.add("last message", session_.message());

@@ -454,3 +454,27 @@ TEST(LocalizationSession, UnattendedStartWithAMeasurement)
     }
   }
 }
+
+TEST(WallLocalizer, UnbiasedWithRangeProportionalNoise)
+{
+  // 1 % range noise: weights taken from the measured ranges would favour the short draws and
+  // pull the NORTH wall closer by 2 sigma_rel^2 r (0.6 mm at 2.85 m). Mean over 40 fixes.
+  const core::Geometry& g = test::referenceGeometry();
+  WallLocalizer loc = makeLocalizer();
+  const sim::Room room(g, test::emptyRoom(), 1);
+  const sim::DrumPose pose = test::drumPose(Vector3d(0.0, 0.3, 1.0), -0.95 * kDeg);
+  double sum_x = 0.0, sum_y = 0.0;
+  const int n = 200;
+  for (int k = 0; k < n; ++k)
+  {
+    const Scans s = staticScans(pose, room, 2000 + 10 * k);
+    const LocalizeResult r = loc.localize(s.inputs, LocalizeOptions());
+    ASSERT_TRUE(r.ok) << r.message;
+    sum_x += r.candidates.front().pose.x - 0.0;
+    sum_y += r.candidates.front().pose.y - 0.3;
+  }
+  std::printf("mean error over %d static fixes: x %.2f mm, y %.2f mm\n", n, sum_x / n * 1e3,
+              sum_y / n * 1e3);
+  EXPECT_LT(std::abs(sum_x / n), 0.35e-3);
+  EXPECT_LT(std::abs(sum_y / n), 0.35e-3);
+}

@@ -180,7 +180,7 @@ private:
     Eigen::Vector2d q;   // levelled, turned to the reference time's yaw, relative to B(t)
     Eigen::Vector2d db;  // B(t) - B(t_ref), world
     Eigen::Vector2d ray;
-    double sigma;
+    double range;
     double z;    // height relative to B
     double tau;  // t - t_ref (s)
   };
@@ -198,8 +198,8 @@ private:
   bool prepare(const std::vector<ScanInput>& scans, const LocalizeOptions& options, bool lines,
                ScanStatistics* stats, double* reference_time, std::string* message);
   RefineResult refine(const PlanarPose& initial, double b_height_m) const;
-  /// Residual of a world point against the wall it is nearest to; false when no wall within
-  /// the gate (or the point is at the EAST window's edge).
+  /// Residual of a world point against the wall it is nearest to; false when no wall, or
+  /// two walls (a corner), within the gate, or the point is at the EAST window's edge.
   bool residual(const Eigen::Vector2d& p, double z_world, double gate, Wall* wall,
                 double* r) const;
   bool inYawRange(double yaw, const Eigen::Vector2d& range) const;

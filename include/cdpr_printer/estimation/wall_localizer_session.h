@@ -58,6 +58,8 @@ public:
   const std::string& message() const { return message_; }
   const ScanStatistics& statistics() const { return stats_; }
   long fixes() const { return fixes_; }
+  /// Scans with (almost) no return; the lidar's older scans are then dropped.
+  long darkScans() const { return dark_scans_; }
   long consecutiveFailures() const { return failures_; }
   bool tiltCorrected() const { return tilt_corrected_; }
   double bHeight() const { return b_height_; }
@@ -86,7 +88,7 @@ private:
   Eigen::Matrix3d last_covariance_ = Eigen::Matrix3d::Identity();
   double last_rate_ = 0.0, last_fix_t_ = -std::numeric_limits<double>::infinity();
   double b_height_ = std::numeric_limits<double>::quiet_NaN(), b_height_variance_ = 1e6;
-  long fixes_ = 0, failures_ = 0;
+  long fixes_ = 0, failures_ = 0, dark_scans_ = 0;
   bool tilt_corrected_ = true;
   std::string message_;
   ScanStatistics stats_;
