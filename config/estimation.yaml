@@ -42,7 +42,8 @@ height_estimator:
   cone_half_angle_deg: 20.0     # floor returns: rays within this of the drum axis
   floor_support_fraction: 0.15  # the floor: lowest level holding this share of the cone's returns
   min_floor_points: 8
-  floor_inlier_sigma: 3.0
+  floor_inlier_sigma: 3.0       # floor: from this many noise sigmas below the floor line ...
+  floor_upper_sigma: 1.5        # ... to this many above it (a heap's flank only rises)
   floor_z: 0.0                  # m, world z of the floor
   extrapolate_under_b: false    # true: floor line evaluated under B (cancels a tilt error, 2x noise)
   fictive_radius: 0.45          # m around B's vertical projection: the structure under the drum

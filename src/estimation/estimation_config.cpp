@@ -200,13 +200,14 @@ HeightEstimatorConfig loadHeightEstimatorConfig(const YamlReader& root)
     return c;
   }
   onlyKeys(r, {"cone_half_angle_deg", "floor_support_fraction", "min_floor_points",
-               "floor_inlier_sigma", "floor_z", "extrapolate_under_b", "fictive_radius",
+               "floor_inlier_sigma", "floor_upper_sigma", "floor_z", "extrapolate_under_b", "fictive_radius",
                "structure_sigma", "min_structure_points"});
   c.cone_half_angle_rad = degreesOr(r, "cone_half_angle_deg", 1.0, 80.0, c.cone_half_angle_rad);
   c.floor_support_fraction =
       r.inRange("floor_support_fraction", 0.01, 1.0, c.floor_support_fraction);
   c.min_floor_points = static_cast<int>(r.integer("min_floor_points", 2, 10000, c.min_floor_points));
   c.floor_inlier_sigma = r.inRange("floor_inlier_sigma", 1.0, 20.0, c.floor_inlier_sigma);
+  c.floor_upper_sigma = r.inRange("floor_upper_sigma", 0.5, 20.0, c.floor_upper_sigma);
   c.floor_z_m = r.inRange("floor_z", -10.0, 10.0, c.floor_z_m);
   c.extrapolate_under_b = r.boolean("extrapolate_under_b", c.extrapolate_under_b);
   c.fictive_radius_m = positiveOr(r, "fictive_radius", c.fictive_radius_m);

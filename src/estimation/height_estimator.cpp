@@ -42,6 +42,38 @@ bool HeightEstimator::levelledPoints(const LaserScan& scan, const Eigen::Vector3
   return true;
 }
 
+void HeightEstimator::markFlanks(double a, double b, bool active)
+{
+  // A heap's flank: successive returns that stand, on average, clearly above the floor line
+  // (the mean of kFlankWindow normalised residuals has a sigma of 1 / sqrt(kFlankWindow)).
+  constexpr int kFlankWindow = 5;
+  constexpr double kFlankMean = 1.0;
+  const int n = static_cast<int>(cone_.size());
+  flank_.assign(n, 0);
+  if (!active)
+  {
+    return;
+  }
+  normalised_.resize(n);
+  for (int m = 0; m < n; ++m)
+  {
+    const SpacePoint& pt = points_[cone_[m]];
+    const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
+    normalised_[m] = (pt.p.z() - (a + b * pt.p.x())) / sz;
+  }
+  for (int m = 0; m < n; ++m)
+  {
+    const int first = std::max(0, std::min(m - kFlankWindow / 2, n - kFlankWindow));
+    const int last = std::min(n, first + kFlankWindow);
+    double sum = 0.0;
+    for (int j = first; j < last; ++j)
+    {
+      sum += normalised_[j];
+    }
+    flank_[m] = (last - first == kFlankWindow && sum / kFlankWindow > kFlankMean) ? 1 : 0;
+  }
+}
+
 HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vector3d& gravity_drum)
 {
   HeightResult result;
@@ -102,6 +134,17 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     return result;
   }
   // Weighted line z = a + b x through the floor points, refitted with the points near it.
+  // The band is narrower above the line than below: what lies above may be a heap's flank.
+  // The mean of the noise kept in [-lo, hi] sigmas is c sigma, removed from every point;
+  // sigma is the model's times kappa, measured from the points below the line (pure floor).
+  const double lo = config_.floor_inlier_sigma, hi = config_.floor_upper_sigma;
+  auto pdf = [](double u) { return std::exp(-0.5 * u * u) / std::sqrt(2.0 * M_PI); };
+  auto cdf = [](double u) { return 0.5 * std::erfc(-u / std::sqrt(2.0)); };
+  const double c = (pdf(-lo) - pdf(hi)) / (cdf(hi) - cdf(-lo));
+  // E[u^2 | -lo < u < 0] of a standard normal.
+  const double lower_second_moment = (0.5 - cdf(-lo) - lo * pdf(lo)) / (0.5 - cdf(-lo));
+  auto inlier = [lo, hi](double r, double sz) { return r >= -lo * sz && r <= hi * sz; };
+  double kappa = 1.0;
   double a = level, b = 0.0;
   Eigen::Matrix2d h = Eigen::Matrix2d::Identity();
   double chi2 = 0.0;
@@ -112,20 +155,38 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     Eigen::Vector2d g = Eigen::Vector2d::Zero();
     double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
     used = 0;
+    double below_sq = 0.0;
+    int below = 0;
     for (int k : cone_)
     {
       const SpacePoint& pt = points_[k];
+      const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
+      const double r = pt.p.z() - (a + b * pt.p.x());
+      if (r < 0.0 && r >= -lo * sz)
+      {
+        below_sq += (r / sz) * (r / sz);
+        ++below;
+      }
+    }
+    if (iteration > 0 && below >= 3)
+    {
+      kappa = std::min(3.0, std::sqrt(below_sq / below / lower_second_moment));
+    }
+    markFlanks(a, b, iteration > 0);
+    for (std::size_t m = 0; m < cone_.size(); ++m)
+    {
+      const SpacePoint& pt = points_[cone_[m]];
       // Vertical component of the range noise.
       const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
       const double r = pt.p.z() - (a + b * pt.p.x());
-      if (std::abs(r) > config_.floor_inlier_sigma * sz)
+      if (!inlier(r, sz) || flank_[m])
       {
         continue;
       }
       const double w = 1.0 / (sz * sz);
       const Eigen::Vector2d j(1.0, pt.p.x());
       h += w * j * j.transpose();
-      g += w * pt.p.z() * j;
+      g += w * (pt.p.z() - c * kappa * sz) * j;
       x_min = std::min(x_min, pt.p.x());
       x_max = std::max(x_max, pt.p.x());
       ++used;
@@ -157,14 +218,14 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
   chi2 = 0.0;
   double time_sum = 0.0;
   int timed = 0;
-  for (int k : cone_)
+  for (std::size_t m = 0; m < cone_.size(); ++m)
   {
-    const SpacePoint& pt = points_[k];
+    const SpacePoint& pt = points_[cone_[m]];
     const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
     const double r = pt.p.z() - (a + b * pt.p.x());
-    if (std::abs(r) <= config_.floor_inlier_sigma * sz)
+    if (inlier(r, sz) && !flank_[m])
     {
-      chi2 += r * r / (sz * sz);
+      chi2 += (r - c * kappa * sz) * (r - c * kappa * sz) / (sz * sz);
       time_sum += pt.time_s;
       ++timed;
     }

@@ -151,6 +151,43 @@ TEST(HeightEstimator, PowderHeapUnderPartOfTheCone)
   }
 }
 
+TEST(HeightEstimator, LowHeapOverMostOfTheCone)
+{
+  // A heap only ~4 noise sigmas high under most of the cone (what the valve lays in 40 s):
+  // its flanks must not lift the floor. Mean and worst error over 30 noisy scans.
+  const core::Geometry& g = test::referenceGeometry();
+  sim::Room room(g, test::emptyRoom(), 1);
+  sim::HeightMap map(-1.0, -1.0, 1.0, 1.0, 0.005, 22.0);
+  const double cx = 0.30, radius = 0.075, top = 0.030;
+  for (double x = cx - radius; x <= cx + radius; x += 0.005)
+  {
+    for (double y = -radius; y <= radius; y += 0.005)
+    {
+      const double h = top - std::hypot(x - cx, y) * std::tan(22.0 * kDeg);
+      if (h > 0.0)
+      {
+        map.addVolume(x, y, h * 0.005 * 0.005);
+      }
+    }
+  }
+  room.attachHeightMap(&map);
+  HeightEstimator h = makeEstimator();
+  const sim::DrumPose pose = test::drumPose(Vector3d(0.0, 0.0, 1.0), 0.0);
+  double sum = 0.0, worst = 0.0;
+  const int n = 30;
+  for (int k = 0; k < n; ++k)
+  {
+    const HeightResult r = h.estimate(verticalScan(pose, room, 300 + k), test::gravityDrum(pose));
+    ASSERT_TRUE(r.ok) << r.message;
+    sum += r.z_m - 1.0;
+    worst = std::max(worst, std::abs(r.z_m - 1.0));
+  }
+  std::printf("low heap under the cone: z bias %.2f mm, worst %.2f mm\n", sum / n * 1e3,
+              worst * 1e3);
+  EXPECT_LT(std::abs(sum / n), 1.0e-3);
+  EXPECT_LT(worst, 5e-3);
+}
+
 TEST(HeightEstimator, BadInputsAreReported)
 {
   const core::Geometry& g = test::referenceGeometry();

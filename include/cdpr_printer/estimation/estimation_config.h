@@ -100,8 +100,10 @@ struct HeightEstimatorConfig
   /// (and at least min_floor_points).
   double floor_support_fraction = 0.15;
   int min_floor_points = 8;
-  /// Points within this many sigmas of the floor line are floor.
+  /// Points from floor_inlier_sigma sigmas below the floor line to floor_upper_sigma above it
+  /// are floor (a heap's flank only rises above it).
   double floor_inlier_sigma = 3.0;
+  double floor_upper_sigma = 1.5;
   /// World z of the floor (m).
   double floor_z_m = 0.0;
   /// false: the floor's level is the weighted mean of its points (least noise; a tilt error

@@ -1,7 +1,9 @@
 // Height of B and the fictive height of the structure from the vertical lidar.
 // The floor: the returns within a cone about the drum axis, levelled with the gravity
 // direction; the lowest level that holds a good share of them (a heap under part of the cone
-// sits above it), then the weighted level of the points within a few sigmas of it (or, by
+// sits above it), then the weighted level of the points in a band about it, narrower above
+// than below, without runs of returns standing above it (a heap's flanks), its truncation
+// corrected (or, by
 // configuration, a line through them evaluated under B, which cancels a small tilt error:
 // the levelled frame turns about B). z of B = floor z - that level. The fictive height: how high the structure seen
 // within a radius of B's vertical projection stands above the floor line.
@@ -57,12 +59,17 @@ public:
   const HeightEstimatorConfig& config() const { return config_; }
 
 private:
+  /// Flags the cone's returns on a heap's flank (runs standing above the floor line).
+  void markFlanks(double a, double b, bool active);
+
   core::Geometry geometry_;
   LidarModelConfig lidar_;
   HeightEstimatorConfig config_;
   std::vector<SpacePoint> points_;
   std::vector<int> cone_;
   std::vector<double> sorted_;
+  std::vector<double> normalised_;
+  std::vector<char> flank_;
 };
 
 }  // namespace estimation
