@@ -38,7 +38,7 @@ endif()
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES cdpr_core cdpr_can cdpr_sim
+  LIBRARIES cdpr_core cdpr_can cdpr_sim cdpr_estimation
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs nav_msgs visualization_msgs
                  diagnostic_msgs std_srvs diagnostic_updater tf2_ros message_runtime
   DEPENDS EIGEN3)
@@ -59,6 +59,7 @@ include_directories(include ${EIGEN3_INCLUDE_DIR} ${catkin_INCLUDE_DIRS})
 include(cmake/core.cmake)
 include(cmake/can.cmake OPTIONAL)
 include(cmake/sim.cmake OPTIONAL)
+include(cmake/estimation.cmake OPTIONAL)
 include(cmake/ros.cmake)
 include(cmake/tools.cmake OPTIONAL)
 include(cmake/tests.cmake OPTIONAL)

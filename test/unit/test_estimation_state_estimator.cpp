@@ -1,0 +1,477 @@
+// State estimator on the simulated plant: encoders with irregular coiling, the slack
+// detector on the simulated cable accelerometers, lidar fixes from truth with the
+// datasheet's 2 mm (stamped in the past, as the localiser's are), and the degraded modes.
+#include "cdpr_printer/core/ik.h"
+#include "cdpr_printer/estimation/slack_detector.h"
+#include "cdpr_printer/estimation/state_estimator.h"
+#include "cdpr_printer/sim/cable_accel_sim.h"
+#include "cdpr_printer/sim/plant.h"
+#include "cdpr_printer/sim/sensors_config.h"
+
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+
+#include <cmath>
+#include <deque>
+#include <random>
+
+using namespace cdpr_printer;
+using namespace cdpr_printer::estimation;
+using Eigen::Vector3d;
+
+namespace
+{
+const core::Geometry& geometry()
+{
+  return test::referenceGeometry();
+}
+
+StateEstimatorConfig shippedConfig()
+{
+  return loadStateEstimatorConfigFile(test::shippedConfig("estimation.yaml"), geometry());
+}
+
+/// The plant driven along a circle by a test controller that uses its truth; the estimator
+/// sees only what the machine gives: encoder angles, accelerometers (through the slack
+/// detector) and lidar fixes (truth + noise, 1 Hz, stamped 0.3 s in the past).
+class Rig
+{
+public:
+  Rig(const StateEstimatorConfig& config, double radius_factor)
+    : plant_(geometry(), test::shippedPlantConfig())
+    , started_(start(&plant_))
+    , accel_(sim::loadSensorsConfigFile(test::shippedConfig("sim/sensors.yaml"), geometry())
+                 .cable_accel,
+             geometry(), 5)
+    , model_(core::KinematicsModel::fromGeometry(geometry()))
+    , detector_(model_, loadSlackDetectorConfigFile(test::shippedConfig("estimation.yaml")))
+    , config_(withRadius(config, radius_factor))
+    , estimator_(geometry(), config_)
+    , rng_(17)
+  {
+    centre_ = plant_.position() - Vector3d(radius_m_, 0.0, 0.0);
+  }
+
+  /// At rest at the simulator's start pose, cable 3 slack by 2 cm, motors at 0.
+  static bool start(sim::Plant* p)
+  {
+    const bool ok = p->resetAtPose(Vector3d(0.0, 0.3, 1.0), 3, 0.02, sim::CableArray{}).ok();
+    EXPECT_TRUE(ok);
+    return ok;
+  }
+
+  /// The shipped config, its initial radius replaced by the plant's mean true radius x factor.
+  StateEstimatorConfig withRadius(StateEstimatorConfig c, double factor) const
+  {
+    double mean = 0.0;
+    for (int k = 0; k < 4; ++k)
+    {
+      mean += plant_.effectiveDrumRadius(k) / 4.0;
+    }
+    c.radius.initial_radius_m = factor * mean;
+    return c;
+  }
+
+  /// Advances 10 ms: controller, plant, sensors, estimator.
+  void step()
+  {
+    const double dt = 0.01;
+    const double t = plant_.time();
+    // Test controller on truth: velocity along the circle + correction, L0dot = J^-1 V.
+    const double angle = speed_m_s_ * t / radius_m_;
+    const Vector3d ref = centre_ + radius_m_ * Vector3d(std::cos(angle), std::sin(angle), 0.0);
+    const Vector3d v = speed_m_s_ * Vector3d(-std::sin(angle), std::cos(angle), 0.0) +
+                       1.0 * (ref - plant_.position());
+    const core::IkResult ik = core::solveIkAnywhere(model_, plant_.position(), plant_.loadMass());
+    ASSERT_GT(ik.count, 0);
+    core::RobotState rs;
+    rs.b_m = plant_.position();
+    const int slack = plant_.slackestCable();
+    const core::TripletIkSolution* sol = &ik.solutions[0];
+    for (int s = 0; s < ik.count; ++s)
+    {
+      const auto& tr = ik.solutions[s].taut;
+      if (tr[0] != slack && tr[1] != slack && tr[2] != slack)
+      {
+        sol = &ik.solutions[s];
+      }
+    }
+    for (int k = 0; k < 4; ++k)
+    {
+      rs.fx_n[k] = 1.0;
+      rs.fz_n[k] = -1.0;
+    }
+    for (int j = 0; j < 3; ++j)
+    {
+      rs.fx_n[sol->taut[j]] = sol->cables[j].fx_n;
+      rs.fz_n[sol->taut[j]] = sol->cables[j].fz_n;
+    }
+    const auto jinv = core::inverseJacobian(model_, rs);
+    sim::CableArray motors = plant_.motorAngles();
+    for (int k = 0; k < 4; ++k)
+    {
+      const double rate = jinv.row(k).dot(v);
+      motors[k] += rate / (plant_.effectiveDrumRadius(k) * geometry().winch.reduction) * dt;
+    }
+    ASSERT_TRUE(plant_.step(dt, motors, 0.0).ok);
+    truth_.push_back({plant_.time(), plant_.position()});
+    while (truth_.size() > 300)
+    {
+      truth_.pop_front();
+    }
+
+    // Accelerometers -> slack detector (at the estimated state) -> estimator.
+    sim::DrumKinematics kin;
+    plant_.fillDrumKinematics(&kin);
+    kin.time_s = plant_.time();
+    sim::CableAccelSample sample;
+    if (accel_.step(kin, &sample))
+    {
+      const EstimatedState& st = estimator_.state();
+      detector_.setRobotState(st.stamp_s, st.robot.b_m, st.load_mass_kg, st.tension_n, st.valid());
+      detector_.addSample(sample.stamp_s, sample.specific_force, sample.valid);
+      const SlackEstimate& e = detector_.evaluate(sample.stamp_s);
+      if (feed_slack_)
+      {
+        SlackInput in;
+        in.stamp_s = e.stamp_s;
+        in.slack_cable = e.slack_cable;
+        in.confident = e.confident;
+        in.from_accelerometers = e.source == SlackSource::kAccelerometers;
+        in.extra_length_m = e.extra_length_m;
+        in.gamma_m_rad = e.gamma_m_rad;
+        in.sensor_ok = e.sensor_ok;
+        estimator_.onSlack(in);
+      }
+      if (e.confident && plant_.freeLength(slack) - tautLength(slack) >= 0.005)
+      {
+        ++slack_states_;
+        slack_right_ += e.slack_cable == slack ? 1 : 0;
+      }
+    }
+
+    // Encoders: the driver's angle from 4096 counts per motor turn.
+    WinchSample w;
+    w.stamp_s = plant_.time();
+    w.sequence = ++sequence_;
+    for (int k = 0; k < 4; ++k)
+    {
+      const double count = std::round(plant_.motorAngles()[k] / (2.0 * M_PI) * 4096.0);
+      w.motor_angle_rad[k] = count * 2.0 * M_PI / 4096.0 + encoder_offset_[k];
+    }
+    last_state_ = estimator_.onWinchState(w);
+
+    // Lidar fixes, 2 mm, 1 Hz each, x-y and z out of phase, from 0.3 s / 0.2 s ago.
+    const long ms = std::lround(plant_.time() * 1000.0);
+    if (lidar_on_ && ms % 1000 == 0)
+    {
+      const Vector3d b = truthAt(plant_.time() - 0.3);
+      PoseFix f;
+      f.stamp_s = plant_.time() - 0.3;
+      f.x_m = b.x() + noise_(rng_);
+      f.y_m = b.y() + noise_(rng_);
+      f.x_m += pose_offset_.x();
+      f.y_m += pose_offset_.y();
+      last_fix_ = estimator_.onPoseFix(f);
+    }
+    if (lidar_on_ && ms % 1000 == 500)
+    {
+      HeightFix h;
+      h.stamp_s = plant_.time() - 0.2;
+      h.z_m = truthAt(h.stamp_s).z() + noise_(rng_);
+      last_fix_ = estimator_.onHeightFix(h);
+    }
+    if (last_state_.valid())
+    {
+      const double e = (last_state_.robot.b_m - plant_.position()).norm();
+      max_error_ = std::max(max_error_, e);
+      sq_sum_ += e * e;
+      ++valid_states_;
+    }
+  }
+
+  void run(double seconds)
+  {
+    const int n = static_cast<int>(std::lround(seconds / 0.01));
+    for (int i = 0; i < n && !::testing::Test::HasFatalFailure(); ++i)
+    {
+      step();
+    }
+  }
+
+  Vector3d truthAt(double t) const
+  {
+    for (auto it = truth_.rbegin(); it != truth_.rend(); ++it)
+    {
+      if (it->first <= t + 1e-9)
+      {
+        return it->second;
+      }
+    }
+    return truth_.front().second;
+  }
+
+  double tautLength(int cable) const
+  {
+    return tautCableModel(model_, plant_.position(), plant_.loadMass()).l0_taut_m[cable];
+  }
+
+  double error() const { return (last_state_.robot.b_m - plant_.position()).norm(); }
+  double rmsError() const { return std::sqrt(sq_sum_ / std::max(1L, valid_states_)); }
+  void resetStats()
+  {
+    max_error_ = sq_sum_ = 0.0;
+    valid_states_ = 0;
+  }
+
+  sim::Plant plant_;
+  bool started_;
+  sim::CableAccelSim accel_;
+  core::KinematicsModel model_;
+  SlackDetector detector_;
+  StateEstimatorConfig config_;
+  StateEstimator estimator_;
+  std::mt19937 rng_;
+  std::normal_distribution<double> noise_{0.0, 0.002};
+  std::deque<std::pair<double, Vector3d>> truth_;
+  EstimatedState last_state_;
+  FixResult last_fix_;
+  Vector3d centre_;
+  double radius_m_ = 0.3;
+  double speed_m_s_ = 0.03;
+  bool lidar_on_ = true;
+  bool feed_slack_ = true;
+  Vector3d pose_offset_ = Vector3d::Zero();
+  core::CableArray encoder_offset_{};
+  std::uint64_t sequence_ = 0;
+  double max_error_ = 0.0, sq_sum_ = 0.0;
+  long valid_states_ = 0;
+  long slack_states_ = 0, slack_right_ = 0;
+};
+
+double radiusError(const Rig& rig, int k)
+{
+  return rig.estimator_.radii().radius(k) / rig.plant_.effectiveDrumRadius(k) - 1.0;
+}
+}  // namespace
+
+TEST(StateEstimator, InvalidUntilTheFirstLidarFixThenAnchoredOnIt)
+{
+  Rig rig(shippedConfig(), 1.0);
+  rig.lidar_on_ = false;
+  rig.run(0.5);
+  EXPECT_EQ(rig.last_state_.status, StateStatus::kInvalid);
+  EXPECT_TRUE(rig.last_state_.flags & kFlagNoFix);
+  EXPECT_STREQ(rig.last_state_.text.data(), "waiting for the first lidar fix");
+  EXPECT_TRUE(std::isinf(rig.last_state_.lidar_fix_age_s));
+  PoseFix f;
+  f.stamp_s = rig.plant_.time();
+  f.x_m = rig.plant_.position().x();
+  f.y_m = rig.plant_.position().y();
+  EXPECT_EQ(rig.estimator_.onPoseFix(f).outcome, FixOutcome::kStored);
+  rig.run(0.02);
+  EXPECT_EQ(rig.last_state_.status, StateStatus::kInvalid);
+  EXPECT_STREQ(rig.last_state_.text.data(), "waiting for the first lidar fix (height)");
+  rig.lidar_on_ = true;
+  rig.run(1.5);
+  ASSERT_TRUE(rig.estimator_.anchored());
+  // Anchored on the fixes, then the slack detector settles: OK, B within the fixes' noise.
+  rig.run(2.0);
+  EXPECT_EQ(rig.last_state_.status, StateStatus::kOk) << rig.last_state_.text.data();
+  EXPECT_LT(rig.error(), 0.006);
+  EXPECT_TRUE(rig.last_state_.fk_certified);
+  EXPECT_EQ(rig.last_state_.slack_cable, 3);
+  EXPECT_TRUE(rig.last_state_.slack_from_accelerometers);
+  EXPECT_LT(rig.last_state_.lidar_fix_age_s, 1.5);
+}
+
+TEST(StateEstimator, TracksTruthWithinACentimetreFromA5PercentWrongRadius)
+{
+  Rig rig(shippedConfig(), 1.05);
+  rig.run(3.0);
+  ASSERT_TRUE(rig.estimator_.anchored());
+  rig.resetStats();
+  std::array<double, 4> start_error;
+  for (int k = 0; k < 4; ++k)
+  {
+    start_error[k] = std::abs(radiusError(rig, k));
+  }
+  rig.run(90.0);
+  std::printf("estimated radius: B error %.2f mm RMS, %.2f mm max; radius errors",
+              1e3 * rig.rmsError(), 1e3 * rig.max_error_);
+  for (int k = 0; k < 4; ++k)
+  {
+    std::printf(" %+.2f %%", 100.0 * radiusError(rig, k));
+  }
+  std::printf("; slack identified %ld / %ld\n", rig.slack_right_, rig.slack_states_);
+  EXPECT_LT(rig.max_error_, 0.01);
+  EXPECT_LT(rig.rmsError(), 0.004);
+  for (int k = 0; k < 4; ++k)
+  {
+    EXPECT_GT(rig.estimator_.radii().updates(k), 5) << k;
+    EXPECT_LT(std::abs(radiusError(rig, k)), 0.02) << k;
+    EXPECT_LT(std::abs(radiusError(rig, k)), start_error[k]) << k;
+  }
+  EXPECT_GE(rig.slack_right_, 0.99 * rig.slack_states_);
+  EXPECT_GT(rig.slack_states_, 5000);
+  EXPECT_EQ(rig.estimator_.counters().fk_uncertified_total, 0);
+}
+
+TEST(StateEstimator, LidarBlackoutDegradesThenInvalidatesAndTheEstimatedRadiusDriftsLess)
+{
+  double drift[2];
+  for (int estimate = 0; estimate < 2; ++estimate)
+  {
+    StateEstimatorConfig c = shippedConfig();
+    c.estimate_radius = estimate == 1;
+    Rig rig(c, 1.05);
+    rig.speed_m_s_ = 0.06;
+    rig.run(60.0);
+    rig.lidar_on_ = false;
+    double last_cov = 0.0;
+    double cov_at_1s = 0.0;
+    bool degraded_seen = false;
+    for (int i = 0; i < 1500; ++i)  // 15 s without fixes
+    {
+      rig.step();
+      const EstimatedState& s = rig.last_state_;
+      // The drift grows with the pay-out turned (its map to B changes a little with B).
+      last_cov = s.b_covariance_m2.trace();
+      if (i == 100)
+      {
+        cov_at_1s = last_cov;
+      }
+      if (s.lidar_fix_age_s > 3.0 && s.lidar_fix_age_s < 9.5)
+      {
+        EXPECT_EQ(s.status, StateStatus::kDegraded) << s.text.data();
+        EXPECT_TRUE(s.flags & kFlagLidarSilent);
+        degraded_seen = true;
+      }
+      if (s.lidar_fix_age_s > 10.5)
+      {
+        EXPECT_EQ(s.status, StateStatus::kInvalid);
+        EXPECT_TRUE(s.flags & kFlagLidarLost);
+        EXPECT_NE(std::string(s.text.data()).find("lidar x-y silent"), std::string::npos);
+      }
+    }
+    EXPECT_TRUE(degraded_seen);
+    EXPECT_GT(last_cov, 4.0 * cov_at_1s);
+    drift[estimate] = rig.error();
+    std::printf("%s radius: B error after 15 s of blackout at 6 cm/s: %.1f mm (1-sigma %.1f mm)\n",
+                estimate ? "estimated" : "constant ", 1e3 * drift[estimate],
+                1e3 * std::sqrt(last_cov));
+    // Back: the next fixes pull it in.
+    rig.lidar_on_ = true;
+    rig.run(5.0);
+    EXPECT_LT(rig.error(), 0.01);
+    EXPECT_TRUE(rig.last_state_.valid());
+  }
+  EXPECT_LT(drift[1], drift[0]);
+}
+
+TEST(StateEstimator, UncertifiedFkKeepsTheLastStateCountsAndThenInvalidates)
+{
+  Rig rig(shippedConfig(), 1.0);
+  rig.run(4.0);
+  ASSERT_EQ(rig.last_state_.status, StateStatus::kOk) << rig.last_state_.text.data();
+  const Vector3d before = rig.last_state_.robot.b_m;
+  // An encoder glitch of -300 motor turns: 1 m less cable 0 at once. The FK finds (and
+  // certifies) a pose a metre away; B cannot jump like that: refused, last state kept.
+  rig.encoder_offset_[0] = -300.0 * 2.0 * M_PI;
+  rig.run(0.05);
+  EXPECT_FALSE(rig.last_state_.fk_certified);
+  EXPECT_EQ(rig.last_state_.status, StateStatus::kDegraded);
+  EXPECT_TRUE(rig.last_state_.flags & kFlagFkNotCertified);
+  EXPECT_LT((rig.last_state_.robot.b_m - before).norm(), 0.01);
+  EXPECT_EQ(rig.last_state_.fk_uncertified_count, 5u);
+  rig.lidar_on_ = false;
+  rig.run(0.1);
+  EXPECT_EQ(rig.last_state_.status, StateStatus::kInvalid);
+  EXPECT_TRUE(rig.last_state_.flags & kFlagFkInvalid);
+  rig.encoder_offset_[0] = 0.0;
+  rig.run(0.02);
+  EXPECT_TRUE(rig.last_state_.fk_certified);
+  EXPECT_TRUE(rig.last_state_.valid()) << rig.last_state_.text.data();
+  EXPECT_EQ(rig.last_state_.fk_uncertified_count, 0u);
+}
+
+TEST(StateEstimator, FarFixesAreRefusedThenTrustedWhenTheyPersist)
+{
+  Rig rig(shippedConfig(), 1.0);
+  rig.run(4.0);
+  rig.pose_offset_ = Vector3d(0.15, 0.0, 0.0);
+  rig.run(1.0);
+  EXPECT_EQ(rig.last_fix_.outcome, FixOutcome::kRejected);
+  rig.run(0.01);  // the next state carries it
+  EXPECT_TRUE(rig.last_state_.flags & kFlagFixRejected);
+  EXPECT_EQ(rig.last_state_.status, StateStatus::kDegraded);
+  EXPECT_LT(rig.error(), 0.01);  // the encoders hold B meanwhile
+  // Three in a row agree with each other: re-anchored on the lidar (B jumps by 15 cm).
+  rig.run(2.0);
+  EXPECT_EQ(rig.last_fix_.outcome, FixOutcome::kAnchored);
+  rig.run(0.01);
+  EXPECT_EQ(rig.estimator_.counters().reanchors, 2);  // the first anchor and this one
+  EXPECT_NEAR(rig.last_state_.robot.b_m.x() - rig.plant_.position().x(), 0.15, 0.01);
+}
+
+TEST(StateEstimator, SlackDetectionLostIsDegradedAndFallsBackToTheForces)
+{
+  Rig rig(shippedConfig(), 1.0);
+  rig.run(4.0);
+  ASSERT_EQ(rig.last_state_.status, StateStatus::kOk);
+  rig.feed_slack_ = false;
+  rig.run(1.0);
+  EXPECT_EQ(rig.last_state_.status, StateStatus::kDegraded);
+  EXPECT_TRUE(rig.last_state_.flags & kFlagSlackLost);
+  EXPECT_FALSE(rig.last_state_.slack_from_accelerometers);
+  EXPECT_EQ(rig.last_state_.slack_cable, 3);  // the least loaded cable of the FK
+  EXPECT_LT(rig.error(), 0.01);
+}
+
+TEST(StateEstimator, LoadMassFollowsTheValve)
+{
+  StateEstimator e(geometry(), shippedConfig());
+  EXPECT_DOUBLE_EQ(e.loadMass(), 60.0);
+  e.onValve(10.0, 1.0);
+  e.onValve(110.0, 0.5);
+  e.onValve(210.0, 0.0);
+  EXPECT_NEAR(e.loadMass(), 60.0 - 0.0056 * (100.0 + 50.0), 1e-9);
+  e.onValve(220.0, NAN);  // nonsense closes the valve in the model
+  EXPECT_NEAR(e.loadMass(), 60.0 - 0.0056 * 150.0, 1e-9);
+  e.setLoadMass(1.0);  // never below the empty drum
+  EXPECT_DOUBLE_EQ(e.loadMass(), 10.0);
+}
+
+TEST(StateEstimatorConfig, ShippedSectionLoadsAndBadValuesAreNamed)
+{
+  const StateEstimatorConfig c = shippedConfig();
+  EXPECT_TRUE(c.estimate_radius);
+  EXPECT_DOUBLE_EQ(c.reduction, geometry().winch.reduction);
+  auto error = [](const std::string& body)
+  {
+    try
+    {
+      loadStateEstimatorConfig(core::YamlReader::fromString(body, "est.yaml"), geometry());
+    }
+    catch (const core::ConfigError& e)
+    {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string e1 = error("kinematics: {initial_drum_radius: 0.5}");
+  EXPECT_NE(e1.find("est.yaml"), std::string::npos) << e1;
+  EXPECT_NE(e1.find("kinematics.initial_drum_radius"), std::string::npos) << e1;
+  EXPECT_NE(e1.find("0.5"), std::string::npos) << e1;
+  EXPECT_NE(
+      error("kinematics: {initial_drum_radius: 0.05, initial_mass: 500}").find("initial_mass"),
+      std::string::npos);
+  EXPECT_NE(error("kinematics: {initial_drum_radius: 0.05, fix_degraded_age: 20}")
+                .find("fix_invalid_age"),
+            std::string::npos);
+  EXPECT_NE(error("kinematics: {initial_drum_radius: 0.05, radius_estimator: {gain: 1}}")
+                .find("unknown key"),
+            std::string::npos);
+  EXPECT_NE(error("kinematics: {}").find("initial_drum_radius"), std::string::npos);
+}
