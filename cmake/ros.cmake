@@ -45,3 +45,14 @@ if(CATKIN_ENABLE_TESTING)
     endif()
   endforeach()
 endif()
+
+# Unit tests of the conversions (plain gtest, no ROS master): test/unit/test_ros_*.cpp.
+if(TARGET cdpr_ros AND CATKIN_ENABLE_TESTING)
+  cdpr_add_unit_tests(ros cdpr_ros ${CDPR_AREA_LIBS} ${catkin_LIBRARIES})
+  file(GLOB CDPR_ROS_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/test_ros_*.cpp)
+  foreach(test_source ${CDPR_ROS_UNIT_TESTS})
+    get_filename_component(test_name ${test_source} NAME_WE)
+    # The generated message headers must exist before these compile.
+    add_dependencies(${test_name} ${${PROJECT_NAME}_EXPORTED_TARGETS})
+  endforeach()
+endif()

@@ -19,7 +19,7 @@ slack_detector:
 
 # Encoders + certified FK, re-anchored on lidar fixes (kinematics node).
 kinematics:
-  initial_drum_radius: 0.061    # m, mean winch drum radius before any estimate (the ~12
+  initial_drum_radius: 0.065    # m, mean winch drum radius before any estimate (the ~12
                                 # layers of 40 m of cable on the reference drum)
   drum_radius_range: [0.03, 0.15]   # m, plausible radii (bare core .. full drum)
   estimate_radius: true         # false: radii stay at initial_drum_radius
@@ -37,6 +37,8 @@ kinematics:
   slack_timeout: 0.5            # s without a confident slack answer: slack detection lost
   max_innovation: 0.05          # m, a fix further from the estimate is refused ...
   reanchor_after_rejections: 3  # ... unless this many in a row: re-anchored on the lidar
+  min_fix_gain: 0.5             # floor of a fix's Kalman gain: the encoders' drift between
+                                # fixes is systematic (a radius error ramps), not random
   process_noise: 1.0e-8         # m^2/s, random walk of B between fixes (besides radii)
   min_fix_sigma: 5.0e-4         # m, floor of a fix's standard deviation
   min_anchor_tension: 10.0      # N, a cable is re-anchored only with this IK tension: a barely
@@ -48,4 +50,5 @@ kinematics:
   max_extra_length: 0.3         # m, search range of the extra-length inversion
   speed_bound: 0.1              # m/s, B's speed bound: uncertainty of the first fix's older
                                 # half; an FK state further than speed_bound x dt ...
+  max_stale_states: 3           # consecutive SYNCs with a drive silent before degraded
   max_step_jump: 0.01           # ... + this (m) from the last one is refused (encoder glitch)

@@ -81,7 +81,8 @@ StateEstimatorConfig loadStateEstimatorConfig(const core::YamlReader& root,
                         "fix_degraded_age", "fix_invalid_age", "slack_timeout", "max_innovation",
                         "reanchor_after_rejections", "process_noise", "min_fix_sigma",
                         "speed_bound", "min_anchor_tension", "taut_gamma_tolerance_deg",
-                        "slack_lag", "max_extra_length", "max_step_jump"});
+                        "slack_lag", "max_extra_length", "max_step_jump", "max_stale_states",
+                        "min_fix_gain"});
   StateEstimatorConfig c;
   c.source = root.file();
   c.reduction = geometry.winch.reduction;
@@ -138,6 +139,9 @@ StateEstimatorConfig loadStateEstimatorConfig(const core::YamlReader& root,
       M_PI / 180.0;
   c.slack_lag_s = r.inRange("slack_lag", 0.0, 5.0, c.slack_lag_s);
   c.max_step_jump_m = r.inRange("max_step_jump", 1e-4, 10.0, c.max_step_jump_m);
+  c.min_fix_gain = r.inRange("min_fix_gain", 0.0, 1.0, c.min_fix_gain);
+  c.max_stale_states =
+      static_cast<int>(r.integer("max_stale_states", 0, 100000, c.max_stale_states));
   c.max_extra_length_m = r.inRange("max_extra_length", 0.001, 5.0, c.max_extra_length_m);
   return c;
 }
@@ -570,8 +574,10 @@ FixResult StateEstimator::applyFix(double stamp_s, const Eigen::Vector3d& measur
     }
     const double p = state_.b_covariance_m2(a, a);
     const double r = std::max(floor, variance[a]);
-    gain[a] = hard ? 1.0 : p / (p + r);
-    fix_variance_m2_[a] = hard ? r : (1.0 - gain[a]) * p;
+    // The encoders' error between fixes is mostly systematic (a radius error integrates into
+    // a ramp), which a random-walk model under-weights: the gain has a floor.
+    gain[a] = hard ? 1.0 : std::max(config_.min_fix_gain, p / (p + r));
+    fix_variance_m2_[a] = hard ? r : (1.0 - gain[a]) * p + gain[a] * gain[a] * r;
   }
   const Eigen::Vector3d correction = gain.cwiseProduct(innovation);
   const char* why = "";
@@ -805,22 +811,9 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
     history_size_ = std::min(history_size_ + 1, kHistory);
   }
   updateCovariance(st.stamp_s);
-  if (stale)
-  {
-    st.flags |= kFlagDrivesStale;
-  }
+  stale_states_ = stale ? stale_states_ + 1 : 0;
+  counters_.stale_states += stale ? 1 : 0;
   updateStatus(st.stamp_s);
-  if (stale)
-  {
-    // updateStatus rebuilt the flags: a stale drive degrades this state.
-    st.flags |= kFlagDrivesStale;
-    if (st.status == StateStatus::kOk)
-    {
-      st.status = StateStatus::kDegraded;
-    }
-    std::size_t used = std::strlen(st.text.data());
-    appendText(&st.text, &used, "a drive's encoder did not answer this SYNC");
-  }
   st.update_time_us =
       std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   counters_.update_time_max_us = std::max(counters_.update_time_max_us, st.update_time_us);
@@ -936,6 +929,13 @@ void StateEstimator::updateStatus(double t)
       appendText(&st.text, &used,
                  have_slack_ ? "slack detection lost: slack cable from the FK forces"
                              : "no slack detection yet: slack cable from the FK forces");
+    }
+    if (stale_states_ > config_.max_stale_states)
+    {
+      // One late SYNC reply holds the last angle for 10 ms: harmless. Several are not.
+      flags |= kFlagDrivesStale;
+      std::snprintf(buf, sizeof(buf), "drive encoders stale for %d SYNCs", stale_states_);
+      appendText(&st.text, &used, buf);
     }
     if (last_fix_rejected_[0] || last_fix_rejected_[1])
     {

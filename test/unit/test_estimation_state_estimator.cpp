@@ -4,6 +4,7 @@
 #include "cdpr_printer/core/ik.h"
 #include "cdpr_printer/estimation/slack_detector.h"
 #include "cdpr_printer/estimation/state_estimator.h"
+#include "cdpr_printer/estimation/state_estimator_clock.h"
 #include "cdpr_printer/sim/cable_accel_sim.h"
 #include "cdpr_printer/sim/plant.h"
 #include "cdpr_printer/sim/sensors_config.h"
@@ -474,4 +475,37 @@ TEST(StateEstimatorConfig, ShippedSectionLoadsAndBadValuesAreNamed)
                 .find("unknown key"),
             std::string::npos);
   EXPECT_NE(error("kinematics: {}").find("initial_drum_radius"), std::string::npos);
+}
+
+TEST(SyncClock, LateStampsDoNotMoveTheSyncTime)
+{
+  SyncClock clock(0.01, 1e-3);
+  std::mt19937 rng(4);
+  std::exponential_distribution<double> lag(1.0 / 0.02);  // mean 20 ms late, some 0.1 s+
+  double worst = 0.0;
+  for (std::uint64_t k = 1000; k < 11000; ++k)
+  {
+    const double t_true = 5.0 + 0.01 * k;
+    const double t = clock.time(k, t_true + lag(rng) + (k % 500 == 0 ? 0.4 : 0.0));
+    if (k > 1200)
+    {
+      worst = std::max(worst, std::abs(t - t_true));
+    }
+  }
+  EXPECT_LT(worst, 2e-3);  // the earliest stamps set it: within two milliseconds
+  EXPECT_GE(clock.lastLateness(), 0.0);
+  // A SYNC timer 0.05 % slow: followed by the leak.
+  SyncClock slow(0.01, 1e-3);
+  for (std::uint64_t k = 0; k < 100000; ++k)
+  {
+    const double t_true = 0.010005 * k;
+    EXPECT_NEAR(slow.time(k, t_true), t_true, 2e-3) << k;
+    if (::testing::Test::HasFailure())
+    {
+      break;
+    }
+  }
+  // A counter that goes back restarts the clock; a NaN stamp keeps it.
+  EXPECT_NEAR(clock.time(5, 100.0), 100.0, 1e-12);
+  EXPECT_NEAR(clock.time(6, NAN), 100.01, 1e-9);
 }

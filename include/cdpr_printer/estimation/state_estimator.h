@@ -65,6 +65,10 @@ struct StateEstimatorConfig
   double slack_lag_s = 0.3;
   /// Search range of the extra-length inversion (m).
   double max_extra_length_m = 0.3;
+  /// Floor of the Kalman gain of a fix: the encoders' drift is systematic, not a random walk.
+  double min_fix_gain = 0.5;
+  /// Consecutive winch states with a drive that did not answer, before the state is degraded.
+  int max_stale_states = 3;
   /// An FK result further than speed_bound x dt + this from the last state is refused (m).
   double max_step_jump_m = 0.01;
   /// Bound of B's speed (m/s): how far the older half of the first fix may be off.
@@ -100,7 +104,7 @@ enum StateFlag : std::uint32_t
   kFlagHeightSilent = 1u << 5,
   kFlagHeightLost = 1u << 6,
   kFlagSlackLost = 1u << 7,        // no confident slack answer
-  kFlagDrivesStale = 1u << 8,      // a drive's encoder did not answer this SYNC
+  kFlagDrivesStale = 1u << 8,      // drives' encoders did not answer for several SYNCs
   kFlagFixRejected = 1u << 9       // the last fix was refused (too far from the estimate)
 };
 
@@ -206,6 +210,7 @@ struct EstimatorCounters
   long fixes_rejected = 0, fixes_too_old = 0, reanchors = 0;
   long slack_inconsistent = 0;  // slack answer incompatible with the pose: other triplet used
   long fk_implausible = 0;      // certified, but B jumped beyond the speed bound
+  long stale_states = 0;        // winch states where a drive had not answered
   double update_time_max_us = 0.0;
   double update_time_sum_us = 0.0;
 };
@@ -302,6 +307,7 @@ private:
   HeightFix first_height_;
   // Per kind of fix: x-y, z.
   std::array<int, 2> consecutive_rejections_{};
+  int stale_states_ = 0;
   std::array<bool, 2> last_fix_rejected_{};
   // Slack.
   SlackInput slack_;
