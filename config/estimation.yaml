@@ -32,7 +32,8 @@ kinematics:
   initial_mass: 60.0            # kg hanging at B at start (empty drum + powder)
   powder_flow_rate: 0.0056      # kg/s through the fully open valve (mass model)
   max_uncertified: 10           # consecutive uncertified FK before the state is invalid
-  fix_degraded_age: 2.5         # s without an x-y (or z) fix: degraded, encoders only
+  fix_degraded_age: 3.0         # s without an x-y (or z) fix: degraded, encoders only (fixes
+                                # are stamped at their scans, so 1-2 s old when they arrive)
   fix_invalid_age: 10.0         # s: invalid
   slack_timeout: 0.5            # s without a confident slack answer: slack detection lost
   max_innovation: 0.05          # m, a fix further from the estimate is refused ...

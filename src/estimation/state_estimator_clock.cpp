@@ -8,9 +8,9 @@ namespace cdpr_printer
 {
 namespace estimation
 {
-SyncClock::SyncClock(double period_s, double leak_s_per_s)
+SyncClock::SyncClock(double period_s, int window)
   : period_s_(period_s > 0.0 && std::isfinite(period_s) ? period_s : 0.01)
-  , leak_(leak_s_per_s >= 0.0 && std::isfinite(leak_s_per_s) ? leak_s_per_s : 0.0)
+  , window_(std::max(1, std::min(window, kMaxWindow)))
 {
 }
 
@@ -19,6 +19,7 @@ double SyncClock::time(std::uint64_t sequence, double stamp_s)
   if (have_ && sequence < last_sequence_)
   {
     have_ = false;  // the driver restarted: a new counter
+    size_ = 0;
   }
   const double nominal = static_cast<double>(sequence) * period_s_;
   if (!std::isfinite(stamp_s))
@@ -26,16 +27,16 @@ double SyncClock::time(std::uint64_t sequence, double stamp_s)
     return have_ ? offset_s_ + nominal : std::numeric_limits<double>::quiet_NaN();
   }
   const double candidate = stamp_s - nominal;
-  if (!have_)
+  candidates_[head_] = candidate;
+  head_ = (head_ + 1) % window_;
+  size_ = std::min(size_ + 1, window_);
+  double offset = candidate;
+  for (int i = 0; i < size_; ++i)
   {
-    offset_s_ = candidate;
-    have_ = true;
+    offset = std::min(offset, candidates_[i]);
   }
-  else
-  {
-    const double elapsed = static_cast<double>(sequence - last_sequence_) * period_s_;
-    offset_s_ = std::min(offset_s_ + leak_ * elapsed, candidate);
-  }
+  offset_s_ = offset;
+  have_ = true;
   last_sequence_ = sequence;
   lateness_s_ = candidate - offset_s_;
   return offset_s_ + nominal;

@@ -343,7 +343,7 @@ TEST(StateEstimator, LidarBlackoutDegradesThenInvalidatesAndTheEstimatedRadiusDr
       {
         cov_at_1s = last_cov;
       }
-      if (s.lidar_fix_age_s > 3.0 && s.lidar_fix_age_s < 9.5)
+      if (s.lidar_fix_age_s > 3.5 && s.lidar_fix_age_s < 9.5)
       {
         EXPECT_EQ(s.status, StateStatus::kDegraded) << s.text.data();
         EXPECT_TRUE(s.flags & kFlagLidarSilent);
@@ -479,31 +479,29 @@ TEST(StateEstimatorConfig, ShippedSectionLoadsAndBadValuesAreNamed)
 
 TEST(SyncClock, LateStampsDoNotMoveTheSyncTime)
 {
-  SyncClock clock(0.01, 1e-3);
+  SyncClock clock(0.01, 200);
   std::mt19937 rng(4);
   std::exponential_distribution<double> lag(1.0 / 0.02);  // mean 20 ms late, some 0.1 s+
   double worst = 0.0;
   for (std::uint64_t k = 1000; k < 11000; ++k)
   {
     const double t_true = 5.0 + 0.01 * k;
-    const double t = clock.time(k, t_true + lag(rng) + (k % 500 == 0 ? 0.4 : 0.0));
-    if (k > 1200)
+    // Before the machine's clock runs the stamps are frozen at 0 (simulated time not started).
+    const double stamp = k < 1300 ? 0.0 : t_true + lag(rng) + (k % 500 == 0 ? 0.4 : 0.0);
+    const double t = clock.time(k, stamp);
+    if (k > 1600)
     {
       worst = std::max(worst, std::abs(t - t_true));
     }
   }
-  EXPECT_LT(worst, 2e-3);  // the earliest stamps set it: within two milliseconds
+  EXPECT_LT(worst, 1e-3);  // the earliest stamps of the window set it
   EXPECT_GE(clock.lastLateness(), 0.0);
-  // A SYNC timer 0.05 % slow: followed by the leak.
-  SyncClock slow(0.01, 1e-3);
+  // A SYNC timer 0.05 % slow: followed.
+  SyncClock slow(0.01, 200);
   for (std::uint64_t k = 0; k < 100000; ++k)
   {
     const double t_true = 0.010005 * k;
-    EXPECT_NEAR(slow.time(k, t_true), t_true, 2e-3) << k;
-    if (::testing::Test::HasFailure())
-    {
-      break;
-    }
+    ASSERT_NEAR(slow.time(k, t_true), t_true, 2e-3) << k;
   }
   // A counter that goes back restarts the clock; a NaN stamp keeps it.
   EXPECT_NEAR(clock.time(5, 100.0), 100.0, 1e-12);

@@ -44,7 +44,7 @@ struct StateEstimatorConfig
   /// Consecutive uncertified FK results (the last certified state is kept) before invalid.
   int max_uncertified = 10;
   /// Age of the last x-y (or z) fix beyond which the state is degraded / invalid (s).
-  double fix_degraded_age_s = 2.5;
+  double fix_degraded_age_s = 3.0;
   double fix_invalid_age_s = 10.0;
   /// No confident slack answer for this long: slack detection lost (s).
   double slack_timeout_s = 0.5;
