@@ -30,3 +30,4 @@ if(TARGET test_estimation_cli)
 endif()
 
 cdpr_add_benchmark(estimation_benchmark cdpr_estimation cdpr_sim cdpr_core)
+cdpr_add_benchmark(state_benchmark cdpr_estimation cdpr_core)

@@ -13,23 +13,6 @@ namespace
 {
 constexpr double kDeg = M_PI / 180.0;
 
-// A misspelt key would silently keep a default: reject keys we do not know.
-void onlyKeys(const YamlReader& r, std::initializer_list<const char*> allowed)
-{
-  for (const std::string& key : r.keys())
-  {
-    bool known = false;
-    for (const char* a : allowed)
-    {
-      known = known || key == a;
-    }
-    if (!known)
-    {
-      r.fail(key, "unknown key");
-    }
-  }
-}
-
 double positiveOr(const YamlReader& r, const std::string& key, double default_value)
 {
   if (!r.has(key))
@@ -92,8 +75,6 @@ LidarModelConfig loadLidarModelConfig(const YamlReader& root)
   {
     return c;
   }
-  onlyKeys(r, {"range_sigma_abs", "range_sigma_rel", "range", "drum_exclusion_radius",
-               "drum_exclusion_margin", "max_tilt_deg"});
   c.range_sigma_abs_m = positiveOr(r, "range_sigma_abs", c.range_sigma_abs_m);
   c.range_sigma_rel = nonNegativeOr(r, "range_sigma_rel", c.range_sigma_rel);
   if (c.range_sigma_rel > 0.2)
@@ -113,6 +94,7 @@ LidarModelConfig loadLidarModelConfig(const YamlReader& root)
   c.drum_exclusion_radius_m = nonNegativeOr(r, "drum_exclusion_radius", c.drum_exclusion_radius_m);
   c.drum_exclusion_margin_m = nonNegativeOr(r, "drum_exclusion_margin", c.drum_exclusion_margin_m);
   c.max_tilt_deg = r.has("max_tilt_deg") ? r.inRange("max_tilt_deg", 0.1, 60.0) : c.max_tilt_deg;
+  r.rejectUnknownKeys();
   return c;
 }
 
@@ -124,33 +106,6 @@ WallLocalizerConfig loadWallLocalizerConfig(const YamlReader& root)
   {
     return c;
   }
-  onlyKeys(r, {"yaw_range_deg",
-               "scans_per_fix",
-               "max_gap",
-               "gap_sigma",
-               "max_missing_rays",
-               "alignment_stride",
-               "alignment_sigma",
-               "min_cluster_points",
-               "min_cluster_length",
-               "outlier_sigma",
-               "merge_angle_deg",
-               "merge_offset",
-               "max_yaw_mismatch_deg",
-               "max_line_variance",
-               "duplicate_distance",
-               "duplicate_yaw_deg",
-               "max_candidates",
-               "workspace_margin",
-               "gate_sigma",
-               "gate_min",
-               "window_margin",
-               "max_iterations",
-               "yaw_rate_sigma_deg_s",
-               "min_points_per_direction",
-               "max_jump",
-               "max_yaw_jump_deg",
-               "confirm_max_distance"});
   if (r.has("yaw_range_deg"))
   {
     const Eigen::Vector2d g = r.interval("yaw_range_deg");
@@ -188,6 +143,7 @@ WallLocalizerConfig loadWallLocalizerConfig(const YamlReader& root)
   c.max_jump_m = positiveOr(r, "max_jump", c.max_jump_m);
   c.max_yaw_jump_rad = degreesOr(r, "max_yaw_jump_deg", 0.01, 180.0, c.max_yaw_jump_rad);
   c.confirm_max_distance_m = positiveOr(r, "confirm_max_distance", c.confirm_max_distance_m);
+  r.rejectUnknownKeys();
   return c;
 }
 
@@ -199,9 +155,6 @@ HeightEstimatorConfig loadHeightEstimatorConfig(const YamlReader& root)
   {
     return c;
   }
-  onlyKeys(r, {"cone_half_angle_deg", "floor_support_fraction", "min_floor_points",
-               "floor_inlier_sigma", "floor_upper_sigma", "floor_z", "extrapolate_under_b", "fictive_radius",
-               "structure_sigma", "min_structure_points"});
   c.cone_half_angle_rad = degreesOr(r, "cone_half_angle_deg", 1.0, 80.0, c.cone_half_angle_rad);
   c.floor_support_fraction =
       r.inRange("floor_support_fraction", 0.01, 1.0, c.floor_support_fraction);
@@ -214,6 +167,7 @@ HeightEstimatorConfig loadHeightEstimatorConfig(const YamlReader& root)
   c.structure_sigma = r.inRange("structure_sigma", 0.0, 20.0, c.structure_sigma);
   c.min_structure_points =
       static_cast<int>(r.integer("min_structure_points", 1, 10000, c.min_structure_points));
+  r.rejectUnknownKeys();
   return c;
 }
 
@@ -225,7 +179,6 @@ StructureConfig loadStructureConfig(const YamlReader& root)
   {
     return c;
   }
-  onlyKeys(r, {"period", "voxel_size", "xy_margin", "z_range"});
   c.period_s = r.has("period") ? r.inRange("period", 0.1, 3600.0) : c.period_s;
   c.voxel_size_m = r.has("voxel_size") ? r.inRange("voxel_size", 0.001, 1.0) : c.voxel_size_m;
   c.xy_margin_m = nonNegativeOr(r, "xy_margin", c.xy_margin_m);
@@ -233,6 +186,7 @@ StructureConfig loadStructureConfig(const YamlReader& root)
   {
     c.z_range_m = r.interval("z_range");
   }
+  r.rejectUnknownKeys();
   return c;
 }
 

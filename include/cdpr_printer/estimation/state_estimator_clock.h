@@ -1,0 +1,48 @@
+// The time of a SYNC from its counter. The state estimator aligns lidar fixes (stamped by the
+// sensors' clock) with encoder states; a /winch/state stamp taken when the driver publishes
+// can be late (on the simulator, /clock follows the plant thread, which may lag the bus by
+// tens of steps under load), but SYNCs are produced every period by the master's timer. So
+// t = offset + sequence x period, the offset being the smallest stamp - sequence x period
+// over a sliding window (a stamp is rarely early; the window forgets a clock that was frozen
+// at start and follows a SYNC timer that runs a little off). A counter that goes back
+// (driver restart) restarts the clock. Fixed-size, no allocation.
+#ifndef CDPR_PRINTER_ESTIMATION_STATE_ESTIMATOR_CLOCK_H
+#define CDPR_PRINTER_ESTIMATION_STATE_ESTIMATOR_CLOCK_H
+
+#include <array>
+#include <cstdint>
+
+namespace cdpr_printer
+{
+namespace estimation
+{
+class SyncClock
+{
+public:
+  static constexpr int kMaxWindow = 512;
+  /// period_s > 0; window: samples over which the smallest lateness is taken (<= kMaxWindow).
+  explicit SyncClock(double period_s = 0.01, int window = 200);
+
+  /// The SYNC time of `sequence`, given the stamp it arrived with. A non-finite stamp: the
+  /// clock's own time (NaN before the first sample).
+  double time(std::uint64_t sequence, double stamp_s);
+  /// Latest stamp minus its SYNC time (s, >= 0): how late the stamps are.
+  double lastLateness() const { return lateness_s_; }
+  double period() const { return period_s_; }
+
+private:
+  double period_s_;
+  int window_;
+  std::array<double, kMaxWindow> candidates_{};
+  int head_ = 0;
+  int size_ = 0;
+  double offset_s_ = 0.0;
+  bool have_ = false;
+  std::uint64_t last_sequence_ = 0;
+  double lateness_s_ = 0.0;
+};
+
+}  // namespace estimation
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_ESTIMATION_STATE_ESTIMATOR_CLOCK_H
