@@ -1,4 +1,4 @@
-// cdpr_estimate: the lidar estimators on the command line.
+// cdpr_estimate: the estimators on the command line.
 //   cdpr_estimate [--config GEOMETRY.yaml] [--estimation ESTIMATION.yaml]
 // One JSON request per line on stdin, one JSON answer per line on stdout; a bad line gets
 // {"error": ...} and the next line is read.
@@ -6,16 +6,21 @@
 //     -> {"candidates":[{"x","y","yaw","walls":["NORTH","WEST"],"variance":[vC,vD],...}]}
 //   {"op":"height","scan":SCAN,"gravity_drum":[gx,gy,gz]}
 //     -> {"z":..,"fictive_height":..}
+//   {"op":"slack","pose":[x,y,z],"mass":M,"gamma_m":[4]}
+//     -> {"slack":k,"gamma_t":[4],"dL0":..}      (k = -1 when all four look taut)
 // SCAN = {"lidar":"north"|"south"|"vertical","angle_min":a,"angle_increment":da,"ranges":[...]}
 // with null, 0, inf, NaN (bare or as strings) meaning no return.
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/estimation/estimation_config.h"
 #include "cdpr_printer/estimation/height_estimator.h"
 #include "cdpr_printer/estimation/scan.h"
+#include "cdpr_printer/estimation/slack_detector.h"
 #include "cdpr_printer/estimation/wall_localizer.h"
 
-#include <boost/program_options.hpp>
 #include <nlohmann/json.hpp>
+
+#include "json_lines.h"
+#include "tool_options.h"
 
 #include <cctype>
 #include <cmath>
@@ -228,46 +233,34 @@ estimation::LaserScan parseScan(const json& j, const std::string& where,
 class Estimators
 {
 public:
-  Estimators(const core::Geometry& geometry, const estimation::LidarEstimationConfig& config)
+  Estimators(const core::Geometry& geometry, const estimation::LidarEstimationConfig& config,
+             const estimation::SlackDetectorConfig& slack)
     : config_(config)
+    , slack_(slack)
+    , model_(core::KinematicsModel::fromGeometry(geometry))
     , localizer_(geometry, config.lidar, config.wall_localizer)
     , height_(geometry, config.lidar, config.height_estimator)
   {
     // One entry per op: adding an op is a function and a line here.
     ops_["localize"] = [this](const json& r) { return localize(r); };
     ops_["height"] = [this](const json& r) { return height(r); };
+    ops_["slack"] = [this](const json& r) { return slack(r); };
   }
 
-  json handle(const json& request)
+  std::vector<std::string> opNames() const
   {
-    if (!request.is_object())
-    {
-      throw RequestError("a request must be a JSON object");
-    }
-    if (!request.contains("op") || !request.at("op").is_string())
-    {
-      throw RequestError("missing \"op\" (one of: " + opNames() + ")");
-    }
-    const std::string op = request.at("op").get<std::string>();
-    const auto it = ops_.find(op);
-    if (it == ops_.end())
-    {
-      throw RequestError("unknown op " + show(request.at("op")) + " (one of: " + opNames() + ")");
-    }
-    return it->second(request);
-  }
-
-private:
-  std::string opNames() const
-  {
-    std::string names;
+    std::vector<std::string> names;
     for (const auto& kv : ops_)
     {
-      names += (names.empty() ? "" : ", ") + kv.first;
+      names.push_back(kv.first);
     }
     return names;
   }
 
+  /// The JSON-lines server checked that the request is an object with a known string op.
+  json handle(const std::string& op, const json& request) { return ops_.at(op)(request); }
+
+private:
   json localize(const json& request)
   {
     onlyKeys(request, "localize", {"op", "scans", "gravity_drum", "yaw_range_deg"});
@@ -359,7 +352,43 @@ private:
                 {"structure_points", r.structure_points}};
   }
 
+  json slack(const json& request)
+  {
+    onlyKeys(request, "slack", {"op", "pose", "mass", "gamma_m"});
+    const json& pose = field(request, "slack", "pose");
+    if (!pose.is_array() || pose.size() != 3)
+    {
+      throw RequestError("pose must be [x, y, z], not " + show(pose));
+    }
+    const Eigen::Vector3d b(finiteNumber(pose[0], "pose[0]"), finiteNumber(pose[1], "pose[1]"),
+                            finiteNumber(pose[2], "pose[2]"));
+    const double mass = finiteNumber(field(request, "slack", "mass"), "mass");
+    const json& g = field(request, "slack", "gamma_m");
+    if (!g.is_array() || g.size() != core::kNumCables)
+    {
+      throw RequestError("gamma_m must be 4 angles (rad; null: no sensor), not " + show(g));
+    }
+    estimation::CableArray gamma_m{};
+    for (int i = 0; i < core::kNumCables; ++i)
+    {
+      gamma_m[i] = g[i].is_null() ? std::numeric_limits<double>::quiet_NaN()
+                                  : finiteNumber(g[i], "gamma_m[" + std::to_string(i) + "]");
+    }
+    const estimation::SlackAnswer a = estimation::classifySlack(
+        model_, b, mass, gamma_m, slack_.enter_threshold_rad, slack_.max_extra_length_m);
+    if (!a.ok)
+    {
+      throw RequestError(a.message);
+    }
+    return json{{"slack", a.slack_cable},
+                {"gamma_t", a.gamma_t_rad},
+                {"gamma_error", a.gamma_error_rad},
+                {"dL0", a.extra_length_m}};
+  }
+
   estimation::LidarEstimationConfig config_;
+  estimation::SlackDetectorConfig slack_;
+  core::KinematicsModel model_;
   estimation::WallLocalizer localizer_;
   estimation::HeightEstimator height_;
   std::map<std::string, std::function<json(const json&)>> ops_;
@@ -368,73 +397,33 @@ private:
 
 int main(int argc, char** argv)
 {
-  namespace po = boost::program_options;
-  po::options_description options("usage: cdpr_estimate [options] < requests.jsonl");
-  std::string geometry_path = core::defaultGeometryPath();
-  std::string estimation_path = estimation::defaultEstimationConfigPath();
-  options.add_options()("help,h", "this text")(
-      "config", po::value<std::string>(&geometry_path),
-      ("geometry file (default " + geometry_path + ")").c_str())(
-      "estimation", po::value<std::string>(&estimation_path),
-      ("estimators' file (default " + estimation_path + ")").c_str());
-  try
+  tools::ToolOptions options(
+      "cdpr_estimate", "[--config GEOMETRY.yaml] [--estimation ESTIMATION.yaml] < requests.jsonl",
+      "The estimators on JSON lines: ops localize, height and slack (see the README).");
+  options.value("config", core::defaultGeometryPath(), "geometry file")
+      .value("estimation", estimation::defaultEstimationConfigPath(), "estimators' file");
+  const tools::ToolOptions::Outcome outcome = options.parse(argc, argv, std::cout, std::cerr);
+  if (outcome != tools::ToolOptions::Outcome::kRun)
   {
-    po::variables_map vm;
-    po::store(po::command_line_parser(argc, argv).options(options).run(), vm);
-    po::notify(vm);
-    if (vm.count("help"))
-    {
-      std::cout << options << "\nOne JSON request per line:\n"
-                << "  {\"op\":\"localize\",\"scans\":[SCAN,...],\"gravity_drum\":[gx,gy,gz],"
-                   "\"yaw_range_deg\":[lo,hi]}\n"
-                << "  {\"op\":\"height\",\"scan\":SCAN,\"gravity_drum\":[gx,gy,gz]}\n"
-                << "SCAN = {\"lidar\":\"north\"|\"south\"|\"vertical\",\"angle_min\":a,"
-                   "\"angle_increment\":da,\"ranges\":[...]}\n";
-      return 0;
-    }
-  }
-  catch (const po::error& e)
-  {
-    std::cerr << "cdpr_estimate: " << e.what() << "\n" << options;
-    return 2;
+    return tools::ToolOptions::exitStatus(outcome);
   }
   std::unique_ptr<Estimators> estimators;
   try
   {
-    const core::Geometry geometry = core::loadGeometryFile(geometry_path);
+    const std::string estimation_path = options.text("estimation");
+    const core::Geometry geometry = core::loadGeometryFile(options.text("config"));
     estimators = std::make_unique<Estimators>(
-        geometry, estimation::loadLidarEstimationConfigFile(estimation_path));
+        geometry, estimation::loadLidarEstimationConfigFile(estimation_path),
+        estimation::loadSlackDetectorConfigFile(estimation_path));
   }
   catch (const std::exception& e)
   {
-    std::cerr << "cdpr_estimate: " << e.what() << "\n";
-    return 1;
+    return options.fail(e.what(), std::cerr);
   }
-  std::string line;
-  while (std::getline(std::cin, line))
-  {
-    if (line.find_first_not_of(" \t\r") == std::string::npos)
-    {
-      continue;
-    }
-    json answer;
-    try
-    {
-      answer = estimators->handle(json::parse(bareNonFiniteToNull(line)));
-    }
-    catch (const RequestError& e)
-    {
-      answer = json{{"error", e.what()}};
-    }
-    catch (const json::exception& e)
-    {
-      answer = json{{"error", std::string("invalid JSON: ") + e.what()}};
-    }
-    catch (const std::exception& e)
-    {
-      answer = json{{"error", e.what()}};
-    }
-    std::cout << show(answer) << std::endl;
-  }
+  const tools::JsonLinesServer server(
+      estimators->opNames(),
+      [&](const std::string& op, const json& request) { return estimators->handle(op, request); },
+      bareNonFiniteToNull);
+  server.run(std::cin, std::cout);
   return 0;
 }

@@ -85,8 +85,9 @@ std::vector<double> requestNumbers(const json& request, const char* key, std::si
   return out;
 }
 
-JsonLinesServer::JsonLinesServer(std::vector<std::string> ops, JsonRequestHandler handler)
-  : ops_(std::move(ops)), handler_(std::move(handler))
+JsonLinesServer::JsonLinesServer(std::vector<std::string> ops, JsonRequestHandler handler,
+                                 JsonLineFilter filter)
+  : ops_(std::move(ops)), handler_(std::move(handler)), filter_(std::move(filter))
 {
 }
 
@@ -135,7 +136,7 @@ std::string JsonLinesServer::answerLine(const std::string& line) const
   json request;
   try
   {
-    request = json::parse(line);
+    request = json::parse(filter_ ? filter_(line) : line);
   }
   catch (const std::exception& e)
   {

@@ -21,11 +21,15 @@ namespace tools
 using JsonRequestHandler = std::function<nlohmann::json(const std::string& op,
                                                         const nlohmann::json& request)>;
 
+/// Rewrites a raw input line before it is parsed (e.g. bare NaN tokens into null).
+using JsonLineFilter = std::function<std::string(const std::string& line)>;
+
 class JsonLinesServer
 {
 public:
   /// `ops` are the operations the handler knows (named in the "missing op" error).
-  JsonLinesServer(std::vector<std::string> ops, JsonRequestHandler handler);
+  JsonLinesServer(std::vector<std::string> ops, JsonRequestHandler handler,
+                  JsonLineFilter filter = nullptr);
 
   /// Answer to one input line, as one line of JSON without the newline. Never throws.
   std::string answerLine(const std::string& line) const;
@@ -37,6 +41,7 @@ private:
   nlohmann::json answer(const nlohmann::json& request) const;
   std::vector<std::string> ops_;
   JsonRequestHandler handler_;
+  JsonLineFilter filter_;
 };
 
 /// {"error": message}, serialisable whatever bytes the message holds.

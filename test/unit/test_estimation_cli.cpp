@@ -1,11 +1,14 @@
 // cdpr_estimate, the program itself: requests built from simulated scans with the truth
 // known, the documented conventions (ray angles, no-return spellings, defaults), and bad
 // lines answered with {"error": ...} without stopping.
+#include "cdpr_printer/core/ik.h"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "test_estimation_scan_sim.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -237,4 +240,53 @@ TEST(EstimateCli, BadConfigurationStopsWithItsName)
   buffer[n] = '\0';
   EXPECT_NE(pclose(pipe), 0);
   EXPECT_NE(std::string(buffer).find("wall_localizer.yaw_range_deg"), std::string::npos) << buffer;
+}
+
+TEST(EstimateCli, SlackNamesTheSaggingCableFromTheTautModelAngles)
+{
+  // gamma_t of the three taut cables at B from the core IK; the fourth cable sags: its
+  // measured angle is 10 deg below what it would be taut.
+  const core::KinematicsModel model =
+      core::KinematicsModel::fromGeometry(core::loadGeometryFile(core::defaultGeometryPath()));
+  const Eigen::Vector3d b(0.3, 0.4, 1.0);
+  const core::IkResult ik = core::solveIk(model, b, 40.0);
+  ASSERT_TRUE(ik.ok());
+  std::array<double, 4> gamma{};
+  std::array<bool, 4> have{};
+  for (int n = 0; n < ik.count; ++n)
+  {
+    for (int k = 0; k < 3; ++k)
+    {
+      gamma[ik.solutions[n].taut[k]] = ik.solutions[n].cables[k].gamma_sensor_rad;
+      have[ik.solutions[n].taut[k]] = true;
+    }
+  }
+  ASSERT_TRUE(have[0] && have[1] && have[2] && have[3]);
+  int sagging = 6;
+  for (int k = 0; k < 3; ++k)
+  {
+    sagging -= ik.solutions[0].taut[k];
+  }
+  auto request = [&](const std::array<double, 4>& g)
+  {
+    return json{{"op", "slack"}, {"pose", {b.x(), b.y(), b.z()}}, {"mass", 40.0}, {"gamma_m", g}}
+        .dump();
+  };
+  std::array<double, 4> measured = gamma;
+  measured[sagging] -= 10.0 * M_PI / 180.0;
+  const std::vector<std::string> out =
+      run({request(measured), request(gamma),
+           R"({"op":"slack","pose":[0,0],"mass":40,"gamma_m":[0,0,0,0]})"});
+  ASSERT_EQ(out.size(), 3u);
+  const json slack = json::parse(out[0]);
+  ASSERT_TRUE(slack.contains("slack")) << out[0];
+  EXPECT_EQ(slack["slack"].get<int>(), sagging);
+  EXPECT_GT(slack["dL0"].get<double>(), 0.002);  // ~1 cm per 12 deg on a 2.5 m cable
+  EXPECT_LT(slack["dL0"].get<double>(), 0.03);
+  for (int i = 0; i < 4; ++i)
+  {
+    EXPECT_NEAR(slack["gamma_t"][i].get<double>(), gamma[i], 1e-6) << i;
+  }
+  EXPECT_EQ(json::parse(out[1])["slack"].get<int>(), -1);
+  EXPECT_TRUE(json::parse(out[2]).contains("error")) << out[2];
 }
