@@ -46,7 +46,7 @@ TEST(RosParameters, BadDoublesNameTheParameterValueAndReason)
       expectConfigError([&] { doubleParam(pnh, "not_a_number", 1.0, 0.0, 10.0); });
   EXPECT_EQ(not_number.key(), "not_a_number");
   EXPECT_NE(not_number.reason().find("number"), std::string::npos) << not_number.what();
-  EXPECT_NE(not_number.file().find("ros_parameters"), std::string::npos) << not_number.what();
+  EXPECT_NE(not_number.file().find("ros_parameter_server"), std::string::npos) << not_number.what();
 
   const core::ConfigError too_large =
       expectConfigError([&] { doubleParam(pnh, "too_large", 1.0, 0.0, 10.0); });

@@ -50,8 +50,10 @@ TEST(MachineMarkers, CablesEndAtBAndTheSlackOneHasItsOwnColour)
     slack -= i;
   }
   state.slack_cable = slack;  // no force: drawn without points
-  markers.setState(state);
-  state.b.x += 0.01;
+  // Two states for a trail of two points; the cables are drawn from the last one.
+  CdprState earlier = state;
+  earlier.b.x -= 0.01;
+  markers.setState(earlier);
   markers.setState(state);
   const visualization_msgs::MarkerArray& a = markers.markers(::ros::Time(5.0));
   for (int k = 0; k < 3; ++k)
