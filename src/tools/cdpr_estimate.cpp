@@ -234,9 +234,9 @@ class Estimators
 {
 public:
   Estimators(const core::Geometry& geometry, const estimation::LidarEstimationConfig& config,
-             const estimation::SlackDetectorConfig& slack)
+             const estimation::SlackDetectorConfig& slack_config)
     : config_(config)
-    , slack_(slack)
+    , slack_(slack_config)
     , model_(core::KinematicsModel::fromGeometry(geometry))
     , localizer_(geometry, config.lidar, config.wall_localizer)
     , height_(geometry, config.lidar, config.height_estimator)
