@@ -15,6 +15,8 @@ supervisor:
   stale_state_s: 0.05            # an older /cdpr/state stops the machine
   light_barrier_auto_resume: true
   light_barrier_hold_s: 5.0      # after the barrier clears
+  state_fault_auto_resume: true  # stale / invalid / uncertified state: resume once good again ...
+  state_fault_hold_s: 2.0        # ... for this long (other stops wait for ~resume)
   start_tolerance_m: 0.005
   approach_speed_m_s: 0.03
   between_layers_s: 5.0

@@ -48,6 +48,7 @@
     <param name="min_self_intersections" value="$(arg min_self_intersections)"/>
     <param name="layers" value="$(arg layers)"/>
     <param name="refill_service" value="/sim/refill"/>
+    <param name="time_scale" value="$(arg speedup)"/>
   </node>
 
   <node pkg="cdpr_printer" type="visualizer" name="visualizer">

@@ -36,6 +36,8 @@ ControllerConfig loadControllerConfigFile(const std::string& path)
     s.stale_state_s = v.inRange("stale_state_s", 0.01, 1.0, s.stale_state_s);
     s.light_barrier_auto_resume = v.boolean("light_barrier_auto_resume", s.light_barrier_auto_resume);
     s.light_barrier_hold_s = v.inRange("light_barrier_hold_s", 0.0, 600.0, s.light_barrier_hold_s);
+    s.state_fault_auto_resume = v.boolean("state_fault_auto_resume", s.state_fault_auto_resume);
+    s.state_fault_hold_s = v.inRange("state_fault_hold_s", 0.0, 600.0, s.state_fault_hold_s);
     s.start_tolerance_m = v.inRange("start_tolerance_m", 1e-4, 0.1, s.start_tolerance_m);
     s.approach_speed_m_s = v.inRange("approach_speed_m_s", 1e-3, 0.2, s.approach_speed_m_s);
     s.between_layers_s = v.inRange("between_layers_s", 0.0, 3600.0, s.between_layers_s);
@@ -138,6 +140,7 @@ ControllerCommand PrintController::run(double now_s, bool new_state)
                                    : law_.updateToPoint(in, s.target_m, s.speed_m_s, dt);
   command.motor_rad_s = command.control.motor_rad_s;
   command.enable = true;
+  command.stamp_s = state_.stamp_s;
   return command;
 }
 

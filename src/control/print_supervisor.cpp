@@ -135,6 +135,7 @@ void PrintSupervisor::enterStop(StopReason reason, double now_s)
   stop_reason_ = reason;
   last_stop_reason_ = reason;
   barrier_clear_since_s_ = -1.0;
+  state_good_since_s_ = -1.0;
   enter(PrintPhase::kStopped, now_s);
 }
 
@@ -259,6 +260,21 @@ SupervisorOutput PrintSupervisor::step(const SupervisorInput& in)
         barrier_clear_since_s_ = now;
       }
       go = barrier_clear_since_s_ >= 0.0 && now - barrier_clear_since_s_ >= config_.light_barrier_hold_s;
+    }
+    const bool state_fault = stop_reason_ == StopReason::kStaleState ||
+                             stop_reason_ == StopReason::kInvalidState ||
+                             stop_reason_ == StopReason::kFkNotCertified;
+    if (state_fault && config_.state_fault_auto_resume)
+    {
+      if (still != StopReason::kNone)
+      {
+        state_good_since_s_ = -1.0;
+      }
+      else if (state_good_since_s_ < 0.0)
+      {
+        state_good_since_s_ = now;
+      }
+      go = state_good_since_s_ >= 0.0 && now - state_good_since_s_ >= config_.state_fault_hold_s;
     }
     if (resume_requested_)
     {

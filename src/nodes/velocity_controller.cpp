@@ -77,6 +77,10 @@ private:
     // ~layers (0: the trajectory's) overrides the file, as the launch argument does.
     c.supervisor.layers =
         static_cast<int>(cros::doubleParam(pnh, "layers", c.supervisor.layers, 0, 100000));
+    // Time-scaled simulation: the stale-state limit keeps its wall-clock length, as the winch
+    // driver's loss detection does.
+    const double time_scale = cros::doubleParam(pnh, "time_scale", 1.0, 1.0, 100.0);
+    c.supervisor.stale_state_s *= time_scale;
     return c;
   }
   static control::TrajectoryChecks trajectoryChecks(const ::ros::NodeHandle& pnh)
@@ -92,7 +96,7 @@ private:
     if (command.publish)
     {
       WinchCommand msg;
-      cros::toMessage(command, ::ros::Time::now(), msg);
+      cros::toMessage(command, msg);
       command_pub_.publish(msg);
     }
     if (command.valve_opening != last_valve_)

@@ -76,10 +76,10 @@ void toMessage(const control::ControllerCommand& command, int layers, double cur
   msg.stop_text = s.last_stop_reason == control::StopReason::kNone ? "" : stop_text;
 }
 
-void toMessage(const control::ControllerCommand& command, const ::ros::Time& stamp,
-               WinchCommand& msg)
+void toMessage(const control::ControllerCommand& command, WinchCommand& msg)
 {
-  msg.header.stamp = stamp;
+  msg.header.stamp = command.enable && command.stamp_s > 0.0 ? ::ros::Time(command.stamp_s)
+                                                              : ::ros::Time(0, 0);
   msg.enable = command.enable;
   for (int i = 0; i < core::kNumCables; ++i)
   {

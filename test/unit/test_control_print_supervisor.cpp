@@ -221,6 +221,33 @@ TEST(PrintSupervisor, StaleStateStops)
   EXPECT_EQ(f.at(s, 2.1).phase, PrintPhase::kPrinting);
 }
 
+TEST(PrintSupervisor, StateFaultsResumeAfterTheHoldOtherStopsWaitForTheOperator)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.in.fk_certified = false;
+  EXPECT_EQ(f.at(s, 2.0).stop_reason, StopReason::kFkNotCertified);
+  f.in.fk_certified = true;
+  EXPECT_EQ(f.at(s, 2.5).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 4.4).phase, PrintPhase::kStopped);  // good for 1.9 s of the 2 s hold
+  EXPECT_EQ(f.at(s, 4.6).phase, PrintPhase::kPrinting);
+  // Outside the workspace: no resume however long it is fine again.
+  f.in.b_m.z() = 0.5;
+  EXPECT_EQ(f.at(s, 5.0).stop_reason, StopReason::kOutsideWorkspace);
+  f.in.b_m.z() = 1.0;
+  EXPECT_EQ(f.at(s, 60.0).phase, PrintPhase::kStopped);
+  // Without the automatic resume, a state fault waits for the operator too.
+  Fixture g;
+  g.config.state_fault_auto_resume = false;
+  control::PrintSupervisor t = g.make();
+  printing(g, t);
+  g.in.state_valid = false;
+  g.at(t, 2.0);
+  g.in.state_valid = true;
+  EXPECT_EQ(g.at(t, 60.0).phase, PrintPhase::kStopped);
+}
+
 TEST(PrintSupervisor, PauseResumeAndOperatorStop)
 {
   Fixture f;

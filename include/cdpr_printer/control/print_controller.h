@@ -49,6 +49,9 @@ struct ControllerCommand
   bool enable = false;
   /// false: nothing new to send (between two states while moving).
   bool publish = true;
+  /// Stamp of the state a motion command was computed from (the driver ages it against its
+  /// own clock); 0 for a zero-speed command, which is never too old to apply.
+  double stamp_s = 0.0;
   double valve_opening = 0.0;
   SupervisorOutput status;
   ControlOutput control;

@@ -54,6 +54,10 @@ struct SupervisorConfig
   /// operator's resume.
   bool light_barrier_auto_resume = true;
   double light_barrier_hold_s = 5.0;
+  /// A stop for a stale, invalid or uncertified state resumes by itself once the state has
+  /// been good for the hold time (the estimator recovered); other stops wait for the operator.
+  bool state_fault_auto_resume = true;
+  double state_fault_hold_s = 2.0;
   /// Start point reached within (m); approach speed (m/s).
   double start_tolerance_m = 0.005;
   double approach_speed_m_s = 0.03;
@@ -161,6 +165,7 @@ private:
   double phase_since_s_ = 0.0;
   double ramp_from_s_ = 0.0;
   double barrier_clear_since_s_ = -1.0;
+  double state_good_since_s_ = -1.0;
   StopReason stop_reason_ = StopReason::kNone;
   StopReason last_stop_reason_ = StopReason::kNone;
   std::string stop_text_;

@@ -23,8 +23,8 @@ uint8_t toPhaseConstant(control::PrintPhase phase);
 /// Status of one period; `layers` and `curve_length_m` from the controller.
 void toMessage(const control::ControllerCommand& command, int layers, double curve_length_m,
                const std::string& stop_text, ControllerStatus& msg);
-void toMessage(const control::ControllerCommand& command, const ::ros::Time& stamp,
-               WinchCommand& msg);
+/// Stamped with the state it comes from; a zero-speed command carries a zero stamp.
+void toMessage(const control::ControllerCommand& command, WinchCommand& msg);
 
 /// For scoring only: the simulator's truth and the estimate, as the run scorer takes them.
 control::TruthSample toTruthSample(const SimTruth& msg);
