@@ -412,9 +412,12 @@ int main(int argc, char** argv)
   {
     const std::string estimation_path = options.text("estimation");
     const core::Geometry geometry = core::loadGeometryFile(options.text("config"));
-    estimators = std::make_unique<Estimators>(
-        geometry, estimation::loadLidarEstimationConfigFile(estimation_path),
-        estimation::loadSlackDetectorConfigFile(estimation_path));
+    // In file order: the lidar sections, then the slack detector's.
+    const estimation::LidarEstimationConfig lidar =
+        estimation::loadLidarEstimationConfigFile(estimation_path);
+    const estimation::SlackDetectorConfig slack =
+        estimation::loadSlackDetectorConfigFile(estimation_path);
+    estimators = std::make_unique<Estimators>(geometry, lidar, slack);
   }
   catch (const std::exception& e)
   {

@@ -253,12 +253,19 @@ TEST(EstimateCli, SlackNamesTheSaggingCableFromTheTautModelAngles)
   ASSERT_TRUE(ik.ok());
   std::array<double, 4> gamma{};
   std::array<bool, 4> have{};
+  std::array<double, 4> tension{};
   for (int n = 0; n < ik.count; ++n)
   {
     for (int k = 0; k < 3; ++k)
     {
-      gamma[ik.solutions[n].taut[k]] = ik.solutions[n].cables[k].gamma_sensor_rad;
-      have[ik.solutions[n].taut[k]] = true;
+      // The model angle of a cable is that of the feasible triplet where it pulls hardest.
+      const int i = ik.solutions[n].taut[k];
+      if (!have[i] || ik.solutions[n].cables[k].tension_b_n > tension[i])
+      {
+        gamma[i] = ik.solutions[n].cables[k].gamma_sensor_rad;
+        tension[i] = ik.solutions[n].cables[k].tension_b_n;
+        have[i] = true;
+      }
     }
   }
   ASSERT_TRUE(have[0] && have[1] && have[2] && have[3]);
