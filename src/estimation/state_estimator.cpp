@@ -424,7 +424,8 @@ bool StateEstimator::anchorAt(const HistoryEntry& at, const Eigen::Vector3d& b, 
                               const char** why)
 {
   AnchorPayouts a;
-  if (!anchorPayouts(b, slackAt(at.t), initial, &a))
+  const SlackInput* slack = slackAt(at.t);
+  if (!anchorPayouts(b, slack, initial, &a))
   {
     *why = "no feasible triplet at the fixed pose";
     return false;
@@ -444,6 +445,8 @@ bool StateEstimator::anchorAt(const HistoryEntry& at, const Eigen::Vector3d& b, 
   {
     ++counters_.slack_inconsistent;
   }
+  // Without the accelerometers' angles the first anchor had to assume every cable just taut.
+  provisional_ = initial ? slack == nullptr : provisional_ && slack == nullptr;
   for (int k = 0; k < core::kNumCables; ++k)
   {
     // Cables without a trustworthy length at the fix keep their encoder length.
@@ -542,7 +545,7 @@ FixResult StateEstimator::applyFix(double stamp_s, const Eigen::Vector3d& measur
   {
     ++counters_.fixes_too_old;
     res.outcome = FixOutcome::kTooOld;
-    res.message = "fix older than the state history";
+    res.message = "fix older than the state history or the first anchor";
     return res;
   }
   const Eigen::Vector3d mask = xy ? Eigen::Vector3d(1, 1, 0) : Eigen::Vector3d(0, 0, 1);
@@ -929,6 +932,11 @@ void StateEstimator::updateStatus(double t)
       appendText(&st.text, &used,
                  have_slack_ ? "slack detection lost: slack cable from the FK forces"
                              : "no slack detection yet: slack cable from the FK forces");
+    }
+    if (provisional_)
+    {
+      flags |= kFlagProvisional;
+      appendText(&st.text, &used, "anchored before any slack answer: lengths provisional");
     }
     if (stale_states_ > config_.max_stale_states)
     {

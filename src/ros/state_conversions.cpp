@@ -186,9 +186,10 @@ void toMsg(const estimation::SlackEstimate& e, double temperature_c, double humi
            SlackState* msg)
 {
   msg->header.stamp.fromSec(e.stamp_s);
-  msg->source = e.source == estimation::SlackSource::kAccelerometers ? SlackState::SOURCE_ACCELEROMETERS
-                : e.source == estimation::SlackSource::kFk           ? SlackState::SOURCE_FK
-                                                                     : SlackState::SOURCE_NONE;
+  using estimation::SlackSource;
+  msg->source = e.source == SlackSource::kAccelerometers ? SlackState::SOURCE_ACCELEROMETERS
+                : e.source == SlackSource::kFk           ? SlackState::SOURCE_FK
+                                                         : SlackState::SOURCE_NONE;
   msg->slack_cable = static_cast<int8_t>(e.slack_cable);
   msg->confident = e.confident;
   msg->text = e.text;

@@ -211,11 +211,14 @@ TEST(Kinematics, EstimatesTheStateFromEncodersAccelerometersAndLidarFixes)
     slack_confident += m->confident ? 1 : 0;
     slack_right += (m->confident && m->slack_cable == k) ? 1 : 0;
   }
-  const double latency_p50 = percentile(g_latency_s, 0.5), latency_p99 = percentile(g_latency_s, 0.99);
+  const double latency_p50 = percentile(g_latency_s, 0.5);
+  const double latency_p99 = percentile(g_latency_s, 0.99);
   const double latency_max = percentile(g_latency_s, 1.0);
-  std::printf("states %zu (valid %ld, OK %ld); B vs truth over %ld states: %.2f mm RMS, %.2f mm max\n",
+  std::printf("states %zu (valid %ld, OK %ld); B vs truth over %ld states: %.2f mm RMS, "
+              "%.2f mm max\n",
               g_states.size(), valid, ok, compared, 1e3 * rms, 1e3 * max_error);
-  std::printf("slack cable (>= 5 mm extra) identified in %ld of %ld samples (%.2f %%), confident %ld\n",
+  std::printf("slack cable (>= 5 mm extra) identified in %ld of %ld samples (%.2f %%), "
+              "confident %ld\n",
               slack_right, slack_states, 100.0 * slack_right / std::max(1L, slack_states),
               slack_confident);
   std::printf("/winch/state -> /cdpr/state latency over %zu states: median %.0f us, p99 %.0f us, "

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 #include <string>
@@ -96,11 +97,12 @@ TEST(KinematicsBlackout, EncodersOnlyThenDegradedThenInvalidThenBack)
     for (std::size_t i = first; i < g_states.size(); ++i)
     {
       const auto& s = *g_states[i];
-      const double t = s.header.stamp.toSec();
+      // x-y and z fixes come from different lidars: the older decides.
+      const double age = std::max(s.lidar_fix_age_s, s.height_fix_age_s);
       if (std::isnan(degraded_at) && s.status == cdpr_printer::CdprState::STATUS_DEGRADED &&
-          s.status_text.find("lidar x-y silent") != std::string::npos)
+          s.status_text.find("silent") != std::string::npos)
       {
-        degraded_at = s.lidar_fix_age_s;
+        degraded_at = age;
         cov_degraded = trace(s);
       }
       if (!std::isnan(degraded_at) && std::isnan(invalid_at) &&
@@ -110,11 +112,10 @@ TEST(KinematicsBlackout, EncodersOnlyThenDegradedThenInvalidThenBack)
       }
       if (std::isnan(invalid_at) && s.status == cdpr_printer::CdprState::STATUS_INVALID)
       {
-        invalid_at = s.lidar_fix_age_s;
+        invalid_at = age;
         cov_invalid = trace(s);
         EXPECT_NE(s.status_text.find("lost"), std::string::npos) << s.status_text;
         EXPECT_FALSE(s.valid);
-        (void)t;
       }
     }
     if (g_truth && !g_states.empty())

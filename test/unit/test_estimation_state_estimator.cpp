@@ -275,8 +275,19 @@ TEST(StateEstimator, InvalidUntilTheFirstLidarFixThenAnchoredOnIt)
   EXPECT_EQ(rig.last_state_.status, StateStatus::kInvalid);
   EXPECT_STREQ(rig.last_state_.text.data(), "waiting for the first lidar fix (height)");
   rig.lidar_on_ = true;
-  rig.run(1.5);
+  for (int i = 0; i < 150 && !rig.estimator_.anchored(); ++i)
+  {
+    rig.step();
+  }
   ASSERT_TRUE(rig.estimator_.anchored());
+  rig.run(0.02);
+  // Anchored before the slack detector could say anything (it needs B): provisional until a
+  // fix anchors it again with the accelerometers' angles.
+  EXPECT_TRUE(rig.last_state_.flags & kFlagProvisional);
+  EXPECT_EQ(rig.last_state_.status, StateStatus::kDegraded);
+  EXPECT_NE(std::string(rig.last_state_.text.data()).find("provisional"), std::string::npos);
+  rig.run(1.5);
+  EXPECT_FALSE(rig.last_state_.flags & kFlagProvisional);
   // Anchored on the fixes, then the slack detector settles: OK, B within the fixes' noise.
   rig.run(2.0);
   EXPECT_EQ(rig.last_state_.status, StateStatus::kOk) << rig.last_state_.text.data();

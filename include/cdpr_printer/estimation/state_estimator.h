@@ -105,7 +105,8 @@ enum StateFlag : std::uint32_t
   kFlagHeightLost = 1u << 6,
   kFlagSlackLost = 1u << 7,        // no confident slack answer
   kFlagDrivesStale = 1u << 8,      // drives' encoders did not answer for several SYNCs
-  kFlagFixRejected = 1u << 9       // the last fix was refused (too far from the estimate)
+  kFlagFixRejected = 1u << 9,      // the last fix was refused (too far from the estimate)
+  kFlagProvisional = 1u << 10      // anchored before any slack answer: slack length assumed
 };
 
 struct WinchSample
@@ -308,6 +309,7 @@ private:
   // Per kind of fix: x-y, z.
   std::array<int, 2> consecutive_rejections_{};
   int stale_states_ = 0;
+  bool provisional_ = false;
   std::array<bool, 2> last_fix_rejected_{};
   // Slack.
   SlackInput slack_;
