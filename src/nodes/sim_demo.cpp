@@ -1,7 +1,8 @@
-// sim_demo: the main job's driver on the simulated machine. It enables the winches, makes B
-// trace a circle at the printing speed through /winch/command, and ends with a summary. B and
-// the drum radii it steers with come from /sim/truth: stand-ins for the lidar localisation and
-// the drum-radius estimator, which are separate parts of the controller.
+// sim_demo: a test driver of the simulated machine, not part of the printer. It enables the
+// winches, makes B trace a circle at the printing speed through /winch/command, and ends with
+// a summary. It steers from /sim/truth (B and the drum radii), so that the estimators' rostests
+// can watch a moving machine whatever their own state; the printer itself steers from
+// /cdpr/state (velocity_controller), and the main job is demo.launch with sim_score.
 //
 // What it checks of the kinematics core: each /winch/state is paired with the /sim/truth of
 // the plant step that produced its encoder readings (stamps within two steps, the motor angles
