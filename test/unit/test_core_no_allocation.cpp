@@ -15,36 +15,11 @@
 #include <new>
 #include <vector>
 
+#include "allocation_counter.h"
 #include "test_support.h"
 
-namespace
-{
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-void* operator new(std::size_t size)
-{
-  if (g_counting)
-  {
-    ++g_allocations;
-  }
-  if (void* p = std::malloc(size == 0 ? 1 : size))
-  {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-
-void operator delete(void* p) noexcept
-{
-  std::free(p);
-}
-
-void operator delete(void* p, std::size_t) noexcept
-{
-  std::free(p);
-}
+using cdpr_printer::test::g_allocations;
+using cdpr_printer::test::g_counting;
 
 namespace cdpr_printer
 {
