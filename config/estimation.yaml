@@ -25,10 +25,12 @@ kinematics:
   estimate_radius: true         # false: radii stay at initial_drum_radius
   radius_estimator:
     initial_relative_sigma: 0.05    # 1-sigma of the initial radius, relative
-    min_payout_change: 0.08     # m of pay-out between two fixes before they are compared
+    window: 30                  # fixes in the least-squares fit of pay-out against drum angle
+                                # (it forgets: the coiling is irregular, layers build)
+    min_fixes: 8                # fewest fixes in the window for a fit
+    min_payout_change: 0.1      # m, the window's fixes must span this much pay-out
+    max_relative_step: 0.01     # largest change of a radius per fix (the coil changes slowly)
     payout_sigma: 0.003         # m, 1-sigma of a fix's pay-out (lidar noise on the cable)
-    radius_walk: 5.0e-4         # m/sqrt(drum turn): the coiling is irregular
-    gate_sigma: 4.0             # innovation gate of the radius filter
   initial_mass: 60.0            # kg hanging at B at start (empty drum + powder)
   powder_flow_rate: 0.0056      # kg/s through the fully open valve (mass model)
   max_uncertified: 10           # consecutive uncertified FK before the state is invalid
@@ -38,6 +40,8 @@ kinematics:
   slack_timeout: 0.5            # s without a confident slack answer: slack detection lost
   max_innovation: 0.05          # m, a fix further from the estimate is refused ...
   reanchor_after_rejections: 3  # ... unless this many in a row: re-anchored on the lidar
+  provisional_extra_length: 0.01  # m, the fourth cable on a first anchor made before any slack
+                                # answer: slack enough that the three others hold B at the fix
   min_fix_gain: 0.5             # floor of a fix's Kalman gain: the encoders' drift between
                                 # fixes is systematic (a radius error ramps), not random
   process_noise: 1.0e-8         # m^2/s, random walk of B between fixes (besides radii)

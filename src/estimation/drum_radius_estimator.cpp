@@ -1,5 +1,6 @@
 #include "cdpr_printer/estimation/drum_radius_estimator.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace cdpr_printer
@@ -13,7 +14,7 @@ const char* toString(RadiusUpdate update)
     case RadiusUpdate::kAnchored:
       return "anchored";
     case RadiusUpdate::kTooSmall:
-      return "winch turned too little";
+      return "fixes span too little pay-out";
     case RadiusUpdate::kUpdated:
       return "updated";
     case RadiusUpdate::kRejected:
@@ -24,19 +25,19 @@ const char* toString(RadiusUpdate update)
   return "unknown";
 }
 
-DrumRadiusEstimator::DrumRadiusEstimator(const DrumRadiusConfig& config) : config_(config)
+DrumRadiusEstimator::DrumRadiusEstimator(const DrumRadiusConfig& config)
+  : config_(config), window_(std::max(2, std::min(config.window, kMaxRadiusWindow)))
 {
   reset(config.initial_radius_m);
 }
 
 void DrumRadiusEstimator::reset(double radius_m)
 {
-  const double s = config_.initial_relative_sigma * radius_m;
   for (int k = 0; k < core::kNumCables; ++k)
   {
     radius_m_[k] = radius_m;
-    variance_m2_[k] = s * s;
-    anchored_[k] = false;
+    sigma_m_[k] = config_.initial_relative_sigma * radius_m;
+    fixes_[k] = Window();
     updates_[k] = rejections_[k] = 0;
     last_measurement_m_[k] = 0.0;
   }
@@ -44,12 +45,10 @@ void DrumRadiusEstimator::reset(double radius_m)
 
 void DrumRadiusEstimator::dropAnchors()
 {
-  anchored_.fill(false);
-}
-
-double DrumRadiusEstimator::sigma(int cable) const
-{
-  return std::sqrt(variance_m2_[cable]);
+  for (Window& w : fixes_)
+  {
+    w = Window();
+  }
 }
 
 std::array<RadiusUpdate, core::kNumCables> DrumRadiusEstimator::addFix(
@@ -61,56 +60,53 @@ std::array<RadiusUpdate, core::kNumCables> DrumRadiusEstimator::addFix(
   {
     if (!known[k] || !std::isfinite(payout_m[k]) || !std::isfinite(drum_turns[k]))
     {
-      // The chain of fixes is broken for this cable: the next pair starts afresh.
-      anchored_[k] = false;
       out[k] = RadiusUpdate::kNoPayout;
       continue;
     }
-    if (!anchored_[k])
+    Window& w = fixes_[k];
+    w.turns[w.head] = drum_turns[k];
+    w.payout[w.head] = payout_m[k];
+    w.head = (w.head + 1) % window_;
+    w.size = std::min(w.size + 1, window_);
+    if (w.size < 2)
     {
-      anchored_[k] = true;
-      anchor_turns_[k] = drum_turns[k];
-      anchor_payout_m_[k] = payout_m[k];
       out[k] = RadiusUpdate::kAnchored;
       continue;
     }
-    const double d_turns = drum_turns[k] - anchor_turns_[k];
-    const double d_payout = payout_m[k] - anchor_payout_m_[k];
-    const double d_angle = 2.0 * M_PI * d_turns;
-    if (std::abs(d_angle) * radius_m_[k] < config_.min_payout_change_m)
+    double mean_t = 0.0, mean_p = 0.0, lo = w.turns[0], hi = w.turns[0];
+    for (int i = 0; i < w.size; ++i)
+    {
+      mean_t += w.turns[i] / w.size;
+      mean_p += w.payout[i] / w.size;
+      lo = std::min(lo, w.turns[i]);
+      hi = std::max(hi, w.turns[i]);
+    }
+    if (w.size < config_.min_fixes ||
+        2.0 * M_PI * (hi - lo) * radius_m_[k] < config_.min_payout_change_m)
     {
       out[k] = RadiusUpdate::kTooSmall;
       continue;
     }
-    anchor_turns_[k] = drum_turns[k];
-    anchor_payout_m_[k] = payout_m[k];
-    const double measured = std::abs(d_payout / d_angle);
+    double s_tt = 0.0, s_tp = 0.0;
+    for (int i = 0; i < w.size; ++i)
+    {
+      const double dt = w.turns[i] - mean_t;
+      s_tt += dt * dt;
+      s_tp += dt * (w.payout[i] - mean_p);
+    }
+    // Pay-out per drum turn is 2 pi r; a positive motor turn pays out, so the slope is > 0.
+    const double slope = s_tp / s_tt;
+    const double measured = slope / (2.0 * M_PI);
     last_measurement_m_[k] = measured;
-    // Coiling irregularity accumulated over the turns since the last update.
-    const double walk = config_.radius_walk_m_per_sqrt_turn;
-    variance_m2_[k] += walk * walk * std::abs(d_turns);
-    // Two fixes' pay-out noise over the angle turned.
-    const double sigma_meas = std::sqrt(2.0) * config_.payout_sigma_m / std::abs(d_angle);
-    const double r_meas = sigma_meas * sigma_meas;
-    const double innovation = measured - radius_m_[k];
-    const bool sign_ok = d_payout * d_turns > 0.0;  // a positive motor turn pays out
-    const bool range_ok = measured >= config_.min_radius_m && measured <= config_.max_radius_m;
-    const double gate = config_.gate_sigma * config_.gate_sigma * (variance_m2_[k] + r_meas);
-    const bool gate_ok = innovation * innovation <= gate;
-    if (!sign_ok || !range_ok || !gate_ok)
+    if (!(measured >= config_.min_radius_m && measured <= config_.max_radius_m))
     {
       ++rejections_[k];
-      // Repeated refusals mean the filter is too sure of itself (a layer change): widen it.
-      if (sign_ok && range_ok)
-      {
-        variance_m2_[k] *= 2.0;
-      }
       out[k] = RadiusUpdate::kRejected;
       continue;
     }
-    const double gain = variance_m2_[k] / (variance_m2_[k] + r_meas);
-    radius_m_[k] += gain * innovation;
-    variance_m2_[k] *= 1.0 - gain;
+    const double step = config_.max_relative_step * radius_m_[k];
+    radius_m_[k] += std::max(-step, std::min(step, measured - radius_m_[k]));
+    sigma_m_[k] = config_.payout_sigma_m / (2.0 * M_PI * std::sqrt(s_tt));
     ++updates_[k];
     out[k] = RadiusUpdate::kUpdated;
   }

@@ -82,7 +82,7 @@ StateEstimatorConfig loadStateEstimatorConfig(const core::YamlReader& root,
                         "reanchor_after_rejections", "process_noise", "min_fix_sigma",
                         "speed_bound", "min_anchor_tension", "taut_gamma_tolerance_deg",
                         "slack_lag", "max_extra_length", "max_step_jump", "max_stale_states",
-                        "min_fix_gain"});
+                        "min_fix_gain", "provisional_extra_length"});
   StateEstimatorConfig c;
   c.source = root.file();
   c.reduction = geometry.winch.reduction;
@@ -105,15 +105,18 @@ StateEstimatorConfig loadStateEstimatorConfig(const core::YamlReader& root,
   {
     const core::YamlReader e = r.child("radius_estimator");
     rejectUnknownKeys(e, {"initial_relative_sigma", "min_payout_change", "payout_sigma",
-                          "radius_walk", "gate_sigma"});
+                          "window", "min_fixes", "max_relative_step"});
     c.radius.initial_relative_sigma =
         e.inRange("initial_relative_sigma", 1e-4, 1.0, c.radius.initial_relative_sigma);
     c.radius.min_payout_change_m =
         e.inRange("min_payout_change", 0.005, 5.0, c.radius.min_payout_change_m);
     c.radius.payout_sigma_m = e.inRange("payout_sigma", 1e-5, 0.1, c.radius.payout_sigma_m);
-    c.radius.radius_walk_m_per_sqrt_turn =
-        e.inRange("radius_walk", 0.0, 0.01, c.radius.radius_walk_m_per_sqrt_turn);
-    c.radius.gate_sigma = e.inRange("gate_sigma", 1.0, 100.0, c.radius.gate_sigma);
+    c.radius.window =
+        static_cast<int>(e.integer("window", 3, kMaxRadiusWindow, c.radius.window));
+    c.radius.min_fixes =
+        static_cast<int>(e.integer("min_fixes", 2, c.radius.window, c.radius.min_fixes));
+    c.radius.max_relative_step =
+        e.inRange("max_relative_step", 1e-4, 1.0, c.radius.max_relative_step);
   }
   c.empty_mass_kg = geometry.platform.empty_mass_kg;
   const double full = geometry.platform.empty_mass_kg + geometry.platform.powder_capacity_kg;
@@ -140,6 +143,8 @@ StateEstimatorConfig loadStateEstimatorConfig(const core::YamlReader& root,
   c.slack_lag_s = r.inRange("slack_lag", 0.0, 5.0, c.slack_lag_s);
   c.max_step_jump_m = r.inRange("max_step_jump", 1e-4, 10.0, c.max_step_jump_m);
   c.min_fix_gain = r.inRange("min_fix_gain", 0.0, 1.0, c.min_fix_gain);
+  c.provisional_extra_length_m =
+      r.inRange("provisional_extra_length", 0.0, 0.2, c.provisional_extra_length_m);
   c.max_stale_states =
       static_cast<int>(r.integer("max_stale_states", 0, 100000, c.max_stale_states));
   c.max_extra_length_m = r.inRange("max_extra_length", 0.001, 5.0, c.max_extra_length_m);
@@ -385,8 +390,9 @@ bool StateEstimator::anchorPayouts(const Eigen::Vector3d& b, const SlackInput* s
       continue;
     }
     // Otherwise its length from its measured angle (the slack-cable catenary inverted), or,
-    // on the very first anchor without any measurement, just taut.
-    double extra = 0.0;
+    // on the very first anchor without any measurement, a little slack: the three others then
+    // hold B where the fix says, whichever the slack cable really is.
+    double extra = config_.provisional_extra_length_m;
     if (measured)
     {
       extra = slackExtraLength(model_, b, k, taut.l0_taut_m[k], slack->gamma_m_rad[k],

@@ -30,11 +30,10 @@ double SyncClock::time(std::uint64_t sequence, double stamp_s)
   candidates_[head_] = candidate;
   head_ = (head_ + 1) % window_;
   size_ = std::min(size_ + 1, window_);
-  double offset = candidate;
-  for (int i = 0; i < size_; ++i)
-  {
-    offset = std::min(offset, candidates_[i]);
-  }
+  std::array<double, kMaxWindow> sorted;
+  std::copy(candidates_.begin(), candidates_.begin() + size_, sorted.begin());
+  std::nth_element(sorted.begin(), sorted.begin() + size_ / 2, sorted.begin() + size_);
+  const double offset = sorted[size_ / 2];
   offset_s_ = offset;
   have_ = true;
   last_sequence_ = sequence;

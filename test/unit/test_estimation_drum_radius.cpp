@@ -1,6 +1,6 @@
-// Drum radius estimator: r = |dPayout / (2 pi dTheta)| between fixes, the conditioning
-// threshold, plausibility checks, the filter against fix noise, and the simulated winch's
-// irregular coiling.
+// Drum radius estimator: r = |dPayout / (2 pi dTheta)| as the least-squares slope over a
+// window of fixes, the conditioning threshold, plausibility checks, fix noise, and the
+// simulated winch's irregular coiling.
 #include "cdpr_printer/estimation/drum_radius_estimator.h"
 #include "cdpr_printer/sim/winch_drum.h"
 
@@ -24,57 +24,97 @@ core::CableArray same(double v)
 }
 }  // namespace
 
-TEST(DrumRadius, ExactPayoutsGiveTheRadiusAndSmallTurnsAreIgnored)
+TEST(DrumRadius, ExactPayoutsGiveTheRadiusOnceTheFixesSpanEnough)
 {
   DrumRadiusConfig c;
   c.initial_radius_m = 0.05;
+  c.min_fixes = 2;
+  c.max_relative_step = 1.0;
   DrumRadiusEstimator e(c);
   const double r_true = 0.0525;  // 5 % above the initial value
   auto fix = [&](double turns)
   { return e.addFix(same(turns), same(2.0 + 2.0 * M_PI * r_true * turns), kAll); };
   EXPECT_EQ(fix(0.0)[0], RadiusUpdate::kAnchored);
-  // 0.1 turn = 3.3 cm of pay-out: below min_payout_change (8 cm), not used yet.
+  // 0.2 turn = 6.3 cm of pay-out: below min_payout_change (10 cm), not used yet.
   EXPECT_EQ(fix(0.1)[0], RadiusUpdate::kTooSmall);
+  EXPECT_EQ(fix(0.2)[0], RadiusUpdate::kTooSmall);
   EXPECT_EQ(e.radius(0), 0.05);
   EXPECT_EQ(fix(0.4)[0], RadiusUpdate::kUpdated);
-  EXPECT_NEAR(e.lastMeasurement(0), r_true, 1e-12);
-  for (double t = 0.8; t < 8.0; t += 0.4)
-  {
-    fix(t);
-  }
-  EXPECT_NEAR(e.radius(0), r_true, 2e-4);
+  EXPECT_NEAR(e.radius(0), r_true, 1e-12);
   EXPECT_LT(e.sigma(0), 0.05 * 0.05);
   // Winding in (negative turns) measures the same radius.
-  for (double t = 7.6; t > 0.0; t -= 0.4)
+  for (double t = 0.3; t > -2.0; t -= 0.1)
   {
     fix(t);
   }
-  EXPECT_NEAR(e.radius(0), r_true, 2e-4);
+  EXPECT_NEAR(e.radius(0), r_true, 1e-12);
+  EXPECT_EQ(e.updates(0), 24);
 }
 
-TEST(DrumRadius, ImplausibleMeasurementsAreRejected)
+TEST(DrumRadius, ImplausibleSlopesAreRejected)
+{
+  DrumRadiusConfig c;
+  c.initial_radius_m = 0.05;
+  c.min_fixes = 2;
+  DrumRadiusEstimator e(c);
+  e.addFix(same(0.0), same(2.0), kAll);
+  // Cable paid out while the drum wound in: negative slope.
+  EXPECT_EQ(e.addFix(same(0.5), same(2.0 - 0.15), kAll)[0], RadiusUpdate::kRejected);
+  EXPECT_EQ(e.radius(0), 0.05);
+  // A radius of 30 cm: outside the plausible range.
+  DrumRadiusEstimator big(c);
+  big.addFix(same(0.0), same(2.0), kAll);
+  EXPECT_EQ(big.addFix(same(0.5), same(2.0 + 2.0 * M_PI * 0.3 * 0.5), kAll)[0],
+            RadiusUpdate::kRejected);
+  EXPECT_EQ(big.radius(0), 0.05);
+  EXPECT_EQ(big.rejections(0), 1);
+  // No pay-out for a cable: skipped, the others go on.
+  std::array<bool, 4> known = kAll;
+  known[2] = false;
+  DrumRadiusEstimator f(c);
+  f.addFix(same(0.0), same(2.0), kAll);
+  const auto r = f.addFix(same(0.5), same(2.0 + M_PI * 0.05), known);
+  EXPECT_EQ(r[2], RadiusUpdate::kNoPayout);
+  EXPECT_EQ(r[1], RadiusUpdate::kUpdated);
+  // Non-finite input never reaches the fit.
+  core::CableArray bad = same(3.2);
+  bad[1] = NAN;
+  EXPECT_EQ(f.addFix(same(2.5), bad, kAll)[1], RadiusUpdate::kNoPayout);
+  EXPECT_TRUE(std::isfinite(f.radius(1)));
+  // Dropped fixes: the next one starts a new window.
+  f.dropAnchors();
+  EXPECT_EQ(f.addFix(same(3.0), same(4.0), kAll)[0], RadiusUpdate::kAnchored);
+}
+
+TEST(DrumRadius, NeedsEnoughFixesAndMovesAtMostOnePercentPerFix)
 {
   DrumRadiusConfig c;
   c.initial_radius_m = 0.05;
   DrumRadiusEstimator e(c);
-  e.addFix(same(0.0), same(2.0), kAll);
-  // Cable paid out while the drum wound in: wrong sign.
-  EXPECT_EQ(e.addFix(same(0.5), same(2.0 - 0.15), kAll)[0], RadiusUpdate::kRejected);
-  // A radius of 20 cm: outside the plausible range.
-  EXPECT_EQ(e.addFix(same(1.0), same(1.85 + 2.0 * M_PI * 0.2 * 0.5), kAll)[0],
-            RadiusUpdate::kRejected);
-  EXPECT_EQ(e.radius(0), 0.05);
-  EXPECT_EQ(e.rejections(0), 2);
-  // No pay-out for a cable: its chain of fixes restarts.
-  std::array<bool, 4> known = kAll;
-  known[2] = false;
-  EXPECT_EQ(e.addFix(same(1.5), same(3.0), known)[2], RadiusUpdate::kNoPayout);
-  EXPECT_EQ(e.addFix(same(2.0), same(3.1), kAll)[2], RadiusUpdate::kAnchored);
-  // Non-finite input never reaches the filter.
-  core::CableArray bad = same(3.2);
-  bad[1] = NAN;
-  EXPECT_EQ(e.addFix(same(2.5), bad, kAll)[1], RadiusUpdate::kNoPayout);
-  EXPECT_TRUE(std::isfinite(e.radius(1)));
+  const double r_true = 0.06;  // 20 % above
+  double t = 0.0;
+  auto fix = [&]
+  {
+    const auto r = e.addFix(same(t), same(2.0 + 2.0 * M_PI * r_true * t), kAll);
+    t += 0.1;
+    return r[0];
+  };
+  for (int i = 0; i < c.min_fixes - 1; ++i)
+  {
+    EXPECT_NE(fix(), RadiusUpdate::kUpdated) << i;  // too few fixes for a fit
+  }
+  for (int i = 0; i < 10; ++i)
+  {
+    EXPECT_EQ(fix(), RadiusUpdate::kUpdated);
+  }
+  // The fit says 0.06 at once; the radius moves there by at most 1 % per fix.
+  EXPECT_NEAR(e.lastMeasurement(0), r_true, 1e-12);
+  EXPECT_NEAR(e.radius(0), 0.05 * std::pow(1.01, 10), 1e-12);
+  for (int i = 0; i < 10; ++i)
+  {
+    fix();
+  }
+  EXPECT_NEAR(e.radius(0), r_true, 1e-12);
 }
 
 TEST(DrumRadius, FiltersFixNoiseOnTheSimulatedIrregularDrum)
@@ -108,7 +148,8 @@ TEST(DrumRadius, FiltersFixNoiseOnTheSimulatedIrregularDrum)
       worst_late = std::max(worst_late, std::abs(e.radius(0) - local) / local);
     }
   }
-  EXPECT_GT(e.updates(0), 50);
-  // From 5 % wrong to within 3 % of the local radius everywhere on an irregular coil.
-  EXPECT_LT(worst_late, 0.03);
+  EXPECT_GT(e.updates(0), 150);
+  // From 5 % wrong to within 2 % of the local radius everywhere on an irregular coil, with
+  // 2 mm on every fix.
+  EXPECT_LT(worst_late, 0.02);
 }

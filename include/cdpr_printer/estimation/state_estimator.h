@@ -65,6 +65,9 @@ struct StateEstimatorConfig
   double slack_lag_s = 0.3;
   /// Search range of the extra-length inversion (m).
   double max_extra_length_m = 0.3;
+  /// Extra length given to the cable outside the IK triplet on a first anchor made before any
+  /// slack answer (m): slack enough to carry nothing, so that B stays where the fix is.
+  double provisional_extra_length_m = 0.01;
   /// Floor of the Kalman gain of a fix: the encoders' drift is systematic, not a random walk.
   double min_fix_gain = 0.5;
   /// Consecutive winch states with a drive that did not answer, before the state is degraded.
