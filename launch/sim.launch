@@ -59,11 +59,9 @@
     <node pkg="rviz" type="rviz" name="rviz" args="-d $(find cdpr_printer)/config/cdpr.rviz"/>
   </group>
   <group if="$(arg record)">
-    <node pkg="rosbag" type="record" name="record" output="screen"
-          args="-O $(arg bag) /cdpr/state /cdpr/lidar_pose /cdpr/lidar_candidates /cdpr/lidar_height
-                /cdpr/fictive_height /cdpr/slack /cdpr/controller_status /cdpr/structure /cdpr/markers
-                /winch/command /winch/state /drum/cable_accel /drum/imu /drum/valve/command
-                /lidar_north/scan /lidar_south/scan /lidar_vertical/scan /safety/light_barrier
-                /sim/truth /tf /tf_static /diagnostics"/>
+    <include file="$(find cdpr_printer)/launch/record.launch">
+      <arg name="output" value="-O $(arg bag)"/>
+      <arg name="extra_topics" value="/sim/truth"/>
+    </include>
   </group>
 </launch>
