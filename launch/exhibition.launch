@@ -123,7 +123,7 @@
   <group if="$(arg record)">
     <include file="$(find cdpr_printer)/launch/record.launch">
       <arg name="output" value="-o $(arg bag_prefix)"/>
-      <arg name="options" value="--split --duration=$(arg split_duration)"/>
+      <arg name="options" value="--split --duration=$(arg split_duration) --lz4"/>
     </include>
   </group>
 </launch>

@@ -32,7 +32,8 @@ int main(int argc, char** argv)
     cros::MachineMarkers markers(geometry, trajectory, config.first_layer_height_m,
                                  cros::stringParam(pnh, "world_frame", "world"),
                                  cros::stringParam(pnh, "drum_frame", "drum"),
-                                 static_cast<std::size_t>(cros::doubleParam(pnh, "trail_points", 20000, 2, 1e6)));
+                                 static_cast<std::size_t>(cros::doubleParam(pnh, "trail_points", 20000, 2, 1e6)),
+                                 cros::doubleParam(pnh, "trail_spacing", 0.005, 0.0, 1.0));
     // The drum's sensor frames (fixed on the drum): where rviz draws the scans.
     tf2_ros::StaticTransformBroadcaster static_tf;
     static_tf.sendTransform(cros::drumSensorFrames(geometry, cros::stringParam(pnh, "drum_frame", "drum")));

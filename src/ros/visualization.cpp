@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 
 namespace cdpr_printer
@@ -72,7 +73,7 @@ std::vector<geometry_msgs::TransformStamped> drumSensorFrames(const core::Geomet
 MachineMarkers::MachineMarkers(const core::Geometry& geometry,
                                const control::Trajectory& trajectory, double path_height_m,
                                std::string world_frame, std::string drum_frame,
-                               std::size_t trail_points)
+                               std::size_t trail_points, double trail_spacing_m)
   : geometry_(geometry)
   , model_(core::KinematicsModel::fromGeometry(geometry))
   , trajectory_(trajectory)
@@ -80,6 +81,7 @@ MachineMarkers::MachineMarkers(const core::Geometry& geometry,
   , world_frame_(std::move(world_frame))
   , drum_frame_(std::move(drum_frame))
   , trail_points_(trail_points)
+  , trail_spacing_m_(trail_spacing_m)
   , tracker_(trajectory, 0.15)
 {
 }
@@ -99,6 +101,14 @@ void MachineMarkers::setState(const CdprState& state)
     tracking_ = true;
   }
   tracker_.update(b);
+  if (!trail_.empty())
+  {
+    const geometry_msgs::Point& last = trail_.back().first;
+    if (std::hypot(state.b.x - last.x, state.b.y - last.y, state.b.z - last.z) < trail_spacing_m_)
+    {
+      return;
+    }
+  }
   trail_.emplace_back(state.b, tracker_.lateralError_m());
   while (trail_.size() > trail_points_)
   {
@@ -225,16 +235,18 @@ const visualization_msgs::MarkerArray& MachineMarkers::markers(const ::ros::Time
     drum.scale.x = drum.scale.y = 2.0 * geometry_.platform.drum_radius_m;
     drum.scale.z = geometry_.platform.drum_height_m;
     drum.color = state_.valid ? colour(0.85f, 0.85f, 0.9f, 0.8f) : colour(1.0f, 0.2f, 0.2f, 0.8f);
-    Marker& trail = add("trail", 0, Marker::LINE_STRIP);
-    trail.scale.x = 0.008;
-    for (const auto& p : trail_)
+    // Consecutive strips share their end point: the trail has no gap.
+    for (std::size_t first = 0, id = 0; first + 1 < trail_.size();
+         first += kTrailStripPoints - 1, ++id)
     {
-      trail.points.push_back(p.first);
-      trail.colors.push_back(errorColour(p.second, 0.02));
-    }
-    if (trail.points.size() < 2)
-    {
-      array_.markers.pop_back();
+      Marker& trail = add("trail", static_cast<int>(id), Marker::LINE_STRIP);
+      trail.scale.x = 0.008;
+      const std::size_t end = std::min(trail_.size(), first + kTrailStripPoints);
+      for (std::size_t k = first; k < end; ++k)
+      {
+        trail.points.push_back(trail_[k].first);
+        trail.colors.push_back(errorColour(trail_[k].second, 0.02));
+      }
     }
   }
   Marker& text = add("status", 0, Marker::TEXT_VIEW_FACING);

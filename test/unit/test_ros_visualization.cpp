@@ -33,7 +33,7 @@ TEST(MachineMarkers, CablesEndAtBAndTheSlackOneHasItsOwnColour)
   const core::Geometry& g = test::referenceGeometry();
   const control::Trajectory curve(
       control::loadTrajectoryFile(test::shippedConfig("trajectories/default.yaml"), g).points);
-  ros_io::MachineMarkers markers(g, curve, 1.0, "world", "drum", 100);
+  ros_io::MachineMarkers markers(g, curve, 1.0, "world", "drum", 100, 0.005);
   const core::KinematicsModel model = core::KinematicsModel::fromGeometry(g);
   const Eigen::Vector3d b(0.2, 0.5, 1.0);
   const core::IkResult ik = core::solveIk(model, b, 40.0);
@@ -81,6 +81,60 @@ TEST(MachineMarkers, CablesEndAtBAndTheSlackOneHasItsOwnColour)
   ASSERT_NE(find(a, "walls", 3), nullptr);  // the window
   ASSERT_NE(find(a, "trajectory", 0), nullptr);
   EXPECT_EQ(find(a, "drum", 0)->header.frame_id, "drum");
+}
+
+TEST(MachineMarkers, LongTrailIsDrawnAsStripsRvizCanHoldWithoutGaps)
+{
+  // rviz aborted on the single trail strip once B had made 16384 moves.
+  const core::Geometry& g = test::referenceGeometry();
+  const control::Trajectory curve(
+      control::loadTrajectoryFile(test::shippedConfig("trajectories/default.yaml"), g).points);
+  const std::size_t kept = 20000;
+  ros_io::MachineMarkers markers(g, curve, 1.0, "world", "drum", kept, 0.005);
+  CdprState state;
+  state.valid = true;
+  state.b.z = 1.0;
+  // 3 cm/s at 100 Hz: 0.3 mm per state, a trail point every 17 states.
+  const int states = 500000;
+  for (int k = 0; k < states; ++k)
+  {
+    const double s = 3e-4 * k;
+    state.b.x = 1.2 * std::cos(s / 1.2);
+    state.b.y = 0.3 + 1.2 * std::sin(s / 1.2);
+    markers.setState(state);
+  }
+  const visualization_msgs::MarkerArray& a = markers.markers(::ros::Time(1.0));
+  std::vector<const visualization_msgs::Marker*> strips;
+  for (int id = 0; find(a, "trail", id) != nullptr; ++id)
+  {
+    strips.push_back(find(a, "trail", id));
+  }
+  ASSERT_GE(strips.size(), 2u);
+  std::size_t points = 0;
+  for (std::size_t i = 0; i < strips.size(); ++i)
+  {
+    const visualization_msgs::Marker& m = *strips[i];
+    EXPECT_GE(m.points.size(), 2u);
+    EXPECT_LE(m.points.size(), ros_io::MachineMarkers::kTrailStripPoints);
+    EXPECT_EQ(m.colors.size(), m.points.size());
+    points += m.points.size() - (i > 0 ? 1 : 0);
+    if (i > 0)
+    {
+      EXPECT_EQ(m.points.front().x, strips[i - 1]->points.back().x);
+      EXPECT_EQ(m.points.front().y, strips[i - 1]->points.back().y);
+    }
+    for (std::size_t j = 1; j < m.points.size(); ++j)
+    {
+      const double step = std::hypot(m.points[j].x - m.points[j - 1].x,
+                                     m.points[j].y - m.points[j - 1].y);
+      EXPECT_GE(step, 0.005 - 1e-12);
+      EXPECT_LT(step, 0.0055);
+    }
+  }
+  EXPECT_EQ(points, kept);
+  // The newest point is B's latest position to within the spacing.
+  EXPECT_NEAR(strips.back()->points.back().x, state.b.x, 0.005);
+  EXPECT_NEAR(strips.back()->points.back().y, state.b.y, 0.005);
 }
 
 TEST(DrumSensorFrames, VerticalLidarRaysLieInTheDrumXZPlane)

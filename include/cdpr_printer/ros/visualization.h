@@ -30,9 +30,15 @@ std::vector<geometry_msgs::TransformStamped> drumSensorFrames(const core::Geomet
 class MachineMarkers
 {
 public:
+  /// rviz draws one LINE_STRIP with one Ogre billboard chain, and aborts on a strip longer
+  /// than a chain holds (16384 points): the trail is drawn as strips of at most this many.
+  static constexpr std::size_t kTrailStripPoints = 4096;
+
+  /// The trail keeps the last `trail_points` positions of B, one every `trail_spacing_m`
+  /// of travel.
   MachineMarkers(const core::Geometry& geometry, const control::Trajectory& trajectory,
                  double path_height_m, std::string world_frame, std::string drum_frame,
-                 std::size_t trail_points);
+                 std::size_t trail_points, double trail_spacing_m);
 
   /// A new estimated state: cables and the trail.
   void setState(const CdprState& state);
@@ -50,6 +56,7 @@ private:
   double path_height_m_;
   std::string world_frame_, drum_frame_;
   std::size_t trail_points_;
+  double trail_spacing_m_;
   control::ClosestPointTracker tracker_;
   bool tracking_ = false;
   CdprState state_;
