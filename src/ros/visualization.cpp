@@ -157,18 +157,33 @@ void MachineMarkers::addStatic()
     w.scale.z = geometry_.winch.drum_width_m;
     w.color = colour(0.3f, 0.3f, 0.3f);
   }
-  // Walls: thin boxes on their planes, 3 m high; the EAST window a darker box behind it.
-  const std::array<const core::WallPlane*, 3> walls{
-      {&geometry_.walls.west, &geometry_.walls.east, &geometry_.walls.north}};
+  // Walls: thin boxes on their planes, from the floor to above the pulleys, each as long as
+  // the room (NORTH between WEST and EAST; these two from NORTH to beyond the winches on the
+  // open SOUTH side); the EAST window a darker box behind it.
+  const core::WallsConfig& room = geometry_.walls;
+  double y_south = 0.0, top = 0.0;
+  for (const core::CableAnchor& c : geometry_.cables)
+  {
+    y_south = std::min(y_south, std::min(c.pulley_axis_point.y(), c.winch_point.y()) - 0.5);
+    top = std::max(top, c.pulley_axis_point.z() + 0.3);
+  }
+  const double x_west = room.west.offset_m / room.west.normal.x();
+  const double x_east = room.east.offset_m / room.east.normal.x();
+  const double y_north = room.north.offset_m / room.north.normal.y();
+  const std::array<const core::WallPlane*, 3> walls{{&room.west, &room.east, &room.north}};
+  const std::array<Eigen::Vector3d, 3> middles{
+      {Eigen::Vector3d(x_west, 0.5 * (y_south + y_north), 0.5 * top),
+       Eigen::Vector3d(x_east, 0.5 * (y_south + y_north), 0.5 * top),
+       Eigen::Vector3d(0.5 * (x_west + x_east), y_north, 0.5 * top)}};
+  const std::array<double, 3> lengths{{y_north - y_south, y_north - y_south, x_east - x_west}};
   for (int k = 0; k < 3; ++k)
   {
     const core::WallPlane& plane = *walls[k];
     Marker& m = add("walls", k, Marker::CUBE);
-    Eigen::Vector3d centre = plane.normal * plane.offset_m;
-    centre.z() = 1.5;
+    // On the plane, then behind it by half the thickness, so that the face is the plane.
+    Eigen::Vector3d centre = middles[k] - plane.signedDistance(middles[k]) * plane.normal;
     const Eigen::Quaterniond q =
         Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitX(), plane.normal);
-    // Behind the plane by half the thickness, so that the face is the plane.
     centre -= 0.01 * plane.normal;
     m.pose.position = point(centre);
     m.pose.orientation.x = q.x();
@@ -176,9 +191,9 @@ void MachineMarkers::addStatic()
     m.pose.orientation.z = q.z();
     m.pose.orientation.w = q.w();
     m.scale.x = 0.02;
-    m.scale.y = 8.0;
-    m.scale.z = 3.0;
-    m.color = colour(0.8f, 0.8f, 0.75f, 0.35f);
+    m.scale.y = lengths[k];
+    m.scale.z = top;
+    m.color = colour(0.8f, 0.8f, 0.75f, 0.25f);
   }
   const core::WallWindow& win = geometry_.walls.east_window;
   const core::WallPlane& east = geometry_.walls.east;
@@ -240,7 +255,7 @@ const visualization_msgs::MarkerArray& MachineMarkers::markers(const ::ros::Time
          first += kTrailStripPoints - 1, ++id)
     {
       Marker& trail = add("trail", static_cast<int>(id), Marker::LINE_STRIP);
-      trail.scale.x = 0.008;
+      trail.scale.x = 0.025;  // wider than the trajectory line it lies on
       const std::size_t end = std::min(trail_.size(), first + kTrailStripPoints);
       for (std::size_t k = first; k < end; ++k)
       {

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 using namespace cdpr_printer;
@@ -135,6 +136,36 @@ TEST(MachineMarkers, LongTrailIsDrawnAsStripsRvizCanHoldWithoutGaps)
   // The newest point is B's latest position to within the spacing.
   EXPECT_NEAR(strips.back()->points.back().x, state.b.x, 0.005);
   EXPECT_NEAR(strips.back()->points.back().y, state.b.y, 0.005);
+}
+
+TEST(MachineMarkers, WallsLieOnTheirPlanesAndSpanTheRoom)
+{
+  const core::Geometry& g = test::referenceGeometry();
+  const control::Trajectory curve(
+      control::loadTrajectoryFile(test::shippedConfig("trajectories/default.yaml"), g).points);
+  ros_io::MachineMarkers markers(g, curve, 1.0, "world", "drum", 100, 0.005);
+  const visualization_msgs::MarkerArray& a = markers.markers(::ros::Time(1.0));
+  const std::array<const core::WallPlane*, 3> planes{{&g.walls.west, &g.walls.east, &g.walls.north}};
+  for (int k = 0; k < 3; ++k)
+  {
+    const visualization_msgs::Marker* wall = find(a, "walls", k);
+    ASSERT_NE(wall, nullptr);
+    const Eigen::Vector3d centre(wall->pose.position.x, wall->pose.position.y, wall->pose.position.z);
+    const Eigen::Quaterniond q(wall->pose.orientation.w, wall->pose.orientation.x,
+                               wall->pose.orientation.y, wall->pose.orientation.z);
+    // The room-side face is on the plane, the box's thin axis along the normal.
+    const Eigen::Vector3d face = centre + 0.5 * wall->scale.x * (q * Eigen::Vector3d::UnitX());
+    EXPECT_NEAR(planes[k]->signedDistance(face), 0.0, 1e-9) << k;
+    // From the floor to above the pulleys.
+    EXPECT_NEAR(centre.z() - 0.5 * wall->scale.z, 0.0, 1e-9) << k;
+    EXPECT_GT(centre.z() + 0.5 * wall->scale.z, g.cables[0].pulley_axis_point.z());
+  }
+  // NORTH between WEST and EAST (x = -2.60 and 2.62); WEST reaches the NORTH wall (y = 3.15).
+  const visualization_msgs::Marker& north = *find(a, "walls", 2);
+  EXPECT_NEAR(north.scale.y, 5.22, 0.01);
+  EXPECT_NEAR(north.pose.position.x, 0.01, 0.01);
+  const visualization_msgs::Marker& west = *find(a, "walls", 0);
+  EXPECT_NEAR(west.pose.position.y + 0.5 * west.scale.y, 3.15, 0.01);
 }
 
 TEST(DrumSensorFrames, VerticalLidarRaysLieInTheDrumXZPlane)
