@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 
 namespace cdpr_printer
@@ -72,7 +73,7 @@ std::vector<geometry_msgs::TransformStamped> drumSensorFrames(const core::Geomet
 MachineMarkers::MachineMarkers(const core::Geometry& geometry,
                                const control::Trajectory& trajectory, double path_height_m,
                                std::string world_frame, std::string drum_frame,
-                               std::size_t trail_points)
+                               std::size_t trail_points, double trail_spacing_m)
   : geometry_(geometry)
   , model_(core::KinematicsModel::fromGeometry(geometry))
   , trajectory_(trajectory)
@@ -80,6 +81,7 @@ MachineMarkers::MachineMarkers(const core::Geometry& geometry,
   , world_frame_(std::move(world_frame))
   , drum_frame_(std::move(drum_frame))
   , trail_points_(trail_points)
+  , trail_spacing_m_(trail_spacing_m)
   , tracker_(trajectory, 0.15)
 {
 }
@@ -99,6 +101,14 @@ void MachineMarkers::setState(const CdprState& state)
     tracking_ = true;
   }
   tracker_.update(b);
+  if (!trail_.empty())
+  {
+    const geometry_msgs::Point& last = trail_.back().first;
+    if (std::hypot(state.b.x - last.x, state.b.y - last.y, state.b.z - last.z) < trail_spacing_m_)
+    {
+      return;
+    }
+  }
   trail_.emplace_back(state.b, tracker_.lateralError_m());
   while (trail_.size() > trail_points_)
   {
@@ -147,18 +157,33 @@ void MachineMarkers::addStatic()
     w.scale.z = geometry_.winch.drum_width_m;
     w.color = colour(0.3f, 0.3f, 0.3f);
   }
-  // Walls: thin boxes on their planes, 3 m high; the EAST window a darker box behind it.
-  const std::array<const core::WallPlane*, 3> walls{
-      {&geometry_.walls.west, &geometry_.walls.east, &geometry_.walls.north}};
+  // Walls: thin boxes on their planes, from the floor to above the pulleys, each as long as
+  // the room (NORTH between WEST and EAST; these two from NORTH to beyond the winches on the
+  // open SOUTH side); the EAST window a darker box behind it.
+  const core::WallsConfig& room = geometry_.walls;
+  double y_south = 0.0, top = 0.0;
+  for (const core::CableAnchor& c : geometry_.cables)
+  {
+    y_south = std::min(y_south, std::min(c.pulley_axis_point.y(), c.winch_point.y()) - 0.5);
+    top = std::max(top, c.pulley_axis_point.z() + 0.3);
+  }
+  const double x_west = room.west.offset_m / room.west.normal.x();
+  const double x_east = room.east.offset_m / room.east.normal.x();
+  const double y_north = room.north.offset_m / room.north.normal.y();
+  const std::array<const core::WallPlane*, 3> walls{{&room.west, &room.east, &room.north}};
+  const std::array<Eigen::Vector3d, 3> middles{
+      {Eigen::Vector3d(x_west, 0.5 * (y_south + y_north), 0.5 * top),
+       Eigen::Vector3d(x_east, 0.5 * (y_south + y_north), 0.5 * top),
+       Eigen::Vector3d(0.5 * (x_west + x_east), y_north, 0.5 * top)}};
+  const std::array<double, 3> lengths{{y_north - y_south, y_north - y_south, x_east - x_west}};
   for (int k = 0; k < 3; ++k)
   {
     const core::WallPlane& plane = *walls[k];
     Marker& m = add("walls", k, Marker::CUBE);
-    Eigen::Vector3d centre = plane.normal * plane.offset_m;
-    centre.z() = 1.5;
+    // On the plane, then behind it by half the thickness, so that the face is the plane.
+    Eigen::Vector3d centre = middles[k] - plane.signedDistance(middles[k]) * plane.normal;
     const Eigen::Quaterniond q =
         Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitX(), plane.normal);
-    // Behind the plane by half the thickness, so that the face is the plane.
     centre -= 0.01 * plane.normal;
     m.pose.position = point(centre);
     m.pose.orientation.x = q.x();
@@ -166,9 +191,9 @@ void MachineMarkers::addStatic()
     m.pose.orientation.z = q.z();
     m.pose.orientation.w = q.w();
     m.scale.x = 0.02;
-    m.scale.y = 8.0;
-    m.scale.z = 3.0;
-    m.color = colour(0.8f, 0.8f, 0.75f, 0.35f);
+    m.scale.y = lengths[k];
+    m.scale.z = top;
+    m.color = colour(0.8f, 0.8f, 0.75f, 0.25f);
   }
   const core::WallWindow& win = geometry_.walls.east_window;
   const core::WallPlane& east = geometry_.walls.east;
@@ -225,16 +250,18 @@ const visualization_msgs::MarkerArray& MachineMarkers::markers(const ::ros::Time
     drum.scale.x = drum.scale.y = 2.0 * geometry_.platform.drum_radius_m;
     drum.scale.z = geometry_.platform.drum_height_m;
     drum.color = state_.valid ? colour(0.85f, 0.85f, 0.9f, 0.8f) : colour(1.0f, 0.2f, 0.2f, 0.8f);
-    Marker& trail = add("trail", 0, Marker::LINE_STRIP);
-    trail.scale.x = 0.008;
-    for (const auto& p : trail_)
+    // Consecutive strips share their end point: the trail has no gap.
+    for (std::size_t first = 0, id = 0; first + 1 < trail_.size();
+         first += kTrailStripPoints - 1, ++id)
     {
-      trail.points.push_back(p.first);
-      trail.colors.push_back(errorColour(p.second, 0.02));
-    }
-    if (trail.points.size() < 2)
-    {
-      array_.markers.pop_back();
+      Marker& trail = add("trail", static_cast<int>(id), Marker::LINE_STRIP);
+      trail.scale.x = 0.025;  // wider than the trajectory line it lies on
+      const std::size_t end = std::min(trail_.size(), first + kTrailStripPoints);
+      for (std::size_t k = first; k < end; ++k)
+      {
+        trail.points.push_back(trail_[k].first);
+        trail.colors.push_back(errorColour(trail_[k].second, 0.02));
+      }
     }
   }
   Marker& text = add("status", 0, Marker::TEXT_VIEW_FACING);
