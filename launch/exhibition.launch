@@ -2,9 +2,10 @@
      bus (socketcan://can0, real time), the four estimators, the velocity controller, the
      visualizer, rviz and the recording (split every hour). On the drum computer (over wifi,
      through the <machine> below): the three RPLIDAR A1 (rplidar_ros) and the IMU driver,
-     remapped to our topic names. Nothing moves unattended: the wall localiser waits for the
-     operator's confirmation of a candidate (/wall_localizer/confirm, with B measured by the
-     laser distance meter), and the drives wait for /winch/enable.
+     remapped to our topic names. Nothing moves unattended: the controller waits for a pose,
+     and the wall localiser gives one only once the operator has confirmed a candidate
+     (/cdpr/lidar_candidates) with B measured by the laser distance meter
+     (/wall_localizer/confirm).
      roslaunch cdpr_printer exhibition.launch [drum_address:=HOST] [drum_user:=USER]
          [drum_env_loader:=PATH] [lidar_north_port:=/dev/...] [lidar_south_port:=/dev/...]
          [lidar_vertical_port:=/dev/...] [lidars:=true|false] [imu:=true|false]

@@ -3,13 +3,16 @@
 # (sim.launch rviz:=true), in a virtual X screen of 1440x900, grabbed with ImageMagick's
 # `import -window root` once the print has run `wait` seconds of wall clock.
 #   scripts/rviz_screenshot.sh [OUTPUT.png] [wait_s] [roslaunch args...]
-# Default: doc/rviz.png after 150 s at speedup 5. Needs the built package (scripts/build.sh)
-# and ImageMagick (apt-get install imagemagick); a master of its own on a free port.
+# Default: doc/rviz.png after 200 s at speedup 3 (SPEEDUP=): rviz renders in software under
+# Xvfb and takes a core, so the simulation runs slower than the main job's 5x. Needs the
+# built package (scripts/build.sh) and ImageMagick (apt-get install imagemagick); a master of
+# its own on a free port.
 set -euo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CDPR_BUILD_DIR:-$top/build}
 out=$(realpath -m "${1:-$top/doc/rviz.png}")
-wait_s=${2:-150}
+wait_s=${2:-200}
+speedup=${SPEEDUP:-3}
 shift $(( $# > 2 ? 2 : $# ))
 
 command -v import >/dev/null || { echo "rviz_screenshot: ImageMagick's import is missing (apt-get install imagemagick)" >&2; exit 1; }
@@ -32,7 +35,7 @@ xvfb-run -a -s "-screen 0 1440x900x24" bash -c '
   set -u
   out=$1 wait_s=$2 log=$3
   shift 3
-  roslaunch -p "'"$port"'" cdpr_printer sim.launch rviz:=true speedup:=5 "$@" > "$log" 2>&1 &
+  roslaunch -p "'"$port"'" cdpr_printer sim.launch rviz:=true speedup:="'"$speedup"'" "$@" > "$log" 2>&1 &
   launch=$!
   sleep "$wait_s"
   status=0

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace cdpr_printer
 {
@@ -82,7 +83,7 @@ MachineMarkers::MachineMarkers(const core::Geometry& geometry,
   , drum_frame_(std::move(drum_frame))
   , trail_points_(trail_points)
   , trail_spacing_m_(trail_spacing_m)
-  , tracker_(trajectory, 0.15)
+  , trail_error_m_(std::numeric_limits<double>::quiet_NaN())
 {
 }
 
@@ -94,13 +95,6 @@ void MachineMarkers::setState(const CdprState& state)
   {
     return;
   }
-  const Eigen::Vector2d b(state.b.x, state.b.y);
-  if (!tracking_)
-  {
-    tracker_.resetGlobal(b);
-    tracking_ = true;
-  }
-  tracker_.update(b);
   if (!trail_.empty())
   {
     const geometry_msgs::Point& last = trail_.back().first;
@@ -109,7 +103,7 @@ void MachineMarkers::setState(const CdprState& state)
       return;
     }
   }
-  trail_.emplace_back(state.b, tracker_.lateralError_m());
+  trail_.emplace_back(state.b, trail_error_m_);
   while (trail_.size() > trail_points_)
   {
     trail_.pop_front();
@@ -118,6 +112,9 @@ void MachineMarkers::setState(const CdprState& state)
 
 void MachineMarkers::setStatus(const ControllerStatus& s)
 {
+  trail_error_m_ = s.phase == ControllerStatus::PHASE_PRINTING
+                       ? s.distance_to_curve_m
+                       : std::numeric_limits<double>::quiet_NaN();
   char text[256];
   std::snprintf(text, sizeof(text), "%s | layer %d/%d | %.2f of %.2f m | %+.1f mm%s%s",
                 s.state.c_str(), s.layer, s.layers, s.arc_length_m, s.curve_length_m,
@@ -260,7 +257,8 @@ const visualization_msgs::MarkerArray& MachineMarkers::markers(const ::ros::Time
       for (std::size_t k = first; k < end; ++k)
       {
         trail.points.push_back(trail_[k].first);
-        trail.colors.push_back(errorColour(trail_[k].second, 0.02));
+        trail.colors.push_back(std::isnan(trail_[k].second) ? colour(0.6f, 0.6f, 0.6f)
+                                                            : errorColour(trail_[k].second, 0.02));
       }
     }
   }

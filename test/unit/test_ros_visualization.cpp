@@ -138,6 +138,41 @@ TEST(MachineMarkers, LongTrailIsDrawnAsStripsRvizCanHoldWithoutGaps)
   EXPECT_NEAR(strips.back()->points.back().y, state.b.y, 0.005);
 }
 
+TEST(MachineMarkers, TrailColouredByTheControllersDistanceToTheCurveWhilePrinting)
+{
+  // What the controller measured, not a second tracker of the visualizer's own: started
+  // wherever B was first seen, that one drew a print of the simulator in red.
+  const core::Geometry& g = test::referenceGeometry();
+  const control::Trajectory curve(
+      control::loadTrajectoryFile(test::shippedConfig("trajectories/default.yaml"), g).points);
+  ros_io::MachineMarkers markers(g, curve, 1.0, "world", "drum", 100, 0.005);
+  CdprState state;
+  state.valid = true;
+  state.b.z = 1.0;
+  ControllerStatus status;
+  const auto step = [&](double x, std::uint8_t phase, double distance_m)
+  {
+    status.phase = phase;
+    status.distance_to_curve_m = distance_m;
+    markers.setStatus(status);
+    state.b.x = x;
+    markers.setState(state);
+  };
+  step(0.00, ControllerStatus::PHASE_MOVING_TO_START, 0.0);
+  step(0.01, ControllerStatus::PHASE_PRINTING, 0.001);
+  step(0.02, ControllerStatus::PHASE_PRINTING, -0.03);
+  step(0.03, ControllerStatus::PHASE_PAUSED, 0.0);
+  const visualization_msgs::Marker* trail = find(markers.markers(::ros::Time(1.0)), "trail", 0);
+  ASSERT_NE(trail, nullptr);
+  ASSERT_EQ(trail->colors.size(), 4u);
+  EXPECT_EQ(trail->colors[0].r, trail->colors[0].g);  // grey
+  EXPECT_GT(trail->colors[1].g, 0.9f);                 // 1 mm: green
+  EXPECT_LT(trail->colors[1].r, 0.1f);
+  EXPECT_EQ(trail->colors[2].r, 1.0f);                 // 3 cm: red
+  EXPECT_EQ(trail->colors[2].g, 0.0f);
+  EXPECT_EQ(trail->colors[3].r, trail->colors[3].g);
+}
+
 TEST(MachineMarkers, WallsLieOnTheirPlanesAndSpanTheRoom)
 {
   const core::Geometry& g = test::referenceGeometry();

@@ -42,6 +42,8 @@ public:
 
   /// A new estimated state: cables and the trail.
   void setState(const CdprState& state);
+  /// The status text, and the colour of the next trail points: the controller's distance
+  /// to the curve while it prints, grey otherwise.
   void setStatus(const ControllerStatus& status);
   /// Every marker, stamped `stamp`.
   const visualization_msgs::MarkerArray& markers(const ::ros::Time& stamp);
@@ -57,8 +59,7 @@ private:
   std::string world_frame_, drum_frame_;
   std::size_t trail_points_;
   double trail_spacing_m_;
-  control::ClosestPointTracker tracker_;
-  bool tracking_ = false;
+  double trail_error_m_;  // NaN: not printing
   CdprState state_;
   bool have_state_ = false;
   std::string status_text_ = "no controller status";
