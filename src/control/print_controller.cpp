@@ -106,6 +106,10 @@ ControllerCommand PrintController::run(double now_s, bool new_state)
   command.status = supervisor_.step(input_);
   const SupervisorOutput& s = command.status;
   command.valve_opening = s.valve_opening;
+  command.new_stop = s.stop_reason != StopReason::kNone && s.stop_reason != last_stop_;
+  stops_ += command.new_stop ? 1 : 0;
+  last_stop_ = s.stop_reason;
+  command.stops = stops_;
   if (s.start_curve)
   {
     law_.startAt(state_.b_m);

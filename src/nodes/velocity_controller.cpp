@@ -13,10 +13,8 @@
 #include <std_msgs/Float64.h>
 #include <std_srvs/Trigger.h>
 
-#include <algorithm>
-#include <array>
+#include <functional>
 #include <mutex>
-#include <thread>
 
 #include "cdpr_printer/control/print_controller.h"
 #include "cdpr_printer/core/config.h"
@@ -33,13 +31,13 @@ class VelocityControllerNode
 public:
   VelocityControllerNode(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh)
     : geometry_(cros::loadGeometryParam(pnh))
-    , controller_(loadConfig(pnh), geometry_,
+    , controller_(cros::loadControllerParams(pnh), geometry_,
                   control::loadTrajectoryFile(cros::stringParam(pnh, "trajectory",
                                                                 core::configPath("trajectories/default.yaml")),
-                                              geometry_, trajectoryChecks(pnh)))
+                                              geometry_, cros::trajectoryChecksParams(pnh)))
+    , timing_(cros::controllerTimingParams(pnh))
   {
     refill_service_ = cros::stringParam(pnh, "refill_service", "");
-    const bool auto_start = cros::boolParam(pnh, "auto_start", true);
     const auto fast = ::ros::TransportHints().tcpNoDelay();
     command_pub_ = nh.advertise<WinchCommand>("winch/command", 10);
     valve_pub_ = nh.advertise<std_msgs::Float64>("drum/valve/command", 10, true);
@@ -50,19 +48,20 @@ public:
     subs_.push_back(nh.subscribe("cdpr/fictive_height", 5, &VelocityControllerNode::onHeight, this));
     subs_.push_back(nh.subscribe("cdpr/lidar_candidates", 1, &VelocityControllerNode::onPose, this));
     subs_.push_back(nh.subscribe("safety/light_barrier", 5, &VelocityControllerNode::onBarrier, this, fast));
-    services_.push_back(pnh.advertiseService("start", &VelocityControllerNode::onStart, this));
-    services_.push_back(pnh.advertiseService("pause", &VelocityControllerNode::onPause, this));
-    services_.push_back(pnh.advertiseService("resume", &VelocityControllerNode::onResume, this));
-    services_.push_back(pnh.advertiseService("stop", &VelocityControllerNode::onStop, this));
-    services_.push_back(pnh.advertiseService("refilled", &VelocityControllerNode::onRefilled, this));
+    control::PrintSupervisor& sup = controller_.supervisor();
+    operate(pnh, "start", [&sup](std::string* why) { return sup.start(why); });
+    operate(pnh, "pause", [&sup](std::string* why) { return sup.pause(why); });
+    operate(pnh, "resume", [&sup](std::string* why) { return sup.resume(why); });
+    operate(pnh, "stop", [&sup](std::string*) { return sup.stop(), true; });
+    operate(pnh, "refilled", [&sup](std::string*) { return sup.refilled(50.0), true; });
     // Twice per state period: a missing state is noticed within the 50 ms limit.
     timer_ = nh.createTimer(::ros::Duration(0.005), &VelocityControllerNode::onTimer, this);
     diagnostics_.setHardwareID("cdpr velocity controller");
     diagnostics_.add("controller", this, &VelocityControllerNode::diagnose);
-    if (auto_start)
+    std::string why;
+    if (cros::boolParam(pnh, "auto_start", true) && !controller_.supervisor().start(&why))
     {
-      std::string why;
-      controller_.supervisor().start(&why);
+      ROS_WARN("velocity_controller: auto start: %s", why.c_str());
     }
     ROS_INFO("velocity_controller: trajectory \"%s\", %.2f m, %d layers at %.1f cm/s",
              controller_.trajectoryConfig().name.c_str(), controller_.trajectory().length_m(),
@@ -70,34 +69,22 @@ public:
   }
 
 private:
-  static control::ControllerConfig loadConfig(const ::ros::NodeHandle& pnh)
-  {
-    control::ControllerConfig c = control::loadControllerConfigFile(
-        cros::stringParam(pnh, "config", core::configPath("controller.yaml")));
-    // ~layers (0: the trajectory's) overrides the file, as the launch argument does.
-    c.supervisor.layers =
-        static_cast<int>(cros::doubleParam(pnh, "layers", c.supervisor.layers, 0, 100000));
-    // Time-scaled simulation: the stale-state limit keeps its wall-clock length, as the winch
-    // driver's loss detection does.
-    const double time_scale = cros::doubleParam(pnh, "time_scale", 1.0, 1.0, 100.0);
-    c.supervisor.stale_state_s *= time_scale;
-    return c;
-  }
-  static control::TrajectoryChecks trajectoryChecks(const ::ros::NodeHandle& pnh)
-  {
-    control::TrajectoryChecks checks;
-    checks.min_self_intersections = static_cast<int>(
-        cros::doubleParam(pnh, "min_self_intersections", checks.min_self_intersections, 0, 1000));
-    return checks;
-  }
-
-  void publish(const control::ControllerCommand& command)
+  /// `sequence`: the /winch/state SYNC of the state the command comes from (-1: none).
+  void publish(const control::ControllerCommand& command, int64_t sequence = -1)
   {
     if (command.publish)
     {
       WinchCommand msg;
       cros::toMessage(command, msg);
       command_pub_.publish(msg);
+      if (command.enable && sequence >= 0)
+      {
+        timing_.commandSent(static_cast<uint64_t>(sequence), ::ros::WallTime::now().toSec());
+      }
+      else
+      {
+        timing_.motionInterrupted();
+      }
     }
     if (command.valve_opening != last_valve_)
     {
@@ -107,13 +94,11 @@ private:
       last_valve_ = command.valve_opening;
     }
     const control::SupervisorOutput& s = command.status;
-    if (s.stop_reason != control::StopReason::kNone && s.stop_reason != last_stop_)
+    if (command.new_stop)
     {
-      ++stops_;
       ROS_WARN("velocity_controller: stop: %s (%s)", control::toString(s.stop_reason),
                controller_.supervisor().stopText().c_str());
     }
-    last_stop_ = s.stop_reason;
     if (s.request_refill)
     {
       requestRefill();
@@ -122,8 +107,8 @@ private:
     status.header.stamp = ::ros::Time::now();
     cros::toMessage(command, controller_.supervisor().layersToPrint(),
                     controller_.trajectory().length_m(), controller_.supervisor().stopText(), status);
-    status.stops = stops_;
-    status.state_to_command_latency_s = latency_s_;
+    status.stops = command.stops;
+    status.state_to_command_latency_s = timing_.lastLatency_s();
     status_pub_.publish(status);
     last_ = command;
   }
@@ -135,46 +120,33 @@ private:
       ROS_WARN("velocity_controller: the drum needs a refill: call ~refilled when done");
       return;
     }
-    std::thread(
-        [this]
-        {
-          std_srvs::Trigger refill;
-          const bool ok = ::ros::service::call(refill_service_, refill) && refill.response.success;
-          std::lock_guard<std::mutex> lock(mutex_);
-          if (ok)
-          {
-            controller_.supervisor().refilled(controller_.trajectoryConfig().layers > 0 ? 50.0 : 0.0);
-          }
-          ROS_INFO("velocity_controller: refill %s: %s", ok ? "done" : "failed",
-                   refill.response.message.c_str());
-        })
-        .detach();
+    auto done = [this](bool ok, const std::string& message)
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (ok)
+      {
+        controller_.supervisor().refilled(50.0);
+      }
+      ROS_INFO("velocity_controller: refill %s: %s", ok ? "done" : "failed", message.c_str());
+    };
+    cros::callTriggerAsync(refill_service_, done);
   }
 
   void onState(const CdprState::ConstPtr& msg)
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    const control::ControllerCommand command =
-        controller_.onState(cros::fromMessage(*msg), ::ros::Time::now().toSec());
-    publish(command);
-    const auto it = std::find(sequences_.begin(), sequences_.end(), msg->sequence);
-    if (it != sequences_.end())
-    {
-      latency_s_ = (::ros::WallTime::now() - received_[it - sequences_.begin()]).toSec();
-      latency_max_s_ = std::max(latency_max_s_, latency_s_);
-    }
+    publish(controller_.onState(cros::fromMessage(*msg), ::ros::Time::now().toSec()),
+            static_cast<int64_t>(msg->sequence));
   }
   void onWinch(const WinchState::ConstPtr& msg)
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    next_ = (next_ + 1) % sequences_.size();
-    sequences_[next_] = msg->sync_sequence;
-    received_[next_] = ::ros::WallTime::now();
+    timing_.winchStateReceived(msg->sync_sequence, ::ros::WallTime::now().toSec());
     controller_.setDriverStopped(msg->safety == WinchState::SAFETY_STOPPED);
     if (msg->safety == WinchState::SAFETY_READY && !enable_sent_)
     {
       enable_sent_ = true;
-      std::thread([] { std_srvs::Trigger t; ::ros::service::call("winch/enable", t); }).detach();
+      cros::callTriggerAsync("winch/enable");
     }
   }
   void onSlack(const SlackState::ConstPtr& msg)
@@ -213,23 +185,19 @@ private:
     diagnostics_.update();
   }
 
-  using Service = std_srvs::Trigger;
-  template <typename F>
-  bool operate(Service::Response& res, F action)
+  /// An operator service ~name: `action` says whether it applies now, and why not.
+  void operate(::ros::NodeHandle& pnh, const std::string& name, std::function<bool(std::string*)> action)
   {
-    std::lock_guard<std::mutex> lock(mutex_);
-    std::string why;
-    res.success = action(&why);
-    res.message = res.success ? std::string("ok: ") + control::toString(controller_.supervisor().phase()) : why;
-    return true;
-  }
-  bool onStart(Service::Request&, Service::Response& r) { return operate(r, [this](std::string* w) { return controller_.supervisor().start(w); }); }
-  bool onPause(Service::Request&, Service::Response& r) { return operate(r, [this](std::string* w) { return controller_.supervisor().pause(w); }); }
-  bool onResume(Service::Request&, Service::Response& r) { return operate(r, [this](std::string* w) { return controller_.supervisor().resume(w); }); }
-  bool onStop(Service::Request&, Service::Response& r) { return operate(r, [this](std::string*) { controller_.supervisor().stop(); return true; }); }
-  bool onRefilled(Service::Request&, Service::Response& r)
-  {
-    return operate(r, [this](std::string*) { controller_.supervisor().refilled(50.0); return true; });
+    using Trigger = std_srvs::Trigger;
+    services_.push_back(pnh.advertiseService<Trigger::Request, Trigger::Response>(
+        name, [this, action](Trigger::Request&, Trigger::Response& res)
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          std::string why;
+          res.success = action(&why);
+          res.message = res.success ? std::string("ok: ") + control::toString(controller_.supervisor().phase()) : why;
+          return true;
+        }));
   }
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
@@ -240,9 +208,8 @@ private:
                   "%s%s%s", control::toString(s.phase), stopped ? ": " : "",
                   stopped ? controller_.supervisor().stopText().c_str() : "");
     stat.add("layer", s.layer);
-    stat.add("stops", stops_);
-    stat.add("state -> command latency (s)", latency_s_);
-    stat.add("state -> command latency max (s)", latency_max_s_);
+    stat.add("stops", last_.stops);
+    cros::addTimingDiagnostics(timing_, stat);  // wall clock, over the last timing_window
     stat.add("last stop", control::toString(s.last_stop_reason));
   }
 
@@ -256,14 +223,9 @@ private:
   diagnostic_updater::Updater diagnostics_;
   std::string refill_service_;
   control::ControllerCommand last_;
-  control::StopReason last_stop_ = control::StopReason::kNone;
   double last_valve_ = -1.0;
-  uint32_t stops_ = 0;
   bool enable_sent_ = false;
-  std::array<uint64_t, 16> sequences_{};
-  std::array<::ros::WallTime, 16> received_{};
-  std::size_t next_ = 0;
-  double latency_s_ = 0.0, latency_max_s_ = 0.0;
+  control::ControllerTiming timing_;
 };
 }  // namespace
 

@@ -1,13 +1,44 @@
 #include "cdpr_printer/ros/control_conversions.h"
 
+#include "cdpr_printer/ros/parameters.h"
+
 #include <Eigen/Geometry>
 
+#include <ros/service.h>
+
 #include <cmath>
+#include <thread>
 
 namespace cdpr_printer
 {
 namespace ros_io
 {
+control::ControllerConfig loadControllerParams(const ::ros::NodeHandle& pnh)
+{
+  control::ControllerConfig c = control::loadControllerConfigFile(
+      stringParam(pnh, "config", core::configPath("controller.yaml")));
+  c.supervisor.layers = static_cast<int>(doubleParam(pnh, "layers", c.supervisor.layers, 0, 100000));
+  const double time_scale = doubleParam(pnh, "time_scale", 1.0, 1.0, 100.0);
+  c.supervisor.stale_state_s *= time_scale;
+  return c;
+}
+
+control::ControllerTiming controllerTimingParams(const ::ros::NodeHandle& pnh)
+{
+  const double period_s = doubleParam(pnh, "state_period", 0.01, 1e-3, 1.0);
+  const double time_scale = doubleParam(pnh, "time_scale", 1.0, 1.0, 100.0);
+  const double window = doubleParam(pnh, "timing_window", 1000, 10, 1e6);
+  return control::ControllerTiming(period_s / time_scale, static_cast<std::size_t>(window));
+}
+
+control::TrajectoryChecks trajectoryChecksParams(const ::ros::NodeHandle& pnh)
+{
+  control::TrajectoryChecks checks;
+  checks.min_self_intersections = static_cast<int>(
+      doubleParam(pnh, "min_self_intersections", checks.min_self_intersections, 0, 1000));
+  return checks;
+}
+
 control::StateSample fromMessage(const CdprState& msg)
 {
   control::StateSample s;
@@ -26,6 +57,36 @@ control::StateSample fromMessage(const CdprState& msg)
   }
   s.slack_cable = msg.slack_cable;
   return s;
+}
+
+void callTriggerAsync(const std::string& name,
+                      std::function<void(bool success, const std::string& message)> done)
+{
+  std::thread(
+      [name, done]
+      {
+        std_srvs::Trigger trigger;
+        const bool ok = ::ros::service::call(name, trigger) && trigger.response.success;
+        if (done)
+        {
+          done(ok, trigger.response.message);
+        }
+      })
+      .detach();
+}
+
+void addTimingDiagnostics(const control::ControllerTiming& timing,
+                          diagnostic_updater::DiagnosticStatusWrapper& stat)
+{
+  const control::WindowStatistics::Summary l = timing.latency().summary();
+  const control::WindowStatistics::Summary j = timing.jitter().summary();
+  stat.addf("winch state -> command latency p50/p99/max (ms)", "%.3f / %.3f / %.3f", 1e3 * l.p50,
+            1e3 * l.p99, 1e3 * l.max);
+  stat.addf("period jitter p50/p99/max (ms)", "%.3f / %.3f / %.3f", 1e3 * j.p50, 1e3 * j.p99,
+            1e3 * j.max);
+  stat.addf("nominal period (ms)", "%.3f", 1e3 * timing.nominalPeriod_s());
+  stat.add("timing samples", static_cast<int>(l.count));
+  stat.addf("winch state -> command latency max since start (ms)", "%.3f", 1e3 * timing.maxLatency_s());
 }
 
 uint8_t toPhaseConstant(control::PrintPhase phase)

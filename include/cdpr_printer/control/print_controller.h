@@ -10,6 +10,7 @@
 #include "cdpr_printer/core/config.h"
 
 #include <array>
+#include <cstdint>
 #include <string>
 
 namespace cdpr_printer
@@ -53,6 +54,10 @@ struct ControllerCommand
   /// own clock); 0 for a zero-speed command, which is never too old to apply.
   double stamp_s = 0.0;
   double valve_opening = 0.0;
+  /// This period entered a stop, or a stop changed its reason (to be reported once).
+  bool new_stop = false;
+  /// Stops (and changes of a stop's reason) since the start.
+  uint32_t stops = 0;
   SupervisorOutput status;
   ControlOutput control;
 };
@@ -94,6 +99,8 @@ private:
   int slack_cable_ = -1;
   double slack_gamma_error_rad_ = 0.0;
   bool slack_confident_ = false;
+  StopReason last_stop_ = StopReason::kNone;
+  uint32_t stops_ = 0;
 };
 
 }  // namespace control

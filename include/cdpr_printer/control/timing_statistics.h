@@ -1,0 +1,104 @@
+// The controller's own timing: percentiles of a quantity over a sliding window of samples
+// (WindowStatistics), and the two the controller reports (ControllerTiming): its period
+// jitter and the /winch/state -> /winch/command latency. ROS-free; times are plain seconds
+// of whichever clock the caller uses (the node uses the wall clock). Memory is taken at
+// construction only: adding samples and summarising allocate nothing.
+#ifndef CDPR_PRINTER_CONTROL_TIMING_STATISTICS_H
+#define CDPR_PRINTER_CONTROL_TIMING_STATISTICS_H
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace cdpr_printer
+{
+namespace control
+{
+/// p50 / p99 / max of the last `window` samples (nearest-rank percentiles: the p-th
+/// percentile is the smallest sample with at least p % of the window at or below it).
+class WindowStatistics
+{
+public:
+  struct Summary
+  {
+    std::size_t count = 0;  // samples in the window
+    double p50 = 0.0;
+    double p99 = 0.0;
+    double max = 0.0;
+    double mean = 0.0;
+  };
+
+  /// `window` >= 1 (std::invalid_argument otherwise).
+  explicit WindowStatistics(std::size_t window);
+
+  /// A non-finite sample is not added (counted in rejected()).
+  void add(double value);
+  void clear();
+  /// All zero when the window is empty.
+  Summary summary() const;
+
+  std::size_t window() const { return samples_.size(); }
+  std::size_t count() const { return count_; }
+  /// Samples added since construction or clear(), including those the window dropped.
+  uint64_t total() const { return total_; }
+  uint64_t rejected() const { return rejected_; }
+
+private:
+  std::vector<double> samples_;
+  mutable std::vector<double> scratch_;  // summary() sorts a copy here
+  std::size_t next_ = 0;
+  std::size_t count_ = 0;
+  uint64_t total_ = 0;
+  uint64_t rejected_ = 0;
+};
+
+/// Timing of the controller's periods. A command's latency runs from the reception of the
+/// /winch/state whose SYNC the command's state was computed from to the command's
+/// publication; its period is the time since the previous command computed from a state,
+/// and the jitter is that period's deviation from the nominal one (absolute value). A gap
+/// longer than `max_gap_periods` nominal periods (a stop, a restart) starts a new sequence
+/// rather than counting as jitter.
+class ControllerTiming
+{
+public:
+  ControllerTiming(double nominal_period_s, std::size_t window, double max_gap_periods = 5.0);
+
+  /// A /winch/state with this SYNC sequence arrived at `t_s`.
+  void winchStateReceived(uint64_t sync_sequence, double t_s);
+  /// A command computed from the state of `sync_sequence` was published at `t_s`. Returns
+  /// its latency (s), or a negative value when that /winch/state was not seen (too old, or
+  /// the state came from elsewhere).
+  double commandSent(uint64_t sync_sequence, double t_s);
+  /// A zero-speed or stop command: ends the current sequence of periods.
+  void motionInterrupted() { have_last_command_ = false; }
+
+  const WindowStatistics& latency() const { return latency_; }
+  const WindowStatistics& jitter() const { return jitter_; }
+  double lastLatency_s() const { return last_latency_s_; }
+  double maxLatency_s() const { return max_latency_s_; }
+  double nominalPeriod_s() const { return nominal_period_s_; }
+  /// Commands whose /winch/state was not found.
+  uint64_t unmatched() const { return unmatched_; }
+
+private:
+  static constexpr std::size_t kPending = 32;  // /winch/states remembered (0.32 s at 100 Hz)
+  double nominal_period_s_;
+  double max_gap_s_;
+  std::array<uint64_t, kPending> sequences_{};
+  std::array<double, kPending> received_s_{};
+  std::array<bool, kPending> used_{};
+  std::size_t next_ = 0;
+  WindowStatistics latency_;
+  WindowStatistics jitter_;
+  bool have_last_command_ = false;
+  double last_command_s_ = 0.0;
+  double last_latency_s_ = 0.0;
+  double max_latency_s_ = 0.0;
+  uint64_t unmatched_ = 0;
+};
+
+}  // namespace control
+}  // namespace cdpr_printer
+
+#endif  // CDPR_PRINTER_CONTROL_TIMING_STATISTICS_H

@@ -1,0 +1,111 @@
+// The controller as one object: what it sends on a stop (zero speed, published at once) and
+// how it counts its stops for the status.
+#include "cdpr_printer/control/print_controller.h"
+
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+using namespace cdpr_printer;
+namespace test = cdpr_printer::test;
+
+namespace
+{
+control::StateSample stateAt(double t_s)
+{
+  control::StateSample s;
+  s.stamp_s = t_s;
+  s.valid = true;
+  s.fk_certified = true;
+  s.b_m = Eigen::Vector3d(0.0, 0.3, 1.0);
+  s.free_length_m.fill(3.0);
+  s.drum_radius_m.fill(0.065);
+  for (int i = 0; i < core::kNumCables; ++i)
+  {
+    const double a = 0.5 * M_PI * i + 0.25 * M_PI;
+    s.inverse_jacobian.row(i) = Eigen::Vector3d(-std::cos(a), -std::sin(a), 1.0).normalized();
+  }
+  return s;
+}
+
+control::PrintController makeController()
+{
+  control::ControllerConfig config;
+  config.supervisor.light_barrier_hold_s = 1.0;
+  config.supervisor.state_fault_hold_s = 0.5;
+  control::TrajectoryChecks checks;
+  checks.min_self_intersections = 0;
+  return control::PrintController(
+      config, test::referenceGeometry(),
+      control::loadTrajectoryFile(std::string(CDPR_TEST_DATA_DIR) + "/controller_circle.yaml",
+                                  test::referenceGeometry(), checks));
+}
+}  // namespace
+
+TEST(PrintController, StopsAreZeroSpeedAtOnceAndCountedOncePerCause)
+{
+  control::PrintController c = makeController();
+  std::string why;
+  ASSERT_TRUE(c.supervisor().start(&why));
+  c.setPoseConfirmed(true);
+  double t = 10.0;
+  control::ControllerCommand cmd;
+  for (int k = 0; k < 50; ++k, t += 0.01)
+  {
+    cmd = c.onState(stateAt(t), t + 0.001);
+  }
+  ASSERT_TRUE(cmd.status.move);
+  EXPECT_TRUE(cmd.enable);
+  EXPECT_TRUE(cmd.publish);
+  EXPECT_DOUBLE_EQ(cmd.stamp_s, t - 0.01);
+  EXPECT_EQ(cmd.stops, 0u);
+  EXPECT_FALSE(cmd.new_stop);
+  // Between two states nothing new goes out while moving.
+  EXPECT_FALSE(c.onTick(t).publish);
+
+  // The light barrier: zero speed on the tick that hears it, one stop.
+  c.setLightBarrier(true);
+  cmd = c.onTick(t);
+  EXPECT_EQ(cmd.status.phase, control::PrintPhase::kStopped);
+  EXPECT_TRUE(cmd.publish);
+  EXPECT_FALSE(cmd.enable);
+  EXPECT_EQ(cmd.stamp_s, 0.0);
+  for (double v : cmd.motor_rad_s)
+  {
+    EXPECT_EQ(v, 0.0);
+  }
+  EXPECT_TRUE(cmd.new_stop);
+  EXPECT_EQ(cmd.stops, 1u);
+  // Still the same stop on the next states.
+  for (int k = 0; k < 10; ++k, t += 0.01)
+  {
+    cmd = c.onState(stateAt(t), t + 0.001);
+    EXPECT_FALSE(cmd.enable);
+    EXPECT_FALSE(cmd.new_stop);
+    EXPECT_EQ(cmd.stops, 1u);
+  }
+  // Clear for the hold time: moving again, no new stop.
+  c.setLightBarrier(false);
+  for (int k = 0; k < 150; ++k, t += 0.01)
+  {
+    cmd = c.onState(stateAt(t), t + 0.001);
+  }
+  EXPECT_TRUE(cmd.enable);
+  EXPECT_EQ(cmd.stops, 1u);
+  EXPECT_EQ(cmd.status.last_stop_reason, control::StopReason::kLightBarrier);
+
+  // An invalid state is a second stop, and its command is zero.
+  control::StateSample bad = stateAt(t);
+  bad.valid = false;
+  cmd = c.onState(bad, t + 0.001);
+  EXPECT_FALSE(cmd.enable);
+  EXPECT_TRUE(cmd.new_stop);
+  EXPECT_EQ(cmd.stops, 2u);
+  EXPECT_EQ(cmd.status.stop_reason, control::StopReason::kInvalidState);
+  // The driver's latch while stopped for the state: the reason changes, which is reported.
+  c.setDriverStopped(true);
+  cmd = c.onState(bad, t + 0.002);
+  EXPECT_EQ(cmd.status.stop_reason, control::StopReason::kDriver);
+  EXPECT_TRUE(cmd.new_stop);
+  EXPECT_EQ(cmd.stops, 3u);
+}
