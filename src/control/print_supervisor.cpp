@@ -131,12 +131,34 @@ void PrintSupervisor::enterStop(StopReason reason, double now_s)
   {
     // Where to go back to: a pause or a refill resumes as what it interrupted.
     resume_phase_ = phase_ == PrintPhase::kPaused ? resume_phase_ : phase_;
+    needs_operator_ = needs_barrier_hold_ = needs_state_hold_ = false;
   }
+  require(reason);
   stop_reason_ = reason;
   last_stop_reason_ = reason;
   barrier_clear_since_s_ = -1.0;
   state_good_since_s_ = -1.0;
   enter(PrintPhase::kStopped, now_s);
+}
+
+void PrintSupervisor::require(StopReason reason)
+{
+  switch (reason)
+  {
+    case StopReason::kNone:
+      break;
+    case StopReason::kLightBarrier:
+      (config_.light_barrier_auto_resume ? needs_barrier_hold_ : needs_operator_) = true;
+      break;
+    case StopReason::kStaleState:
+    case StopReason::kInvalidState:
+    case StopReason::kFkNotCertified:
+      (config_.state_fault_auto_resume ? needs_state_hold_ : needs_operator_) = true;
+      break;
+    default:
+      needs_operator_ = true;
+      break;
+  }
 }
 
 double PrintSupervisor::ramped(double target_m_s, double now_s) const
@@ -248,38 +270,29 @@ SupervisorOutput PrintSupervisor::step(const SupervisorInput& in)
   if (phase_ == PrintPhase::kStopped)
   {
     const StopReason still = checkSafety(in);
-    bool go = false;
-    if (stop_reason_ == StopReason::kLightBarrier && config_.light_barrier_auto_resume)
+    // Every cause of this stop must be satisfied: the barrier clear for its hold, the state
+    // good for its hold, the operator's resume; an operator's resume overrides the holds.
+    if (in.light_barrier_interrupted)
     {
-      if (in.light_barrier_interrupted)
-      {
-        barrier_clear_since_s_ = -1.0;
-      }
-      else if (barrier_clear_since_s_ < 0.0)
-      {
-        barrier_clear_since_s_ = now;
-      }
-      go = barrier_clear_since_s_ >= 0.0 && now - barrier_clear_since_s_ >= config_.light_barrier_hold_s;
+      barrier_clear_since_s_ = -1.0;
     }
-    const bool state_fault = stop_reason_ == StopReason::kStaleState ||
-                             stop_reason_ == StopReason::kInvalidState ||
-                             stop_reason_ == StopReason::kFkNotCertified;
-    if (state_fault && config_.state_fault_auto_resume)
+    else if (barrier_clear_since_s_ < 0.0)
     {
-      if (still != StopReason::kNone)
-      {
-        state_good_since_s_ = -1.0;
-      }
-      else if (state_good_since_s_ < 0.0)
-      {
-        state_good_since_s_ = now;
-      }
-      go = state_good_since_s_ >= 0.0 && now - state_good_since_s_ >= config_.state_fault_hold_s;
+      barrier_clear_since_s_ = now;
     }
-    if (resume_requested_)
+    if (still != StopReason::kNone)
     {
-      go = true;
+      state_good_since_s_ = -1.0;
     }
+    else if (state_good_since_s_ < 0.0)
+    {
+      state_good_since_s_ = now;
+    }
+    const bool barrier_held = !needs_barrier_hold_ || (barrier_clear_since_s_ >= 0.0 &&
+                                                       now - barrier_clear_since_s_ >= config_.light_barrier_hold_s);
+    const bool state_held = !needs_state_hold_ || (state_good_since_s_ >= 0.0 &&
+                                                   now - state_good_since_s_ >= config_.state_fault_hold_s);
+    const bool go = resume_requested_ || (!needs_operator_ && barrier_held && state_held);
     if (go && still == StopReason::kNone)
     {
       resume_requested_ = false;
@@ -290,6 +303,7 @@ SupervisorOutput PrintSupervisor::step(const SupervisorInput& in)
              stop_reason_ != StopReason::kOperator)
     {
       // Keep the newest cause, so that the status says what is still wrong.
+      require(still);
       stop_reason_ = still;
       last_stop_reason_ = still;
     }

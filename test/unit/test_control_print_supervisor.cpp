@@ -164,6 +164,58 @@ TEST(PrintSupervisor, LightBarrierWaitsForTheOperatorWhenConfigured)
   EXPECT_EQ(f.at(s, 100.01).phase, PrintPhase::kPrinting);
 }
 
+TEST(PrintSupervisor, AStateFaultDuringTheBarrierHoldDoesNotShortenIt)
+{
+  Fixture f;  // barrier hold 3 s, state-fault hold 2 s
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.in.light_barrier_interrupted = true;
+  EXPECT_EQ(f.at(s, 5.0).stop_reason, StopReason::kLightBarrier);
+  f.in.light_barrier_interrupted = false;
+  EXPECT_EQ(f.at(s, 6.0).phase, PrintPhase::kStopped);  // clear from 6.0: printing at 9.0
+  f.in.state_valid = false;  // one bad state during the hold
+  EXPECT_EQ(f.at(s, 6.5).stop_reason, StopReason::kInvalidState);
+  f.in.state_valid = true;
+  EXPECT_EQ(f.at(s, 6.51).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 8.6).phase, PrintPhase::kStopped);  // the state's 2 s, not the barrier's 3 s
+  EXPECT_EQ(f.at(s, 8.95).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 9.05).phase, PrintPhase::kPrinting);
+}
+
+TEST(PrintSupervisor, AStopThatWaitsForTheOperatorKeepsWaitingAfterAStateFault)
+{
+  // The light barrier without the automatic resume.
+  Fixture f;
+  f.config.light_barrier_auto_resume = false;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.in.light_barrier_interrupted = true;
+  f.at(s, 2.0);
+  f.in.light_barrier_interrupted = false;
+  f.at(s, 3.0);
+  f.in.state_valid = false;
+  EXPECT_EQ(f.at(s, 4.0).stop_reason, StopReason::kInvalidState);
+  f.in.state_valid = true;
+  EXPECT_EQ(f.at(s, 4.01).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 60.0).phase, PrintPhase::kStopped);
+  std::string why;
+  ASSERT_TRUE(s.resume(&why));
+  EXPECT_EQ(f.at(s, 60.01).phase, PrintPhase::kPrinting);
+
+  // B outside the workspace, then a stale state.
+  Fixture g;
+  control::PrintSupervisor t = g.make();
+  printing(g, t);
+  g.in.b_m.z() = 0.5;
+  EXPECT_EQ(g.at(t, 2.0).stop_reason, StopReason::kOutsideWorkspace);
+  g.in.b_m.z() = 1.0;
+  g.in.now_s = 3.0;
+  g.in.state_stamp_s = 2.0;  // a second old
+  EXPECT_EQ(t.step(g.in).stop_reason, StopReason::kStaleState);
+  EXPECT_EQ(g.at(t, 3.01).phase, PrintPhase::kStopped);
+  EXPECT_EQ(g.at(t, 60.0).phase, PrintPhase::kStopped);
+}
+
 TEST(PrintSupervisor, EverySafetyCheckStopsWithItsReason)
 {
   struct Case

@@ -145,6 +145,9 @@ public:
 private:
   StopReason checkSafety(const SupervisorInput& input);
   void enterStop(StopReason reason, double now_s);
+  /// What a stop for `reason` needs before it may resume; a stop whose cause changes keeps
+  /// what every earlier cause needed.
+  void require(StopReason reason);
   void enter(PrintPhase phase, double now_s);
   double ramped(double target_m_s, double now_s) const;
 
@@ -166,6 +169,9 @@ private:
   double ramp_from_s_ = 0.0;
   double barrier_clear_since_s_ = -1.0;
   double state_good_since_s_ = -1.0;
+  bool needs_operator_ = false;
+  bool needs_barrier_hold_ = false;
+  bool needs_state_hold_ = false;
   StopReason stop_reason_ = StopReason::kNone;
   StopReason last_stop_reason_ = StopReason::kNone;
   std::string stop_text_;
