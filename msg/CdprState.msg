@@ -13,6 +13,8 @@ bool valid                         # status != STATUS_INVALID
 uint64 sequence                    # /winch/state sync_sequence it was computed from
 geometry_msgs/Point b              # B in the world frame (m)
 geometry_msgs/Vector3 b_velocity   # m/s, from successive states
+geometry_msgs/Vector3 anchor_offset  # m, sum of the steps the lidar fixes put into b: b - anchor_offset
+                                   # moves with the encoders only (no step at a fix; it drifts)
 float64[9] b_covariance            # 3x3 row-major (m^2): x, y, z
 float64 yaw_rad                    # drum yaw from the latest lidar fix
 float64 load_mass_kg               # mass hanging at B used by the model

@@ -583,7 +583,7 @@ FixResult StateEstimator::applyFix(double stamp_s, const Eigen::Vector3d& measur
   }
   shiftHistory(correction);
   fk_state_.b_m += correction;
-  pending_shift_ += correction;
+  anchor_step_pending_ = true;
   if (xy)
   {
     pose_fix_t_ = stamp_s;
@@ -685,7 +685,6 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
       last_t_ = sample.stamp_s;
       have_turns_ = true;
     }
-    const double dt = sample.stamp_s - last_t_;
     core::CableArray d_turns;
     for (int k = 0; k < core::kNumCables; ++k)
     {
@@ -758,6 +757,7 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
       }
       if (accepted(fk) && plausible)
       {
+        const double dt_accepted = sample.stamp_s - accepted_t_;
         accepted_t_ = sample.stamp_s;
         const Eigen::Vector3d previous = st.robot.b_m;
         fk_state_ = fk.state;
@@ -771,14 +771,23 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
               core::cableStateFromForces(model_, k, fk.state.fx_n[k], fk.state.fz_n[k], l0[k]);
           st.tension_n[k] = cable_[k].tension_b_n;
         }
-        if (dt > 0.0)
+        Eigen::Vector3d step = st.robot.b_m - previous;
+        if (anchor_step_pending_)
         {
-          // Motion from the encoders only: a re-anchoring jump is not a velocity.
-          const Eigen::Vector3d v = (st.robot.b_m - previous - pending_shift_) / dt;
-          const double a = 1.0 - std::exp(-dt / 0.05);
+          // A fix re-anchored the cables: what the motion (the velocity) does not explain of
+          // this step is the fix's, not a velocity, and not motion for the de-skew either.
+          const Eigen::Vector3d jump = step - st.b_velocity_m_s * std::max(0.0, dt_accepted);
+          st.anchor_offset_m += jump;
+          step -= jump;
+          anchor_step_pending_ = false;
+        }
+        if (dt_accepted > 0.0)
+        {
+          // Over the time since the last accepted state (uncertified ones in between).
+          const Eigen::Vector3d v = step / dt_accepted;
+          const double a = 1.0 - std::exp(-dt_accepted / 0.05);
           st.b_velocity_m_s += a * (v - st.b_velocity_m_s);
         }
-        pending_shift_.setZero();
         st.inverse_jacobian = core::inverseJacobian(model_, st.robot);
       }
       else

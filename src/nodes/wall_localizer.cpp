@@ -61,7 +61,9 @@ public:
     subs_.push_back(nh.subscribe<cdpr_printer::CdprState>("cdpr/state", 1000, [this](const auto& m) {
       if (m->valid)
       {
-        session_.addState(m->header.stamp.toSec(), Eigen::Vector3d(m->b.x, m->b.y, m->b.z));
+        session_.addState(m->header.stamp.toSec(), Eigen::Vector3d(m->b.x, m->b.y, m->b.z),
+                          Eigen::Vector3d(m->anchor_offset.x, m->anchor_offset.y,
+                                          m->anchor_offset.z));
       }
     }));
     subs_.push_back(nh.subscribe<cdpr_printer::HeightEstimate>(

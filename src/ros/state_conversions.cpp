@@ -109,6 +109,9 @@ void toMsg(const estimation::EstimatedState& s, const std::string& frame_id, Cdp
   msg->b_velocity.x = s.b_velocity_m_s.x();
   msg->b_velocity.y = s.b_velocity_m_s.y();
   msg->b_velocity.z = s.b_velocity_m_s.z();
+  msg->anchor_offset.x = s.anchor_offset_m.x();
+  msg->anchor_offset.y = s.anchor_offset_m.y();
+  msg->anchor_offset.z = s.anchor_offset_m.z();
   for (int r = 0; r < 3; ++r)
   {
     for (int c = 0; c < 3; ++c)

@@ -478,3 +478,67 @@ TEST(WallLocalizer, UnbiasedWithRangeProportionalNoise)
   EXPECT_LT(std::abs(sum_x / n), 0.35e-3);
   EXPECT_LT(std::abs(sum_y / n), 0.35e-3);
 }
+
+TEST(LocalizationSession, StepsOfTheStateAtFixesAreNotMotion)
+{
+  // The state between fixes steps at every fix (the kinematics re-anchors on it) and drifts
+  // slowly in between (a drum radius 1 % off). Taken as motion, the steps move the points of
+  // the scans before them and the prediction: the fix follows the state's past error (the
+  // loop that made the main job's fixes rejected). The steps' sum (anchor_offset) takes them
+  // out: only the encoders' motion de-skews.
+  const core::Geometry& g = test::referenceGeometry();
+  const LidarEstimationConfig& cfg = test::shippedEstimationConfig();
+  const sim::Room room(g, test::emptyRoom(), 1);
+  const Vector3d b0(-0.3, 0.4, 1.0);
+  const Vector3d v(0.03 * std::cos(0.4), 0.03 * std::sin(0.4), 0.0);
+  auto pose_at = [&](double t) { return test::drumPose(b0 + v * t, 1.0 * kDeg); };
+  // The state's error: a 1 % drift of the motion, plus a step at each whole second
+  // alternating between (+3, -2) cm and (-3, +2) cm (a wrong estimate pulled back).
+  auto offset_at = [](double t)
+  {
+    const int n = static_cast<int>(std::floor(t));
+    return Vector3d((n % 2 == 0 ? 0.0 : 1.0) * Vector3d(0.03, -0.02, 0.0));
+  };
+  auto state_at = [&](double t) { return Vector3d(b0 + 1.01 * v * t + offset_at(t)); };
+  for (const bool with_offset : {false, true})
+  {
+    LocalizationSession session(g, cfg.lidar, cfg.wall_localizer);
+    session.setUnattended(false, 0.0, false, 0.0);
+    double worst = 0.0, t_state = -1.0;
+    int fixes = 0;
+    for (int k = 0; k < 14; ++k)
+    {
+      for (; t_state <= k + 1.55; t_state += 0.01)
+      {
+        session.addGravity(t_state, test::gravityDrum(pose_at(t_state)));
+        session.addState(t_state, state_at(t_state),
+                         with_offset ? offset_at(t_state) : Vector3d(Vector3d::Zero()));
+      }
+      for (LidarId id : {LidarId::kNorth, LidarId::kSouth})
+      {
+        const double ts = k + (id == LidarId::kSouth ? 0.5 : 0.0);
+        const LocalizationSession::Event e = session.addScan(
+            test::simulateScan(id, ts, pose_at, room, 300 + 2 * k + static_cast<int>(id)), 1.0);
+        if (e == LocalizationSession::Event::kFix && k >= 3)
+        {
+          const Vector3d truth = pose_at(session.lastFixTime()).b_world;
+          worst = std::max(worst, std::hypot(session.lastFix().x - truth.x(),
+                                             session.lastFix().y - truth.y()));
+          ++fixes;
+        }
+      }
+    }
+    std::printf("state steps %s: %d fixes, worst %.1f mm\n",
+                with_offset ? "taken out" : "taken as motion", fixes, 1e3 * worst);
+    if (with_offset)
+    {
+      EXPECT_GE(fixes, 20);
+      EXPECT_LT(worst, 0.005);
+    }
+    else
+    {
+      // What the localiser did before it knew the steps: centimetres, or no fix at all.
+      EXPECT_TRUE(fixes < 20 || worst > 0.01) << fixes << " fixes, worst " << worst;
+    }
+  }
+}

@@ -330,6 +330,34 @@ TEST(StateEstimator, TracksTruthWithinACentimetreFromA5PercentWrongRadius)
   EXPECT_EQ(rig.estimator_.counters().fk_uncertified_total, 0);
 }
 
+TEST(StateEstimator, TheAnchorOffsetTakesTheFixStepsOutOfTheMotion)
+{
+  // A fix steps B (the correction); b - anchor_offset, what the wall localiser de-skews with,
+  // must move with the encoders only: no step at the fixes, here 2 cm ones.
+  Rig rig(shippedConfig(), 1.05);
+  rig.run(3.0);
+  ASSERT_TRUE(rig.estimator_.anchored());
+  rig.pose_offset_ = Vector3d(0.02, -0.01, 0.0);
+  EstimatedState previous = rig.last_state_;
+  double worst_b = 0.0, worst_track = 0.0;
+  for (int i = 0; i < 800; ++i)
+  {
+    rig.step();
+    const EstimatedState& s = rig.last_state_;
+    ASSERT_TRUE(s.valid());
+    const double dt = s.stamp_s - previous.stamp_s;
+    worst_b = std::max(worst_b, (s.robot.b_m - previous.robot.b_m).norm() - 0.03 * dt);
+    const Vector3d track = s.robot.b_m - s.anchor_offset_m;
+    const Vector3d track_before = previous.robot.b_m - previous.anchor_offset_m;
+    worst_track = std::max(worst_track, (track - track_before).norm() - 0.03 * dt);
+    previous = s;
+  }
+  EXPECT_GT(worst_b, 0.005);       // the fixes did step B
+  EXPECT_LT(worst_track, 2e-4);    // not its encoder track
+  EXPECT_GT(rig.last_state_.anchor_offset_m.head<2>().norm(), 0.01);
+  EXPECT_LT(rig.last_state_.b_velocity_m_s.norm(), 0.04);  // no velocity spike either
+}
+
 TEST(StateEstimator, LidarBlackoutDegradesThenInvalidatesAndTheEstimatedRadiusDriftsLess)
 {
   double drift[2];

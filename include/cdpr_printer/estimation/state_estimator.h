@@ -179,6 +179,9 @@ struct EstimatedState
   std::array<char, 200> text{};
   core::RobotState robot;  // B and the cable forces
   Eigen::Vector3d b_velocity_m_s = Eigen::Vector3d::Zero();
+  /// Sum of the steps that the fixes put into B: b - anchor_offset moves with the encoders
+  /// only (no step at a fix, a slow drift instead), for what needs B's motion, not B.
+  Eigen::Vector3d anchor_offset_m = Eigen::Vector3d::Zero();
   Eigen::Matrix3d b_covariance_m2 = Eigen::Matrix3d::Identity();
   double yaw_rad = 0.0;
   double load_mass_kg = 0.0;
@@ -294,7 +297,7 @@ private:
   std::array<core::CableState, core::kNumCables> cable_{};
   core::RobotState fk_state_;  // last certified
   double accepted_t_ = 0.0;     // its time
-  Eigen::Vector3d pending_shift_ = Eigen::Vector3d::Zero();
+  bool anchor_step_pending_ = false;  // a fix moved the cables since the last accepted FK
   // Drift of each pay-out since the last x-y / z fix (m, 1-sigma, accumulated linearly).
   core::CableArray drift_xy_m_{};
   core::CableArray drift_z_m_{};

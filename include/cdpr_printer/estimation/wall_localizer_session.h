@@ -37,8 +37,14 @@ public:
   void setUnattended(bool has_x, double x, bool has_y, double y);
 
   void addGravity(double t_s, const Eigen::Vector3d& gravity_drum) { gravity_.add(t_s, gravity_drum); }
-  /// B from the state between fixes (the encoder-driven /cdpr/state).
-  void addState(double t_s, const Eigen::Vector3d& b_world) { motion_.add(t_s, b_world); }
+  /// B from the state between fixes (the encoder-driven /cdpr/state) and the sum of the
+  /// steps the fixes put into it: only the encoders' motion (b - anchor_offset) de-skews and
+  /// predicts, since a step of the state at a fix is no motion of the drum.
+  void addState(double t_s, const Eigen::Vector3d& b_world,
+                const Eigen::Vector3d& anchor_offset = Eigen::Vector3d::Zero())
+  {
+    motion_.add(t_s, b_world - anchor_offset);
+  }
   /// z of B when known (the vertical lidar): the EAST window's recess, z of the pose.
   void setBHeight(double z_m, double variance_m2);
 
