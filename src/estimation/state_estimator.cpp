@@ -78,6 +78,7 @@ StateEstimatorConfig loadStateEstimatorConfig(const core::YamlReader& root,
   StateEstimatorConfig c;
   c.source = root.file();
   c.reduction = geometry.winch.reduction;
+  c.max_motor_speed_rad_s = geometry.motor.max_speed_rpm * 2.0 * M_PI / 60.0;
   const double core_radius = geometry.winch.drum_core_radius_m;
   Eigen::Vector2d range(core_radius, core_radius + 0.12);
   if (r.has("drum_radius_range"))
@@ -681,16 +682,31 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
     }
     if (!have_turns_)
     {
-      turns_ = turns;
+      turns_ = raw_turns_ = turns;
       last_t_ = sample.stamp_s;
       have_turns_ = true;
     }
     core::CableArray d_turns;
+    // Twice the top speed over the time since the last sample, and at least one SYNC's worth.
+    const double max_step_turns = drumTurns(
+        2.0 * config_.max_motor_speed_rad_s * std::max(0.01, sample.stamp_s - last_t_),
+        config_.reduction);
     for (int k = 0; k < core::kNumCables; ++k)
     {
-      d_turns[k] = turns[k] - turns_[k];
+      d_turns[k] = turns[k] - raw_turns_[k];
+      if (!(std::abs(d_turns[k]) <= max_step_turns))
+      {
+        // Not motion: the pay-out keeps its value and the new angle is the new reference.
+        d_turns[k] = 0.0;
+        ++counters_.encoder_glitches;
+        glitch_t_ = sample.stamp_s;
+      }
     }
-    turns_ = turns;
+    for (int k = 0; k < core::kNumCables; ++k)
+    {
+      turns_[k] += d_turns[k];
+    }
+    raw_turns_ = turns;
     last_t_ = sample.stamp_s;
     updateMass(sample.stamp_s);
     st.load_mass_kg = mass_kg_;
@@ -743,8 +759,6 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
                           std::chrono::steady_clock::now() - fk_start)
                           .count();
       st.fk_iterations = fk.iterations;
-      st.free_length_m = l0;
-      st.payout_m = payout_m_;
       // B cannot jump: a result beyond the speed bound (an encoder glitch, a wrong root) is
       // refused like an uncertified one.
       const double jump = (fk.state.b_m - fk_state_.b_m).norm();
@@ -762,6 +776,9 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
         const Eigen::Vector3d previous = st.robot.b_m;
         fk_state_ = fk.state;
         st.robot = fk.state;
+        // The lengths of the state published: those of its B (a refused FK keeps both).
+        st.free_length_m = l0;
+        st.payout_m = payout_m_;
         st.fk_certified = true;
         st.fk_radius_m = fk.certificate.radius_m;
         st.fk_uncertified_count = 0;
@@ -944,6 +961,11 @@ void StateEstimator::updateStatus(double t)
       flags |= kFlagDrivesStale;
       std::snprintf(buf, sizeof(buf), "drive encoders stale for %d SYNCs", stale_states_);
       appendText(&st.text, &used, buf);
+    }
+    if (t - glitch_t_ < 1.0)
+    {
+      flags |= kFlagEncoderGlitch;
+      appendText(&st.text, &used, "an encoder stepped beyond the motor's speed: step dropped");
     }
     if (last_fix_rejected_[0] || last_fix_rejected_[1])
     {

@@ -416,24 +416,69 @@ TEST(StateEstimator, UncertifiedFkKeepsTheLastStateCountsAndThenInvalidates)
   rig.run(4.0);
   ASSERT_EQ(rig.last_state_.status, StateStatus::kOk) << rig.last_state_.text.data();
   const Vector3d before = rig.last_state_.robot.b_m;
-  // An encoder glitch of -300 motor turns: 1 m less cable 0 at once. The FK finds (and
-  // certifies) a pose a metre away; B cannot jump like that: refused, last state kept.
-  rig.encoder_offset_[0] = -300.0 * 2.0 * M_PI;
+  const core::CableArray lengths = rig.last_state_.free_length_m;
+  const double mass = rig.estimator_.loadMass();
+  // A load far beyond the platform's mass range: no FK answer; the last state is kept, its
+  // lengths with it.
+  rig.estimator_.setLoadMass(1e6);
   rig.run(0.05);
   EXPECT_FALSE(rig.last_state_.fk_certified);
   EXPECT_EQ(rig.last_state_.status, StateStatus::kDegraded);
   EXPECT_TRUE(rig.last_state_.flags & kFlagFkNotCertified);
   EXPECT_LT((rig.last_state_.robot.b_m - before).norm(), 0.01);
   EXPECT_EQ(rig.last_state_.fk_uncertified_count, 5u);
+  for (int k = 0; k < 4; ++k)
+  {
+    EXPECT_EQ(rig.last_state_.free_length_m[k], lengths[k]) << k;
+  }
   rig.lidar_on_ = false;
   rig.run(0.1);
   EXPECT_EQ(rig.last_state_.status, StateStatus::kInvalid);
   EXPECT_TRUE(rig.last_state_.flags & kFlagFkInvalid);
-  rig.encoder_offset_[0] = 0.0;
+  rig.estimator_.setLoadMass(mass);
   rig.run(0.02);
   EXPECT_TRUE(rig.last_state_.fk_certified);
   EXPECT_TRUE(rig.last_state_.valid()) << rig.last_state_.text.data();
   EXPECT_EQ(rig.last_state_.fk_uncertified_count, 0u);
+}
+
+TEST(StateEstimator, EncoderStepsBeyondTheMotorSpeedAreDroppedNotPublished)
+{
+  Rig rig(shippedConfig(), 1.0);
+  rig.run(4.0);
+  ASSERT_EQ(rig.last_state_.status, StateStatus::kOk) << rig.last_state_.text.data();
+  // One sample 1e5 rad off (a corrupt frame), then an offset of -300 motor turns that stays
+  // (a drive that restarted its count): neither is motion of the winch.
+  auto lengths_sane = [&]()
+  {
+    for (int k = 0; k < 4; ++k)
+    {
+      const double l0 = rig.last_state_.free_length_m[k];
+      if (!(std::abs(l0 - rig.plant_.freeLength(k)) < 0.05))
+      {
+        ADD_FAILURE() << "cable " << k << " free length " << l0 << " m, truth "
+                      << rig.plant_.freeLength(k) << " m, state "
+                      << rig.last_state_.text.data();
+        return false;
+      }
+    }
+    return true;
+  };
+  rig.encoder_offset_[0] = 1e5;
+  rig.step();
+  EXPECT_TRUE(lengths_sane());
+  EXPECT_TRUE(rig.last_state_.valid());
+  EXPECT_TRUE(rig.last_state_.flags & kFlagEncoderGlitch) << rig.last_state_.text.data();
+  rig.encoder_offset_[0] = -300.0 * 2.0 * M_PI;
+  for (int i = 0; i < 300 && lengths_sane(); ++i)
+  {
+    rig.step();
+    ASSERT_TRUE(rig.last_state_.valid()) << rig.last_state_.text.data();
+    ASSERT_LT(rig.error(), 0.01);
+  }
+  EXPECT_EQ(rig.estimator_.counters().encoder_glitches, 2);
+  EXPECT_EQ(rig.estimator_.counters().fk_uncertified_total, 0);
+  EXPECT_FALSE(rig.last_state_.flags & kFlagEncoderGlitch);  // a second later: cleared
 }
 
 TEST(StateEstimator, FarFixesAreRefusedThenTrustedWhenTheyPersist)

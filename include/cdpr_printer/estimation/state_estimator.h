@@ -75,6 +75,9 @@ struct StateEstimatorConfig
   double speed_bound_m_s = 0.1;
   /// Geometry-derived: drum turns per motor turn.
   double reduction = 4.0 / 459.0;
+  /// Geometry-derived: the motors' top speed (rad/s); an encoder step beyond it (with a
+  /// margin) is a glitch (a drive that restarted, a corrupt frame), not motion.
+  double max_motor_speed_rad_s = 4000.0 * 2.0 * M_PI / 60.0;
   std::string source;
 };
 
@@ -106,7 +109,8 @@ enum StateFlag : std::uint32_t
   kFlagSlackLost = 1u << 7,        // no confident slack answer
   kFlagDrivesStale = 1u << 8,      // drives' encoders did not answer for several SYNCs
   kFlagFixRejected = 1u << 9,      // the last fix was refused (too far from the estimate)
-  kFlagProvisional = 1u << 10      // anchored before any slack answer: slack length assumed
+  kFlagProvisional = 1u << 10,     // anchored before any slack answer: slack length assumed
+  kFlagEncoderGlitch = 1u << 11    // an encoder stepped beyond the motor's speed: step dropped
 };
 
 struct WinchSample
@@ -215,6 +219,7 @@ struct EstimatorCounters
   long slack_inconsistent = 0;  // slack answer incompatible with the pose: other triplet used
   long fk_implausible = 0;      // certified, but B jumped beyond the speed bound
   long stale_states = 0;        // winch states where a drive had not answered
+  long encoder_glitches = 0;    // encoder steps beyond the motor's speed, dropped
   double update_time_max_us = 0.0;
   double update_time_sum_us = 0.0;
 };
@@ -289,7 +294,8 @@ private:
 
   // Encoders.
   bool have_turns_ = false;
-  core::CableArray turns_{};
+  core::CableArray turns_{};      // drum turns, glitches taken out
+  core::CableArray raw_turns_{};  // the last encoder reading (drum turns)
   double last_t_ = 0.0;
   // Cables.
   bool anchored_ = false;
@@ -312,6 +318,7 @@ private:
   // Per kind of fix: x-y, z.
   std::array<int, 2> consecutive_rejections_{};
   int stale_states_ = 0;
+  double glitch_t_ = -1e300;  // time of the last encoder glitch
   bool provisional_ = false;
   std::array<bool, 2> last_fix_rejected_{};
   // Slack.
