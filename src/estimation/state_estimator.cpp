@@ -683,13 +683,14 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
     if (!have_turns_)
     {
       turns_ = raw_turns_ = turns;
-      last_t_ = sample.stamp_s;
+      last_t_ = fresh_t_ = sample.stamp_s;
       have_turns_ = true;
     }
     core::CableArray d_turns;
-    // Twice the top speed over the time since the last sample, and at least one SYNC's worth.
+    // Twice the top speed over the time since the last fresh reading (a stale one holds the
+    // last angle: the motion of those SYNCs comes at once), and at least one SYNC's worth.
     const double max_step_turns = drumTurns(
-        2.0 * config_.max_motor_speed_rad_s * std::max(0.01, sample.stamp_s - last_t_),
+        2.0 * config_.max_motor_speed_rad_s * std::max(0.01, sample.stamp_s - fresh_t_),
         config_.reduction);
     for (int k = 0; k < core::kNumCables; ++k)
     {
@@ -708,6 +709,10 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
     }
     raw_turns_ = turns;
     last_t_ = sample.stamp_s;
+    if (sample.fresh)
+    {
+      fresh_t_ = sample.stamp_s;
+    }
     updateMass(sample.stamp_s);
     st.load_mass_kg = mass_kg_;
 

@@ -161,6 +161,14 @@ public:
       const double count = std::round(plant_.motorAngles()[k] / (2.0 * M_PI) * 4096.0);
       w.motor_angle_rad[k] = count * 2.0 * M_PI / 4096.0 + encoder_offset_[k];
     }
+    if (stale_sync_ > 0)
+    {
+      // The drives did not answer: the driver holds their last angles.
+      --stale_sync_;
+      w.motor_angle_rad = held_angles_;
+      w.fresh = false;
+    }
+    held_angles_ = w.motor_angle_rad;
     last_state_ = estimator_.onWinchState(w);
 
     // Lidar fixes, 2 mm, 1 Hz each, x-y and z out of phase, from 0.3 s / 0.2 s ago.
@@ -245,6 +253,8 @@ public:
   bool feed_slack_ = true;
   Vector3d pose_offset_ = Vector3d::Zero();
   core::CableArray encoder_offset_{};
+  int stale_sync_ = 0;
+  core::CableArray held_angles_{};
   std::uint64_t sequence_ = 0;
   double max_error_ = 0.0, sq_sum_ = 0.0;
   long valid_states_ = 0;
@@ -479,6 +489,12 @@ TEST(StateEstimator, EncoderStepsBeyondTheMotorSpeedAreDroppedNotPublished)
   EXPECT_EQ(rig.estimator_.counters().encoder_glitches, 2);
   EXPECT_EQ(rig.estimator_.counters().fk_uncertified_total, 0);
   EXPECT_FALSE(rig.last_state_.flags & kFlagEncoderGlitch);  // a second later: cleared
+  // Drives silent for 0.6 s (their angles held), then the motion of those SYNCs at once: that
+  // is motion, not a glitch.
+  rig.stale_sync_ = 60;
+  rig.run(1.0);
+  EXPECT_EQ(rig.estimator_.counters().encoder_glitches, 2);
+  EXPECT_LT(rig.error(), 0.01);
 }
 
 TEST(StateEstimator, FarFixesAreRefusedThenTrustedWhenTheyPersist)

@@ -297,6 +297,7 @@ private:
   core::CableArray turns_{};      // drum turns, glitches taken out
   core::CableArray raw_turns_{};  // the last encoder reading (drum turns)
   double last_t_ = 0.0;
+  double fresh_t_ = 0.0;  // of the last winch state where every drive answered
   // Cables.
   bool anchored_ = false;
   core::CableArray payout_m_{};
