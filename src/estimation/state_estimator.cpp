@@ -78,6 +78,7 @@ StateEstimatorConfig loadStateEstimatorConfig(const core::YamlReader& root,
   StateEstimatorConfig c;
   c.source = root.file();
   c.reduction = geometry.winch.reduction;
+  c.max_motor_speed_rad_s = geometry.motor.max_speed_rpm * 2.0 * M_PI / 60.0;
   const double core_radius = geometry.winch.drum_core_radius_m;
   Eigen::Vector2d range(core_radius, core_radius + 0.12);
   if (r.has("drum_radius_range"))
@@ -589,7 +590,7 @@ FixResult StateEstimator::applyFix(double stamp_s, const Eigen::Vector3d& measur
   }
   shiftHistory(correction);
   fk_state_.b_m += correction;
-  pending_shift_ += correction;
+  anchor_step_pending_ = true;
   if (xy)
   {
     pose_fix_t_ = stamp_s;
@@ -687,18 +688,37 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
     }
     if (!have_turns_)
     {
-      turns_ = turns;
-      last_t_ = sample.stamp_s;
+      turns_ = raw_turns_ = turns;
+      last_t_ = fresh_t_ = sample.stamp_s;
       have_turns_ = true;
     }
-    const double dt = sample.stamp_s - last_t_;
     core::CableArray d_turns;
+    // Twice the top speed over the time since the last fresh reading (a stale one holds the
+    // last angle: the motion of those SYNCs comes at once), and at least one SYNC's worth.
+    const double max_step_turns = drumTurns(
+        2.0 * config_.max_motor_speed_rad_s * std::max(0.01, sample.stamp_s - fresh_t_),
+        config_.reduction);
     for (int k = 0; k < core::kNumCables; ++k)
     {
-      d_turns[k] = turns[k] - turns_[k];
+      d_turns[k] = turns[k] - raw_turns_[k];
+      if (!(std::abs(d_turns[k]) <= max_step_turns))
+      {
+        // Not motion: the pay-out keeps its value and the new angle is the new reference.
+        d_turns[k] = 0.0;
+        ++counters_.encoder_glitches;
+        glitch_t_ = sample.stamp_s;
+      }
     }
-    turns_ = turns;
+    for (int k = 0; k < core::kNumCables; ++k)
+    {
+      turns_[k] += d_turns[k];
+    }
+    raw_turns_ = turns;
     last_t_ = sample.stamp_s;
+    if (sample.fresh)
+    {
+      fresh_t_ = sample.stamp_s;
+    }
     updateMass(sample.stamp_s);
     st.load_mass_kg = mass_kg_;
 
@@ -750,8 +770,6 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
                           std::chrono::steady_clock::now() - fk_start)
                           .count();
       st.fk_iterations = fk.iterations;
-      st.free_length_m = l0;
-      st.payout_m = payout_m_;
       // B cannot jump: a result beyond the speed bound (an encoder glitch, a wrong root) is
       // refused like an uncertified one.
       const double jump = (fk.state.b_m - fk_state_.b_m).norm();
@@ -764,10 +782,14 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
       }
       if (accepted(fk) && plausible)
       {
+        const double dt_accepted = sample.stamp_s - accepted_t_;
         accepted_t_ = sample.stamp_s;
         const Eigen::Vector3d previous = st.robot.b_m;
         fk_state_ = fk.state;
         st.robot = fk.state;
+        // The lengths of the state published: those of its B (a refused FK keeps both).
+        st.free_length_m = l0;
+        st.payout_m = payout_m_;
         st.fk_certified = true;
         st.fk_radius_m = fk.certificate.radius_m;
         st.fk_uncertified_count = 0;
@@ -777,14 +799,23 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
               core::cableStateFromForces(model_, k, fk.state.fx_n[k], fk.state.fz_n[k], l0[k]);
           st.tension_n[k] = cable_[k].tension_b_n;
         }
-        if (dt > 0.0)
+        Eigen::Vector3d step = st.robot.b_m - previous;
+        if (anchor_step_pending_)
         {
-          // Motion from the encoders only: a re-anchoring jump is not a velocity.
-          const Eigen::Vector3d v = (st.robot.b_m - previous - pending_shift_) / dt;
-          const double a = 1.0 - std::exp(-dt / 0.05);
+          // A fix re-anchored the cables: what the motion (the velocity) does not explain of
+          // this step is the fix's, not a velocity, and not motion for the de-skew either.
+          const Eigen::Vector3d jump = step - st.b_velocity_m_s * std::max(0.0, dt_accepted);
+          st.anchor_offset_m += jump;
+          step -= jump;
+          anchor_step_pending_ = false;
+        }
+        if (dt_accepted > 0.0)
+        {
+          // Over the time since the last accepted state (uncertified ones in between).
+          const Eigen::Vector3d v = step / dt_accepted;
+          const double a = 1.0 - std::exp(-dt_accepted / 0.05);
           st.b_velocity_m_s += a * (v - st.b_velocity_m_s);
         }
-        pending_shift_.setZero();
         st.inverse_jacobian = core::inverseJacobian(model_, st.robot);
       }
       else
@@ -941,6 +972,11 @@ void StateEstimator::updateStatus(double t)
       flags |= kFlagDrivesStale;
       std::snprintf(buf, sizeof(buf), "drive encoders stale for %d SYNCs", stale_states_);
       appendText(&st.text, &used, buf);
+    }
+    if (t - glitch_t_ < 1.0)
+    {
+      flags |= kFlagEncoderGlitch;
+      appendText(&st.text, &used, "an encoder stepped beyond the motor's speed: step dropped");
     }
     if (last_fix_rejected_[0] || last_fix_rejected_[1])
     {

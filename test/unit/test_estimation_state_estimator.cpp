@@ -161,6 +161,14 @@ public:
       const double count = std::round(plant_.motorAngles()[k] / (2.0 * M_PI) * 4096.0);
       w.motor_angle_rad[k] = count * 2.0 * M_PI / 4096.0 + encoder_offset_[k];
     }
+    if (stale_sync_ > 0)
+    {
+      // The drives did not answer: the driver holds their last angles.
+      --stale_sync_;
+      w.motor_angle_rad = held_angles_;
+      w.fresh = false;
+    }
+    held_angles_ = w.motor_angle_rad;
     last_state_ = estimator_.onWinchState(w);
 
     // Lidar fixes, 2 mm, 1 Hz each, x-y and z out of phase, from 0.3 s / 0.2 s ago.
@@ -249,6 +257,8 @@ public:
   bool feed_slack_ = true;
   Vector3d pose_offset_ = Vector3d::Zero();
   core::CableArray encoder_offset_{};
+  int stale_sync_ = 0;
+  core::CableArray held_angles_{};
   std::uint64_t sequence_ = 0;
   double max_error_ = 0.0, sq_sum_ = 0.0, max_error_t_ = 0.0;
   long valid_states_ = 0;
@@ -335,6 +345,34 @@ TEST(StateEstimator, TracksTruthWithinACentimetreFromA5PercentWrongRadius)
   EXPECT_EQ(rig.estimator_.counters().fk_uncertified_total, 0);
 }
 
+TEST(StateEstimator, TheAnchorOffsetTakesTheFixStepsOutOfTheMotion)
+{
+  // A fix steps B (the correction); b - anchor_offset, what the wall localiser de-skews with,
+  // must move with the encoders only: no step at the fixes, here 2 cm ones.
+  Rig rig(shippedConfig(), 1.05);
+  rig.run(3.0);
+  ASSERT_TRUE(rig.estimator_.anchored());
+  rig.pose_offset_ = Vector3d(0.02, -0.01, 0.0);
+  EstimatedState previous = rig.last_state_;
+  double worst_b = 0.0, worst_track = 0.0;
+  for (int i = 0; i < 800; ++i)
+  {
+    rig.step();
+    const EstimatedState& s = rig.last_state_;
+    ASSERT_TRUE(s.valid());
+    const double dt = s.stamp_s - previous.stamp_s;
+    worst_b = std::max(worst_b, (s.robot.b_m - previous.robot.b_m).norm() - 0.03 * dt);
+    const Vector3d track = s.robot.b_m - s.anchor_offset_m;
+    const Vector3d track_before = previous.robot.b_m - previous.anchor_offset_m;
+    worst_track = std::max(worst_track, (track - track_before).norm() - 0.03 * dt);
+    previous = s;
+  }
+  EXPECT_GT(worst_b, 0.005);       // the fixes did step B
+  EXPECT_LT(worst_track, 2e-4);    // not its encoder track
+  EXPECT_GT(rig.last_state_.anchor_offset_m.head<2>().norm(), 0.01);
+  EXPECT_LT(rig.last_state_.b_velocity_m_s.norm(), 0.04);  // no velocity spike either
+}
+
 TEST(StateEstimator, LidarBlackoutDegradesThenInvalidatesAndTheEstimatedRadiusDriftsLess)
 {
   double drift[2];
@@ -393,24 +431,75 @@ TEST(StateEstimator, UncertifiedFkKeepsTheLastStateCountsAndThenInvalidates)
   rig.run(4.0);
   ASSERT_EQ(rig.last_state_.status, StateStatus::kOk) << rig.last_state_.text.data();
   const Vector3d before = rig.last_state_.robot.b_m;
-  // An encoder glitch of -300 motor turns: 1 m less cable 0 at once. The FK finds (and
-  // certifies) a pose a metre away; B cannot jump like that: refused, last state kept.
-  rig.encoder_offset_[0] = -300.0 * 2.0 * M_PI;
+  const core::CableArray lengths = rig.last_state_.free_length_m;
+  const double mass = rig.estimator_.loadMass();
+  // A load far beyond the platform's mass range: no FK answer; the last state is kept, its
+  // lengths with it.
+  rig.estimator_.setLoadMass(1e6);
   rig.run(0.05);
   EXPECT_FALSE(rig.last_state_.fk_certified);
   EXPECT_EQ(rig.last_state_.status, StateStatus::kDegraded);
   EXPECT_TRUE(rig.last_state_.flags & kFlagFkNotCertified);
   EXPECT_LT((rig.last_state_.robot.b_m - before).norm(), 0.01);
   EXPECT_EQ(rig.last_state_.fk_uncertified_count, 5u);
+  for (int k = 0; k < 4; ++k)
+  {
+    EXPECT_EQ(rig.last_state_.free_length_m[k], lengths[k]) << k;
+  }
   rig.lidar_on_ = false;
   rig.run(0.1);
   EXPECT_EQ(rig.last_state_.status, StateStatus::kInvalid);
   EXPECT_TRUE(rig.last_state_.flags & kFlagFkInvalid);
-  rig.encoder_offset_[0] = 0.0;
+  rig.estimator_.setLoadMass(mass);
   rig.run(0.02);
   EXPECT_TRUE(rig.last_state_.fk_certified);
   EXPECT_TRUE(rig.last_state_.valid()) << rig.last_state_.text.data();
   EXPECT_EQ(rig.last_state_.fk_uncertified_count, 0u);
+}
+
+TEST(StateEstimator, EncoderStepsBeyondTheMotorSpeedAreDroppedNotPublished)
+{
+  Rig rig(shippedConfig(), 1.0);
+  rig.run(4.0);
+  ASSERT_EQ(rig.last_state_.status, StateStatus::kOk) << rig.last_state_.text.data();
+  // One sample 1e5 rad off (a corrupt frame), then an offset of -300 motor turns that stays
+  // (a drive that restarted its count): neither is motion of the winch.
+  auto lengths_sane = [&]()
+  {
+    for (int k = 0; k < 4; ++k)
+    {
+      const double l0 = rig.last_state_.free_length_m[k];
+      if (!(std::abs(l0 - rig.plant_.freeLength(k)) < 0.05))
+      {
+        ADD_FAILURE() << "cable " << k << " free length " << l0 << " m, truth "
+                      << rig.plant_.freeLength(k) << " m, state "
+                      << rig.last_state_.text.data();
+        return false;
+      }
+    }
+    return true;
+  };
+  rig.encoder_offset_[0] = 1e5;
+  rig.step();
+  EXPECT_TRUE(lengths_sane());
+  EXPECT_TRUE(rig.last_state_.valid());
+  EXPECT_TRUE(rig.last_state_.flags & kFlagEncoderGlitch) << rig.last_state_.text.data();
+  rig.encoder_offset_[0] = -300.0 * 2.0 * M_PI;
+  for (int i = 0; i < 300 && lengths_sane(); ++i)
+  {
+    rig.step();
+    ASSERT_TRUE(rig.last_state_.valid()) << rig.last_state_.text.data();
+    ASSERT_LT(rig.error(), 0.01);
+  }
+  EXPECT_EQ(rig.estimator_.counters().encoder_glitches, 2);
+  EXPECT_EQ(rig.estimator_.counters().fk_uncertified_total, 0);
+  EXPECT_FALSE(rig.last_state_.flags & kFlagEncoderGlitch);  // a second later: cleared
+  // Drives silent for 0.6 s (their angles held), then the motion of those SYNCs at once: that
+  // is motion, not a glitch.
+  rig.stale_sync_ = 60;
+  rig.run(1.0);
+  EXPECT_EQ(rig.estimator_.counters().encoder_glitches, 2);
+  EXPECT_LT(rig.error(), 0.01);
 }
 
 TEST(StateEstimator, FarFixesAreRefusedThenTrustedWhenTheyPersist)
