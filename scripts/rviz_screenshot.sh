@@ -7,6 +7,8 @@
 # Xvfb and takes a core, so the simulation runs slower than the main job's 5x. Needs the
 # built package (scripts/build.sh) and ImageMagick (apt-get install imagemagick); a master of
 # its own on a free port.
+# BAG=FILE: rviz on a recorded print instead (replay.launch at RATE=5 from START=0 s), for a
+# machine too busy to run the simulation at speed; the extra args then go to replay.launch.
 set -euo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CDPR_BUILD_DIR:-$top/build}
@@ -27,6 +29,11 @@ export ROS_HOME=${ROS_HOME:-$build/ros_home}
 # A master of our own: never join another run's graph on the default port.
 port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])')
 export ROS_MASTER_URI=http://localhost:$port
+if [ -n "${BAG:-}" ]; then
+  launch=(replay.launch bag:="$(realpath "$BAG")" rate:="${RATE:-5}" start:="${START:-0}")
+else
+  launch=(sim.launch rviz:=true speedup:="$speedup")
+fi
 mkdir -p "$(dirname "$out")"
 log="$build/rviz_screenshot.log"
 
@@ -35,7 +42,7 @@ xvfb-run -a -s "-screen 0 1440x900x24" bash -c '
   set -u
   out=$1 wait_s=$2 log=$3
   shift 3
-  roslaunch -p "'"$port"'" cdpr_printer sim.launch rviz:=true speedup:="'"$speedup"'" "$@" > "$log" 2>&1 &
+  roslaunch -p "'"$port"'" cdpr_printer "$@" > "$log" 2>&1 &
   launch=$!
   sleep "$wait_s"
   status=0
@@ -48,5 +55,5 @@ xvfb-run -a -s "-screen 0 1440x900x24" bash -c '
   kill -INT "$launch" 2>/dev/null
   wait "$launch" || true
   exit $status
-' rviz_screenshot "$out" "$wait_s" "$log" "$@"
+' rviz_screenshot "$out" "$wait_s" "$log" "${launch[@]}" "$@"
 echo "rviz_screenshot: $out ($(du -k "$out" | cut -f1) KB)"
