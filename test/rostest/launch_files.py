@@ -166,8 +166,15 @@ class LaunchFiles(unittest.TestCase):
             load("replay.launch")
         with self.assertRaises((roslaunch.core.RLException, ValueError)):
             load("exhibition.launch", "lidars:=maybe")
+        # A misspelt argument of an include (how sim and exhibition pass theirs to record).
+        loader = roslaunch.xmlloader.XmlLoader()
+        loader.ignore_unset_args = False
         with self.assertRaises(roslaunch.core.RLException):
-            load("sim.launch", "record:=true", "bag:=/tmp/x.bag", "recrod_topics:=x")
+            loader.load_string(
+                '<launch><include file="$(find cdpr_printer)/launch/record.launch">'
+                '<arg name="output" value="-O x.bag"/><arg name="extra_topic" value="/a"/>'
+                '</include></launch>', roslaunch.config.ROSLaunchConfig(),
+                verbose=False)
 
 
 if __name__ == "__main__":
