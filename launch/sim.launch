@@ -15,6 +15,8 @@
   <arg name="geometry" default="$(find cdpr_printer)/config/geometry/reference.yaml"/>
   <arg name="bus_path" default="$(optenv CDPR_SOCKET_DIR /tmp)/cdpr_sim_can.sock"/>
   <arg name="min_self_intersections" default="2"/>
+  <!-- false: the launch goes on without the controller (a test kills it). -->
+  <arg name="controller_required" default="true"/>
   <!-- The operator's laser distance meter reading of B at start (the simulator's start pose
        plus a 2 mm error); the wall localiser takes the candidate nearest to it. -->
   <arg name="measured_x" default="0.002"/>
@@ -42,7 +44,8 @@
   <node pkg="cdpr_printer" type="kinematics" name="kinematics" output="screen" required="true">
     <param name="geometry" value="$(arg geometry)"/>
   </node>
-  <node pkg="cdpr_printer" type="velocity_controller" name="velocity_controller" output="screen" required="true">
+  <node pkg="cdpr_printer" type="velocity_controller" name="velocity_controller" output="screen"
+        required="$(arg controller_required)">
     <param name="geometry" value="$(arg geometry)"/>
     <param name="trajectory" value="$(arg trajectory)"/>
     <param name="min_self_intersections" value="$(arg min_self_intersections)"/>

@@ -209,3 +209,29 @@ TEST(TrajectoryFile, OtherKeysAreAllowed)
                            "c.yaml", test::referenceGeometry(), relaxed);
   EXPECT_EQ(c.points.size(), 12u);
 }
+
+TEST(TrajectoryFile, TheControllerRostestsCurvesLoadWithTheirRelaxedChecks)
+{
+  const std::string dir = std::string(CDPR_TEST_DATA_DIR) + "/";
+  TrajectoryChecks none;
+  none.min_self_intersections = 0;
+  const TrajectoryConfig circle =
+      loadTrajectoryFile(dir + "controller_circle.yaml", test::referenceGeometry(), none);
+  const Trajectory c(circle.points);
+  EXPECT_EQ(c.selfIntersections(), 0);
+  EXPECT_NEAR(c.length_m(), 2.0 * M_PI * 0.6, 0.01);
+  // It starts at the simulator's start pose, so that printing begins at once.
+  EXPECT_LT((c.point(0.0) - Eigen::Vector2d(0.0, 0.3)).norm(), 1e-9);
+
+  TrajectoryChecks one;
+  one.min_self_intersections = 1;
+  const TrajectoryConfig eight =
+      loadTrajectoryFile(dir + "controller_figure_eight.yaml", test::referenceGeometry(), one);
+  const Trajectory e(eight.points);
+  EXPECT_EQ(e.selfIntersections(), 1);
+  EXPECT_GT(e.minRadiusOfCurvature_m(), 0.25);
+  EXPECT_NEAR(e.length_m(), 6.17, 0.05);
+  // The artist's constraint (two crossings) refuses it.
+  EXPECT_THROW(loadTrajectoryFile(dir + "controller_figure_eight.yaml", test::referenceGeometry()),
+               ConfigError);
+}
