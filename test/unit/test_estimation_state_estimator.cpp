@@ -399,7 +399,17 @@ TEST(StateEstimator, LidarBlackoutDegradesThenInvalidatesAndTheEstimatedRadiusDr
       }
       if (s.lidar_fix_age_s > 3.5 && s.lidar_fix_age_s < 9.5)
       {
-        EXPECT_EQ(s.status, StateStatus::kDegraded) << s.text.data();
+        if (estimate == 1)
+        {
+          EXPECT_EQ(s.status, StateStatus::kDegraded) << s.text.data();
+        }
+        else
+        {
+          // A constant radius 5 % off: the encoders-only lengths soon need a cable tension
+          // beyond the working limit (cable.max_tension), the FK refuses them and the state
+          // is invalid before the lidar's own limit. Never OK either way.
+          EXPECT_NE(s.status, StateStatus::kOk) << s.text.data();
+        }
         EXPECT_TRUE(s.flags & kFlagLidarSilent);
         degraded_seen = true;
       }
