@@ -8,6 +8,8 @@
   <arg name="layers" default="1"/>
   <arg name="speedup" default="10.0"/>
   <arg name="seed" default="42"/>
+  <!-- false: the drum radii stay at their initial value (the ablation of the radius estimator) -->
+  <arg name="estimate_radius" default="true"/>
   <arg name="record" default="false"/>
   <arg name="bag" default="$(env PWD)/cdpr_main_job.bag"/>
   <arg name="min_self_intersections" default="2"/>
@@ -18,6 +20,7 @@
     <arg name="layers" value="$(arg layers)"/>
     <arg name="speedup" value="$(arg speedup)"/>
     <arg name="seed" value="$(arg seed)"/>
+    <arg name="estimate_radius" value="$(arg estimate_radius)"/>
     <arg name="record" value="$(arg record)"/>
     <arg name="bag" value="$(arg bag)"/>
     <arg name="bus_path" value="$(arg bus_path)"/>

@@ -9,6 +9,8 @@
   <arg name="layers" default="0"/>            <!-- 0: the trajectory file's -->
   <arg name="speedup" default="1.0"/>
   <arg name="seed" default="42"/>
+  <!-- false: the drum radii stay at their initial value (the ablation of the radius estimator) -->
+  <arg name="estimate_radius" default="true"/>
   <arg name="rviz" default="false"/>
   <arg name="record" default="false"/>
   <arg name="bag" default="$(env PWD)/cdpr_sim.bag"/>
@@ -43,6 +45,7 @@
   </node>
   <node pkg="cdpr_printer" type="kinematics" name="kinematics" output="screen" required="true">
     <param name="geometry" value="$(arg geometry)"/>
+    <param name="estimate_radius" value="$(arg estimate_radius)"/>
   </node>
   <node pkg="cdpr_printer" type="velocity_controller" name="velocity_controller" output="screen"
         required="$(arg controller_required)">
