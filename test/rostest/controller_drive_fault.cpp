@@ -23,7 +23,7 @@ TEST(ControllerDriveFault, TheDriverLatchesAndTheControllerStopsAndSaysWhy)
       [&w]
       {
         const auto s = w.lastStatus();
-        return s && s->phase == ControllerStatus::PHASE_STOPPED;
+        return s && s->stop_reason == "winch driver stopped";
       },
       60.0));
   ASSERT_TRUE(w.waitSim(3.0, 30.0));

@@ -21,10 +21,10 @@ TEST(ControllerLidarBlackout, DegradedThenInvalidThenStopped)
       [&w]
       {
         const auto s = w.lastStatus();
-        return s && s->phase == ControllerStatus::PHASE_STOPPED;
+        return s && s->stop_reason == "invalid state";
       },
       60.0))
-      << "no stop: " << w.lastState()->status_text;
+      << "no stop for an invalid state: " << w.lastState()->status_text;
   ASSERT_TRUE(w.waitSim(2.0, 30.0));
 
   // The state's course: OK, degraded, invalid (each first time after the blackout).

@@ -34,7 +34,7 @@ TEST(ControllerLightBarrier, StopsWithinOnePeriodThenResumesAfterTheHold)
       [&w]
       {
         const auto s = w.lastStatus();
-        return s && s->phase == ControllerStatus::PHASE_STOPPED;
+        return s && s->stop_reason == "light barrier";
       },
       30.0));
   ASSERT_TRUE(w.waitSim(3.0, 30.0));
