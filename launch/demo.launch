@@ -1,12 +1,12 @@
 <!-- The main job, headless: the whole printer on the simulated machine (sim.launch) prints
      the trajectory (default: one layer of config/trajectories/default.yaml); sim_score scores
      it against the simulator's ground truth, prints the summary and ends the launch.
-     roslaunch cdpr_printer demo.launch [trajectory:=FILE] [layers:=1] [speedup:=10] [seed:=42]
+     roslaunch cdpr_printer demo.launch [trajectory:=FILE] [layers:=1] [speedup:=5] [seed:=42]
                                         [record:=true bag:=PATH] -->
 <launch>
   <arg name="trajectory" default="$(find cdpr_printer)/config/trajectories/default.yaml"/>
   <arg name="layers" default="1"/>
-  <arg name="speedup" default="10.0"/>
+  <arg name="speedup" default="5.0"/>
   <arg name="seed" default="42"/>
   <!-- false: the drum radii stay at their initial value (the ablation of the radius estimator) -->
   <arg name="estimate_radius" default="true"/>
