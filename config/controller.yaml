@@ -10,8 +10,6 @@ velocity_controller:
   max_motor_speed_fraction: 0.9  # of the motor's 4000 rpm
   max_motor_accel_rad_s2: 400.0
   tracking_window_m: 0.15        # closest point searched within this arc length
-  along_gain_per_s: 0.2          # B held to a reference advancing at the set speed ...
-  max_along_error_m: 0.05        # ... at most this far ahead or behind
 
 supervisor:
   stale_state_s: 0.05            # an older /cdpr/state stops the machine

@@ -28,8 +28,6 @@ ControllerConfig loadControllerConfigFile(const std::string& path)
         v.inRange("max_motor_speed_fraction", 0.05, 1.0, l.max_motor_speed_fraction);
     l.max_motor_accel_rad_s2 = v.inRange("max_motor_accel_rad_s2", 1.0, 1e5, l.max_motor_accel_rad_s2);
     l.tracking_window_m = v.inRange("tracking_window_m", 0.01, 2.0, l.tracking_window_m);
-    l.along_gain_per_s = v.inRange("along_gain_per_s", 0.0, 5.0, l.along_gain_per_s);
-    l.max_along_error_m = v.inRange("max_along_error_m", 0.0, 1.0, l.max_along_error_m);
   }
   if (root.has("supervisor"))
   {

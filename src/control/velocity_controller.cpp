@@ -58,11 +58,7 @@ void VelocityController::startAt(const Eigen::Vector3d& b_m)
   resetMotion();
 }
 
-void VelocityController::resetMotion()
-{
-  last_motor_rad_s_.fill(0.0);
-  reference_set_ = false;
-}
+void VelocityController::resetMotion() { last_motor_rad_s_.fill(0.0); }
 
 ControlOutput VelocityController::update(const ControlInput& input, double speed_m_s,
                                          double height_m, double dt_s)
@@ -83,24 +79,8 @@ ControlOutput VelocityController::update(const ControlInput& input, double speed
   {
     correction *= config_.max_correction_m_s / correction_norm;
   }
-  // The reference runs at the asked speed from where B was when motion (re)started.
-  if (!reference_set_)
-  {
-    reference_s_m_ = out.s_m;
-    reference_set_ = true;
-  }
-  reference_s_m_ += speed_m_s * dt_s;
-  out.along_error_m = reference_s_m_ - out.s_m;
-  if (std::abs(out.along_error_m) > config_.max_along_error_m)
-  {
-    // Far behind or ahead (B was held back): do not race to catch up, move the reference.
-    reference_s_m_ = out.s_m + std::copysign(config_.max_along_error_m, out.along_error_m);
-    out.along_error_m = reference_s_m_ - out.s_m;
-  }
-  const double along_speed =
-      std::max(0.0, speed_m_s + config_.along_gain_per_s * out.along_error_m);
   Eigen::Vector3d velocity = correction;
-  velocity.head<2>() += along_speed * tangent;
+  velocity.head<2>() += speed_m_s * tangent;
   command(input, velocity, dt_s, out);
   return out;
 }

@@ -204,29 +204,3 @@ TEST(VelocityController, KeepsItsBranchAcrossASelfIntersectionInClosedLoop)
   }
   EXPECT_NEAR(s - s0, 0.6, 0.02);
 }
-
-TEST(VelocityController, HoldsTheMeanSpeedWithADrumRadius3PercentOff)
-{
-  // The controller believes 35 mm, the winches have 36 mm: every cable rate comes out 2.9 %
-  // too fast. The reference along the curve keeps the mean speed at the set speed.
-  const control::Trajectory& curve = defaultCurve();
-  KinematicMachine machine(Eigen::Vector3d(curve.point(0.5).x(), curve.point(0.5).y(), 1.0), 30.0);
-  control::VelocityController controller(control::VelocityControllerConfig(),
-                                         test::referenceGeometry(), curve);
-  controller.startAt(machine.b());
-  double s_start = 0.0;
-  double s_end = 0.0;
-  for (int k = 0; k < 10000; ++k)  // 100 s
-  {
-    const control::ControlOutput out = controller.update(machine.input(0.035), 0.03, 1.0, 0.01);
-    machine.step(out.motor_rad_s, 0.036, 0.01);
-    if (k == 2000)
-    {
-      s_start = out.s_m;
-    }
-    s_end = out.s_m;
-    EXPECT_LE(std::abs(out.along_error_m), 0.05);
-  }
-  // 80 s at 3 cm/s: 2.4 m within 0.3 % (without the reference: 2.45 m).
-  EXPECT_NEAR(s_end - s_start, 2.4, 0.003 * 2.4);
-}

@@ -34,10 +34,6 @@ struct VelocityControllerConfig
   /// Motor limits: a fraction of the datasheet speed, and an acceleration (rad/s^2).
   double max_motor_speed_fraction = 0.9;
   double max_motor_accel_rad_s2 = 400.0;
-  /// Along the curve: B is held to a reference that advances at the set speed, so that the
-  /// mean speed is the set speed even with drum radii a little off (1/s; bound in m).
-  double along_gain_per_s = 0.2;
-  double max_along_error_m = 0.05;
   /// How far along the curve the closest point may move in one update (m).
   double tracking_window_m = 0.15;
 };
@@ -68,8 +64,6 @@ struct ControlOutput
   /// Arc length (unwrapped) and signed distance to the curve (m), height error (m).
   double s_m = 0.0;
   double lateral_error_m = 0.0;
-  /// Reference arc length minus B's (m, positive: B is behind).
-  double along_error_m = 0.0;
   double height_error_m = 0.0;
 };
 
@@ -88,8 +82,7 @@ public:
   /// the curve's tracker is not moved.
   ControlOutput updateToPoint(const ControlInput& input, const Eigen::Vector3d& target_m,
                               double speed_m_s, double dt_s);
-  /// Zero speed now (a stop): the next update's acceleration limit starts from zero and the
-  /// along-the-curve reference restarts from where B is.
+  /// Zero speed now (a stop): the next update's acceleration limit starts from zero.
   void resetMotion();
 
   const ClosestPointTracker& tracker() const { return tracker_; }
@@ -105,8 +98,6 @@ private:
   const Trajectory& trajectory_;
   ClosestPointTracker tracker_;
   std::array<double, core::kNumCables> last_motor_rad_s_{};
-  double reference_s_m_ = 0.0;
-  bool reference_set_ = false;
 };
 
 /// Largest factor lambda in [0, 1] such that lambda * desired respects |w| <= max_speed and
