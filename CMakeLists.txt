@@ -11,6 +11,14 @@ add_compile_options(-Wall -Wextra)
 set(CDPR_ROS_DEPS
   roscpp std_msgs geometry_msgs sensor_msgs nav_msgs visualization_msgs
   diagnostic_msgs std_srvs diagnostic_updater tf2 tf2_ros message_generation)
+# catkin writes the environment of the tests (PYTHONPATH included) when it is configured, and
+# only lists a devel directory that exists by then: create the one of the generated Python
+# messages first, or rostest's Python nodes cannot import them after a first configure.
+if(CATKIN_DEVEL_PREFIX)
+  file(MAKE_DIRECTORY ${CATKIN_DEVEL_PREFIX}/lib/python3/dist-packages)
+else()
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/devel/lib/python3/dist-packages)
+endif()
 find_package(catkin REQUIRED COMPONENTS ${CDPR_ROS_DEPS})
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -63,5 +71,6 @@ include(cmake/estimation.cmake)
 include(cmake/control.cmake)
 include(cmake/ros.cmake)
 include(cmake/tools.cmake)
+include(cmake/python.cmake)
 
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

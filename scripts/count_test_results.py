@@ -10,6 +10,16 @@ import sys
 import xml.etree.ElementTree as ElementTree
 
 
+def excerpt(problem, limit=600):
+    """The first lines of a failure's message: CI shows only the summary, so say why."""
+    text = problem.text if (problem.text or "").strip() else (problem.get("message") or "")
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    joined = " | ".join(lines)
+    if not joined:
+        return ""
+    return "\n    " + (joined[:limit] + " ..." if len(joined) > limit else joined)
+
+
 def count(directory):
     passed, failed, skipped, failures = 0, 0, 0, []
     for root, _, files in os.walk(directory):
@@ -35,9 +45,12 @@ def count(directory):
                 continue
             for case in cases:
                 label = "%s.%s" % (case.get("classname", "?"), case.get("name", "?"))
-                if case.find("failure") is not None or case.find("error") is not None:
+                problem = case.find("failure")
+                if problem is None:
+                    problem = case.find("error")
+                if problem is not None:
                     failed += 1
-                    failures.append("%s (%s)" % (label, name))
+                    failures.append("%s (%s)%s" % (label, name, excerpt(problem)))
                 elif run_level:
                     continue
                 elif case.find("skipped") is not None or case.get("status") == "notrun":

@@ -18,7 +18,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libboost-dev libboost-program-options-dev
   libnlopt-cxx-dev libpcl-dev libbenchmark-dev libgtest-dev libgmock-dev googletest
   nlohmann-json3-dev
-  python3-numpy python3-matplotlib xvfb
+  python3-numpy python3-scipy python3-matplotlib python3-yaml python3-pytest xvfb
 )
 
 missing=()

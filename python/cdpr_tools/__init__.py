@@ -1,0 +1,1 @@
+"""Shared pieces of the cdpr_printer operator tools (tools/): ROS-free, numpy only."""

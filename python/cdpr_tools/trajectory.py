@@ -1,0 +1,163 @@
+"""Trajectory files of the controller (config/trajectories/*.yaml) and their curve: the periodic
+cubic spline through the points parameterised by cumulative chord length, the same curve the
+controller follows (control/trajectory.cpp, checked against scipy in its tests)."""
+import math
+
+import numpy as np
+import yaml
+from scipy.interpolate import CubicSpline
+
+REQUIRED_KEYS = ("name", "points", "speed", "layers", "first_layer_height", "layer_rise")
+
+
+class TrajectoryError(ValueError):
+    pass
+
+
+class Curve:
+    """The closed curve through `points` (N x 2, m)."""
+
+    def __init__(self, points):
+        p = np.asarray(points, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 4:
+            raise TrajectoryError("a curve needs at least 4 points [x, y], got shape %s" % (p.shape,))
+        if not np.all(np.isfinite(p)):
+            raise TrajectoryError("a curve point is not finite")
+        closed = np.vstack([p, p[:1]])
+        chords = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+        if np.any(chords <= 1e-9):
+            raise TrajectoryError("two successive points coincide")
+        self.points = p
+        self.knots = np.concatenate([[0.0], np.cumsum(chords)])
+        self.period = float(self.knots[-1])
+        self.spline = CubicSpline(self.knots, closed, bc_type="periodic")
+
+    def at(self, u):
+        return self.spline(np.mod(u, self.period))
+
+    def sample(self, count):
+        u = np.linspace(0.0, self.period, int(count), endpoint=False)
+        return u, self.at(u)
+
+    def length(self, count=20000):
+        _, xy = self.sample(count)
+        closed = np.vstack([xy, xy[:1]])
+        return float(np.sum(np.linalg.norm(np.diff(closed, axis=0), axis=1)))
+
+    def curvature_radius(self, count=20000):
+        """Radius of curvature at `count` equally spaced parameters (m; inf where straight)."""
+        u = np.linspace(0.0, self.period, int(count), endpoint=False)
+        d1 = self.spline(u, 1)
+        d2 = self.spline(u, 2)
+        cross = np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+        speed = np.linalg.norm(d1, axis=1)
+        with np.errstate(divide="ignore"):
+            return np.where(cross > 0.0, speed ** 3 / cross, np.inf)
+
+    def min_speed(self, count=20000):
+        """Smallest |dC/du|: near zero means a cusp."""
+        u = np.linspace(0.0, self.period, int(count), endpoint=False)
+        return float(np.min(np.linalg.norm(self.spline(u, 1), axis=1)))
+
+    def self_intersections(self, count=4000):
+        """Number of crossings of the curve with itself (a dense polyline, proper crossings)."""
+        _, xy = self.sample(count)
+        return len(polyline_crossings(np.vstack([xy, xy[:1]])))
+
+    def distance(self, xy, count=20000):
+        """Unsigned distance from each point of `xy` (M x 2) to the curve, and the arc
+        parameter of the closest sample (a global search: for scoring, not for steering)."""
+        u, curve = self.sample(count)
+        q = np.atleast_2d(np.asarray(xy, dtype=float))
+        out_d = np.empty(len(q))
+        out_u = np.empty(len(q))
+        for start in range(0, len(q), 512):
+            block = q[start:start + 512]
+            d2 = np.sum((block[:, None, :] - curve[None, :, :]) ** 2, axis=2)
+            k = np.argmin(d2, axis=1)
+            out_d[start:start + 512] = np.sqrt(d2[np.arange(len(block)), k])
+            out_u[start:start + 512] = u[k]
+        return out_d, out_u
+
+
+def polyline_crossings(closed):
+    """Index pairs (i, j) of non-adjacent segments of a closed polyline that cross."""
+    a = closed[:-1]
+    b = closed[1:]
+    n = len(a)
+    crossings = []
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    for i in range(n):
+        j = np.arange(i + 2, n)
+        if i == 0:
+            j = j[j != n - 1]
+        if len(j) == 0:
+            continue
+        overlap = np.all((lo[j] <= hi[i]) & (hi[j] >= lo[i]), axis=1)
+        j = j[overlap]
+        if len(j) == 0:
+            continue
+        d = b[i] - a[i]
+        e = b[j] - a[j]
+        denom = d[0] * e[:, 1] - d[1] * e[:, 0]
+        w = a[j] - a[i]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / denom
+            t = (w[:, 0] * d[1] - w[:, 1] * d[0]) / denom
+        hit = (np.abs(denom) > 1e-15) & (s >= 0) & (s < 1) & (t >= 0) & (t < 1)
+        crossings.extend((i, int(k)) for k in j[hit])
+    return crossings
+
+
+def load(path):
+    """The `trajectory:` section of a file, validated: a dict with the required keys and a
+    Curve under "curve". Errors name the file, the key, the value and why."""
+    try:
+        with open(path) as stream:
+            document = yaml.safe_load(stream)
+    except (OSError, yaml.YAMLError) as error:
+        raise TrajectoryError("%s: cannot read: %s" % (path, error))
+    if not isinstance(document, dict) or not isinstance(document.get("trajectory"), dict):
+        raise TrajectoryError("%s: no 'trajectory:' section" % path)
+    section = document["trajectory"]
+    for key in REQUIRED_KEYS:
+        if key not in section:
+            raise TrajectoryError("%s: trajectory.%s is missing" % (path, key))
+    for key in ("speed", "first_layer_height", "layer_rise"):
+        value = section[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise TrajectoryError("%s: trajectory.%s = %r: not a finite number" % (path, key, value))
+    if section["speed"] <= 0.0:
+        raise TrajectoryError("%s: trajectory.speed = %r: must be > 0" % (path, section["speed"]))
+    layers = section["layers"]
+    if isinstance(layers, bool) or not isinstance(layers, int) or layers < 1:
+        raise TrajectoryError("%s: trajectory.layers = %r: must be an integer >= 1" % (path, layers))
+    try:
+        curve = Curve(section["points"])
+    except (TrajectoryError, TypeError, ValueError) as error:
+        raise TrajectoryError("%s: trajectory.points: %s" % (path, error))
+    result = dict(section)
+    result["curve"] = curve
+    return result
+
+
+def dump(path, name, points, speed=0.03, layers=146, first_layer_height=1.0, layer_rise=0.0,
+         comment=None, extra=None):
+    """Writes a trajectory file in the controller's format (points rounded to 0.1 mm)."""
+    lines = []
+    if comment:
+        lines.extend("# " + line for line in comment.splitlines())
+    lines.append("trajectory:")
+    lines.append("  name: %s" % yaml.safe_dump(str(name), default_style='"').strip())
+    lines.append("  points:")
+    for x, y in np.asarray(points, dtype=float):
+        lines.append("    - [%.4f, %.4f]" % (x, y))
+    lines.append("  speed: %r" % float(speed))
+    lines.append("  layers: %d" % int(layers))
+    lines.append("  first_layer_height: %r" % float(first_layer_height))
+    lines.append("  layer_rise: %r" % float(layer_rise))
+    for key, value in (extra or {}).items():
+        lines.append("  %s: %s" % (key, yaml.safe_dump(value, default_flow_style=True).strip()))
+    with open(path, "w") as stream:
+        stream.write("\n".join(lines) + "\n")
