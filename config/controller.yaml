@@ -15,6 +15,7 @@ supervisor:
   stale_state_s: 0.05            # an older /cdpr/state stops the machine
   light_barrier_auto_resume: true
   light_barrier_hold_s: 5.0      # after the barrier clears
+  light_barrier_timeout_s: 0.5   # its topic silent for longer counts as interrupted (fail closed)
   state_fault_auto_resume: true  # stale / invalid / uncertified state: resume once good again ...
   state_fault_hold_s: 2.0        # ... for this long (other stops wait for ~resume)
   start_tolerance_m: 0.005

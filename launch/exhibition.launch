@@ -5,7 +5,8 @@
      remapped to our topic names. Nothing moves unattended: the controller waits for a pose,
      and the wall localiser gives one only once the operator has confirmed a candidate
      (/cdpr/lidar_candidates) with B measured by the laser distance meter
-     (/wall_localizer/confirm).
+     (/wall_localizer/confirm). The light barrier's driver must publish /safety/light_barrier
+     (std_msgs/Bool, true = interrupted, >= 10 Hz): silent for 0.5 s, the controller stops.
      roslaunch cdpr_printer exhibition.launch [drum_address:=HOST] [drum_user:=USER]
          [drum_env_loader:=PATH] [lidar_north_port:=/dev/...] [lidar_south_port:=/dev/...]
          [lidar_vertical_port:=/dev/...] [lidars:=true|false] [imu:=true|false]

@@ -36,6 +36,7 @@ ControllerConfig loadControllerConfigFile(const std::string& path)
     s.stale_state_s = v.inRange("stale_state_s", 0.01, 1.0, s.stale_state_s);
     s.light_barrier_auto_resume = v.boolean("light_barrier_auto_resume", s.light_barrier_auto_resume);
     s.light_barrier_hold_s = v.inRange("light_barrier_hold_s", 0.0, 600.0, s.light_barrier_hold_s);
+    s.light_barrier_timeout_s = v.inRange("light_barrier_timeout_s", 0.0, 10.0, s.light_barrier_timeout_s);
     s.state_fault_auto_resume = v.boolean("state_fault_auto_resume", s.state_fault_auto_resume);
     s.state_fault_hold_s = v.inRange("state_fault_hold_s", 0.0, 600.0, s.state_fault_hold_s);
     s.start_tolerance_m = v.inRange("start_tolerance_m", 1e-4, 0.1, s.start_tolerance_m);

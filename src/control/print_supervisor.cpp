@@ -170,6 +170,12 @@ double PrintSupervisor::ramped(double target_m_s, double now_s) const
   return target_m_s * std::min(1.0, std::max(0.0, (now_s - ramp_from_s_) / config_.ramp_s));
 }
 
+bool PrintSupervisor::barrierSilent(const SupervisorInput& in) const
+{
+  return config_.light_barrier_timeout_s > 0.0 &&
+         (in.light_barrier_stamp_s < 0.0 || in.now_s - in.light_barrier_stamp_s > config_.light_barrier_timeout_s);
+}
+
 StopReason PrintSupervisor::checkSafety(const SupervisorInput& in)
 {
   char text[160];
@@ -178,6 +184,19 @@ StopReason PrintSupervisor::checkSafety(const SupervisorInput& in)
   {
     reason = StopReason::kLightBarrier;
     std::snprintf(text, sizeof(text), "light barrier interrupted");
+  }
+  else if (barrierSilent(in))
+  {
+    reason = StopReason::kLightBarrier;
+    if (in.light_barrier_stamp_s < 0.0)
+    {
+      std::snprintf(text, sizeof(text), "no light barrier message yet");
+    }
+    else
+    {
+      std::snprintf(text, sizeof(text), "light barrier silent for %.2f s (limit %.2f s)",
+                    in.now_s - in.light_barrier_stamp_s, config_.light_barrier_timeout_s);
+    }
   }
   else if (in.driver_stopped)
   {
@@ -272,7 +291,7 @@ SupervisorOutput PrintSupervisor::step(const SupervisorInput& in)
     const StopReason still = checkSafety(in);
     // Every cause of this stop must be satisfied: the barrier clear for its hold, the state
     // good for its hold, the operator's resume; an operator's resume overrides the holds.
-    if (in.light_barrier_interrupted)
+    if (in.light_barrier_interrupted || barrierSilent(in))
     {
       barrier_clear_since_s_ = -1.0;
     }

@@ -86,10 +86,12 @@ private:
     const est::EstimatedState& s = estimator_.onWinchState(sample);
     cros::toMsg(s, frame_id_, &state_msg_);
     state_pub_.publish(state_msg_);
-    if (s.valid())
+    // One transform per stamp: a repeat is TF_REPEATED_DATA in every listener.
+    if (s.valid() && s.stamp_s > last_tf_stamp_s_)
     {
       cros::toTransform(s, frame_id_, child_frame_id_, &tf_msg_);
       tf_.sendTransform(tf_msg_);
+      last_tf_stamp_s_ = s.stamp_s;
     }
     if (s.status != last_status_)
     {
@@ -224,6 +226,7 @@ private:
   ::ros::Timer diag_timer_;
   cdpr_printer::CdprState state_msg_;
   geometry_msgs::TransformStamped tf_msg_;
+  double last_tf_stamp_s_ = -1.0;
   est::StateStatus last_status_ = est::StateStatus::kInvalid;
   long bad_inputs_ = 0;
 };

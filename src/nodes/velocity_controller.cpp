@@ -168,7 +168,7 @@ private:
   void onBarrier(const std_msgs::Bool::ConstPtr& msg)
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    controller_.setLightBarrier(msg->data);
+    controller_.setLightBarrier(msg->data, ::ros::Time::now().toSec());
     if (msg->data)
     {
       publish(controller_.onTick(::ros::Time::now().toSec()));  // zero speed now
@@ -178,7 +178,10 @@ private:
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const control::ControllerCommand command = controller_.onTick(::ros::Time::now().toSec());
-    if (command.status.phase != last_.status.phase || !command.status.move)
+    // At rest the zero command and the status repeat at 20 Hz (every 10th tick), not 200 Hz:
+    // enough for the driver and the operator; a change goes out at once.
+    const bool changed = command.status.phase != last_.status.phase || command.new_stop;
+    if (changed || (!command.status.move && ++idle_ticks_ % 10 == 0))
     {
       publish(command);
     }
@@ -225,6 +228,7 @@ private:
   control::ControllerCommand last_;
   double last_valve_ = -1.0;
   bool enable_sent_ = false;
+  unsigned idle_ticks_ = 0;
   control::ControllerTiming timing_;
 };
 }  // namespace

@@ -28,9 +28,11 @@ control::StateSample stateAt(double t_s)
   return s;
 }
 
-control::PrintController makeController()
+control::PrintController makeController(double barrier_timeout_s = 0.0)
 {
   control::ControllerConfig config;
+  // 0: these tests send the barrier only when it changes; its heartbeat has its own test.
+  config.supervisor.light_barrier_timeout_s = barrier_timeout_s;
   config.supervisor.light_barrier_hold_s = 1.0;
   config.supervisor.state_fault_hold_s = 0.5;
   control::TrajectoryChecks checks;
@@ -41,6 +43,59 @@ control::PrintController makeController()
                                   test::referenceGeometry(), checks));
 }
 }  // namespace
+
+TEST(PrintController, ASilentLightBarrierStopsLikeAnInterruptedOne)
+{
+  control::PrintController c = makeController(0.5);
+  std::string why;
+  ASSERT_TRUE(c.supervisor().start(&why));
+  c.setPoseConfirmed(true);
+  double t = 10.0;
+  // No barrier message yet: no motion.
+  control::ControllerCommand cmd;
+  for (int k = 0; k < 3; ++k, t += 0.01)
+  {
+    cmd = c.onState(stateAt(t), t + 0.001);
+    EXPECT_FALSE(cmd.enable);
+  }
+  EXPECT_FALSE(cmd.enable);
+  EXPECT_EQ(cmd.status.stop_reason, control::StopReason::kLightBarrier);
+  EXPECT_NE(c.supervisor().stopText().find("no light barrier message yet"), std::string::npos)
+      << c.supervisor().stopText();
+  // The barrier speaks (clear) at 20 Hz: moving after the hold (1 s).
+  double last_barrier_s = 0.0;
+  for (int k = 0; k < 200; ++k, t += 0.01)
+  {
+    if (k % 5 == 0)
+    {
+      c.setLightBarrier(false, t);
+      last_barrier_s = t;
+    }
+    cmd = c.onState(stateAt(t), t + 0.001);
+  }
+  ASSERT_TRUE(cmd.enable);
+  // Its driver dies: zero speed once it has been silent for the timeout, not before.
+  for (; t + 0.001 < last_barrier_s + 0.49; t += 0.01)
+  {
+    cmd = c.onState(stateAt(t), t + 0.001);
+    ASSERT_TRUE(cmd.enable) << "stopped " << t - last_barrier_s << " s after the last message";
+  }
+  for (; t < last_barrier_s + 0.52; t += 0.01)
+  {
+    cmd = c.onState(stateAt(t), t + 0.001);
+  }
+  EXPECT_FALSE(cmd.enable);
+  EXPECT_EQ(cmd.status.stop_reason, control::StopReason::kLightBarrier);
+  EXPECT_NE(c.supervisor().stopText().find("light barrier silent for"), std::string::npos)
+      << c.supervisor().stopText();
+  // Back (clear): it resumes after the hold, as after a crossing.
+  for (int k = 0; k < 150; ++k, t += 0.01)
+  {
+    c.setLightBarrier(false, t);
+    cmd = c.onState(stateAt(t), t + 0.001);
+  }
+  EXPECT_TRUE(cmd.enable);
+}
 
 TEST(PrintController, StopsAreZeroSpeedAtOnceAndCountedOncePerCause)
 {
@@ -64,7 +119,7 @@ TEST(PrintController, StopsAreZeroSpeedAtOnceAndCountedOncePerCause)
   EXPECT_FALSE(c.onTick(t).publish);
 
   // The light barrier: zero speed on the tick that hears it, one stop.
-  c.setLightBarrier(true);
+  c.setLightBarrier(true, t);
   cmd = c.onTick(t);
   EXPECT_EQ(cmd.status.phase, control::PrintPhase::kStopped);
   EXPECT_TRUE(cmd.publish);
@@ -85,7 +140,7 @@ TEST(PrintController, StopsAreZeroSpeedAtOnceAndCountedOncePerCause)
     EXPECT_EQ(cmd.stops, 1u);
   }
   // Clear for the hold time: moving again, no new stop.
-  c.setLightBarrier(false);
+  c.setLightBarrier(false, t);
   for (int k = 0; k < 150; ++k, t += 0.01)
   {
     cmd = c.onState(stateAt(t), t + 0.001);

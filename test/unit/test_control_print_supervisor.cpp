@@ -33,6 +33,7 @@ struct Fixture
   control::SupervisorConfig config;
   control::SupervisorInput in;
   double length = 4.0;
+  bool barrier_alive = true;  // the barrier's messages keep coming
 
   Fixture()
   {
@@ -54,6 +55,7 @@ struct Fixture
   {
     in.now_s = t;
     in.state_stamp_s = t - 0.005;
+    in.light_barrier_stamp_s = barrier_alive ? t - 0.01 : in.light_barrier_stamp_s;
     return s.step(in);
   }
 };
@@ -149,6 +151,26 @@ TEST(PrintSupervisor, LightBarrierStopsAtOnceAndResumesAfterTheHold)
   EXPECT_LT(out.speed_m_s, 0.03);  // ramping up again
 }
 
+TEST(PrintSupervisor, ABarrierThatFallsSilentStopsAndHoldsOnceItSpeaksAgain)
+{
+  Fixture f;  // barrier timeout 0.5 s, hold 3 s
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.at(s, 5.0);
+  f.barrier_alive = false;  // last message at 4.99
+  EXPECT_EQ(f.at(s, 5.45).phase, PrintPhase::kPrinting);
+  const control::SupervisorOutput out = f.at(s, 5.55);
+  EXPECT_EQ(out.phase, PrintPhase::kStopped);
+  EXPECT_EQ(out.stop_reason, StopReason::kLightBarrier);
+  EXPECT_FALSE(out.move);
+  EXPECT_NE(s.stopText().find("silent"), std::string::npos) << s.stopText();
+  EXPECT_EQ(f.at(s, 60.0).phase, PrintPhase::kStopped);  // silent: never resumes
+  f.barrier_alive = true;
+  EXPECT_EQ(f.at(s, 61.0).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 63.9).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 64.1).phase, PrintPhase::kPrinting);
+}
+
 TEST(PrintSupervisor, LightBarrierWaitsForTheOperatorWhenConfigured)
 {
   Fixture f;
@@ -211,6 +233,7 @@ TEST(PrintSupervisor, AStopThatWaitsForTheOperatorKeepsWaitingAfterAStateFault)
   g.in.b_m.z() = 1.0;
   g.in.now_s = 3.0;
   g.in.state_stamp_s = 2.0;  // a second old
+  g.in.light_barrier_stamp_s = 2.99;  // the barrier is alive
   EXPECT_EQ(t.step(g.in).stop_reason, StopReason::kStaleState);
   EXPECT_EQ(g.at(t, 3.01).phase, PrintPhase::kStopped);
   EXPECT_EQ(g.at(t, 60.0).phase, PrintPhase::kStopped);
@@ -264,6 +287,7 @@ TEST(PrintSupervisor, StaleStateStops)
   printing(f, s);
   f.in.now_s = 2.0;
   f.in.state_stamp_s = 1.94;  // 60 ms old
+  f.in.light_barrier_stamp_s = 1.99;
   const control::SupervisorOutput out = s.step(f.in);
   EXPECT_EQ(out.stop_reason, StopReason::kStaleState);
   EXPECT_NE(s.stopText().find("0.060 s old"), std::string::npos) << s.stopText();

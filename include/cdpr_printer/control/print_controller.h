@@ -71,7 +71,12 @@ public:
   // Facts from the other nodes (latest value wins).
   void setSlack(int slack_cable, double gamma_error_rad, bool confident);
   void setFictiveHeight(double height_m, bool valid);
-  void setLightBarrier(bool interrupted) { input_.light_barrier_interrupted = interrupted; }
+  /// A message of the light barrier at `now_s` (its silence beyond the timeout stops too).
+  void setLightBarrier(bool interrupted, double now_s)
+  {
+    input_.light_barrier_interrupted = interrupted;
+    input_.light_barrier_stamp_s = now_s;
+  }
   void setPoseConfirmed(bool confirmed) { input_.pose_confirmed = confirmed; }
   void setDriverStopped(bool stopped) { input_.driver_stopped = stopped; }
 

@@ -54,6 +54,10 @@ struct SupervisorConfig
   /// operator's resume.
   bool light_barrier_auto_resume = true;
   double light_barrier_hold_s = 5.0;
+  /// The barrier's topic must keep coming: silent for longer than this counts as interrupted
+  /// (fail closed: a dead barrier driver must not let the machine move). 0: not required
+  /// (a bench without a barrier).
+  double light_barrier_timeout_s = 0.5;
   /// A stop for a stale, invalid or uncertified state resumes by itself once the state has
   /// been good for the hold time (the estimator recovered); other stops wait for the operator.
   bool state_fault_auto_resume = true;
@@ -88,6 +92,8 @@ struct SupervisorInput
   core::CableArray free_length_m{};
   bool pose_confirmed = false;
   bool light_barrier_interrupted = false;
+  /// Time of the barrier's latest message (s); < 0: none yet.
+  double light_barrier_stamp_s = -1.0;
   /// The winch driver stopped the drives (its own latch).
   bool driver_stopped = false;
   /// Arc length the velocity law tracks (unwrapped, m) and the height of the structure
@@ -144,6 +150,7 @@ public:
 
 private:
   StopReason checkSafety(const SupervisorInput& input);
+  bool barrierSilent(const SupervisorInput& input) const;
   void enterStop(StopReason reason, double now_s);
   /// What a stop for `reason` needs before it may resume; a stop whose cause changes keeps
   /// what every earlier cause needed.
