@@ -6,6 +6,7 @@
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 
+#include <algorithm>
 #include <atomic>
 #include <memory>
 
@@ -45,6 +46,11 @@ public:
     }
     state_msg_.drives.reserve(config.node_ids.size());
     master_.setCycleCallback([this](const can::CycleState& s) { publish(s); });
+    if (::ros::Time::isSimTime())
+    {
+      // The simulator's /clock at the SYNC is the time its drives read the encoders.
+      master_.setStampClock([] { return static_cast<int64_t>(::ros::Time::now().toNSec()); });
+    }
     diag_timer_ = pnh.createTimer(::ros::Duration(1.0),
                                   [this](const ::ros::TimerEvent&) { updater_.update(); });
     master_.start();
@@ -58,11 +64,9 @@ public:
 private:
   void publish(const can::CycleState& s)
   {
-    // Wall-clock SYNC time on the machine; simulated time when a simulator drives /clock.
-    const ::ros::Time stamp = ::ros::Time::isSimTime()
-                                  ? ::ros::Time::now()
-                                  : ::ros::Time().fromNSec(static_cast<uint64_t>(s.sync_stamp_ns));
-    cros::toMessage(s, stamp, state_msg_);
+    // The SYNC's time: wall clock on the machine, the simulator's clock in simulation.
+    cros::toMessage(s, ::ros::Time().fromNSec(static_cast<uint64_t>(std::max<int64_t>(0, s.sync_stamp_ns))),
+                    state_msg_);
     state_pub_.publish(state_msg_);
     const auto previous = last_safety_.exchange(s.safety);
     if (previous != s.safety)

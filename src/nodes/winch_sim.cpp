@@ -104,7 +104,7 @@ public:
       std::lock_guard<std::mutex> lock(mutex_);
       machine_->start(sink_);
     }
-    publishClock();
+    publishClock(machine_->time());
     rx_thread_ = std::thread([this] { receiveLoop(); });
     ROS_INFO("winch_sim: %s, step %.1f ms, speed-up %.1fx, B at (%.2f, %.2f, %.2f)",
              bus_url.c_str(), machine_->config().step_s * 1e3, speedup_,
@@ -150,13 +150,13 @@ public:
         }
         for (const sim::DriveSample& sample : samples)
         {
-          stepAndPublish(sample, &next_structure_s_);
+          stepAndPublish(sample, &next_structure_s_, false);
         }
         next = ::ros::WallTime::now();
         continue;
       }
       next += ::ros::WallDuration(period_s);
-      stepAndPublish(stepper_->freeRunSample(sink_), &next_structure_s_);
+      stepAndPublish(stepper_->freeRunSample(sink_), &next_structure_s_, true);
       ++steps;
       const ::ros::WallTime now = ::ros::WallTime::now();
       if (now < next)
@@ -203,10 +203,18 @@ private:
 
   ::ros::Time stamp(double t_s) const { return ::ros::Time(time_offset_s_ + t_s); }
 
-  void publishClock()
+  /// /clock never goes back: on SYNC it is the drives' time (the bus thread), in free run
+  /// the plant's (the stepping thread).
+  void publishClock(double t_s)
   {
+    std::lock_guard<std::mutex> lock(clock_mutex_);
+    if (t_s <= last_clock_s_)
+    {
+      return;
+    }
+    last_clock_s_ = t_s;
     rosgraph_msgs::Clock clock;
-    clock.clock = stamp(machine_->time());
+    clock.clock = stamp(t_s);
     clock_pub_.publish(clock);
   }
 
@@ -216,9 +224,11 @@ private:
     while (running_ && ::ros::ok())
     {
       const can::BusResult r = bus_->receive(frame, 20000000);
-      if (r.ok())
+      double drives_time_s = 0.0;
+      if (r.ok() && stepper_->onFrame(frame, sink_, &drives_time_s))
       {
-        stepper_->onFrame(frame, sink_);
+        // The next SYNC reads the encoders at this time: the master stamps it with /clock.
+        publishClock(drives_time_s);
       }
       else if (r.status == can::BusStatus::kClosed)
       {
@@ -228,7 +238,7 @@ private:
     }
   }
 
-  void stepAndPublish(const sim::DriveSample& sample, double* next_structure_s)
+  void stepAndPublish(const sim::DriveSample& sample, double* next_structure_s, bool publish_clock)
   {
     sim::MachineStepResult r;
     {
@@ -279,7 +289,10 @@ private:
                            time_offset_s_ + t, "world", &structure_msg_);
         structure_pub_.publish(structure_msg_);
       }
-      publishClock();
+      if (publish_clock)
+      {
+        publishClock(t);
+      }
       for (int id = 0; id < sim::kNumLidars; ++id)
       {
         if (r.sensors.scan[id])
@@ -418,6 +431,8 @@ private:
   // Touched by the stepping thread (run()) only.
   double next_structure_s_ = 5.0;
 
+  std::mutex clock_mutex_;
+  double last_clock_s_ = -1.0;
   ::ros::Publisher clock_pub_, imu_pub_, cable_pub_, range_pub_, temperature_pub_, humidity_pub_,
       barrier_pub_, truth_pub_, structure_pub_;
   std::array<::ros::Publisher, sim::kNumLidars> scan_pub_;

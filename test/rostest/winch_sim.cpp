@@ -16,7 +16,9 @@
 #include <std_msgs/Bool.h>
 #include <std_srvs/Trigger.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <string>
@@ -33,6 +35,10 @@ cdpr_printer::SimTruth g_truth;
 cdpr_printer::WinchState g_state;
 sensor_msgs::LaserScan g_north;
 bool g_barrier = false;
+// Motor angle of drive 0 by stamp (ms) in the driver's state and in the plant's truth.
+bool g_record_angles = false;
+std::map<long, double> g_state_angle, g_truth_angle;
+long msKey(const ::ros::Time& t) { return std::lround(t.toSec() * 1000.0); }
 
 // Records each message's header stamp (the arrival time for messages without header).
 template <class M>
@@ -65,12 +71,20 @@ void onTruth(const cdpr_printer::SimTruth::ConstPtr& m)
 {
   std::lock_guard<std::mutex> lock(g_mutex);
   g_truth = *m;
+  if (g_record_angles)
+  {
+    g_truth_angle[msKey(m->header.stamp)] = m->motor_angle_rad[0];
+  }
 }
 
 void onState(const cdpr_printer::WinchState::ConstPtr& m)
 {
   std::lock_guard<std::mutex> lock(g_mutex);
   g_state = *m;
+  if (g_record_angles && m->drives.size() == 4)
+  {
+    g_state_angle[msKey(m->header.stamp)] = m->drives[0].motor_angle_rad;
+  }
 }
 
 void onNorthScan(const sensor_msgs::LaserScan::ConstPtr& m)
@@ -185,6 +199,10 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
   const double window_s = 4.0;
   const double window_start = ::ros::Time::now().toSec() + 0.5;
   ASSERT_TRUE(waitSim(window_s + 1.5));
+  // /clock is the drives' time; a loaded plant publishes its sensors a little later.
+  const double window_end = window_start + window_s;
+  ASSERT_TRUE(waitFor([window_end] { return g_truth.header.stamp.toSec() > window_end + 0.6; }, 30.0))
+      << "the plant's truth did not reach the end of the window";
   for (int k = 0; k < 9; ++k)
   {
     const double measured = countIn(topics[k], window_start, window_start + window_s) / window_s;
@@ -205,6 +223,11 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
     std::lock_guard<std::mutex> lock(g_mutex);
     return g_state.drives.size() == 4 ? g_state.drives[0].motor_angle_rad : 0.0;
   }();
+  const double truth_angle0 = t0.motor_angle_rad[0];
+  {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    g_record_angles = true;
+  }
   const double speed_rad_s = 100.0;
   const ::ros::Time end = ::ros::Time::now() + ::ros::Duration(2.0);
   cdpr_printer::WinchCommand command;
@@ -220,6 +243,28 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
   command.motor_velocity_rad_s = {0.0, 0.0, 0.0, 0.0};
   command_pub.publish(command);
   ASSERT_TRUE(waitSim(0.3));
+  // The stamp of a /winch/state is the time its encoders were read: at 100 rad/s the angle
+  // the driver reports at stamp t matches the plant's at t (a 10 ms error would be 1 rad).
+  std::vector<double> lag_s;
+  {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    g_record_angles = false;
+    for (const auto& [ms, angle] : g_state_angle)
+    {
+      const auto truth_it = g_truth_angle.find(ms);
+      const double plant_turned = truth_it == g_truth_angle.end() ? 0.0 : truth_it->second - truth_angle0;
+      if (truth_it != g_truth_angle.end() && plant_turned > 40.0 && plant_turned < 160.0)
+      {
+        lag_s.push_back(((truth_it->second - truth_angle0) - (angle - driver_angle0)) / speed_rad_s);
+      }
+    }
+  }
+  ASSERT_GT(lag_s.size(), 50u) << "states paired with truth by stamp";
+  std::sort(lag_s.begin(), lag_s.end());
+  const double median_lag_s = lag_s[lag_s.size() / 2];
+  std::printf("winch state stamp vs plant: median %.4f s, p10 %.4f s, p90 %.4f s (%zu pairs)\n",
+              median_lag_s, lag_s[lag_s.size() / 10], lag_s[lag_s.size() * 9 / 10], lag_s.size());
+  EXPECT_LT(std::abs(median_lag_s), 0.003) << "the encoder angles are not those of their stamp";
   const cdpr_printer::SimTruth t1 = truth();
   const double turned = t1.motor_angle_rad[0] - t0.motor_angle_rad[0];
   // 2 s at 100 rad/s: 200 rad, less the loop lag and the command latency.

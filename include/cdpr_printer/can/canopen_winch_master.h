@@ -49,6 +49,7 @@ public:
   ServiceResult disable() override;
   ServiceResult recover() override;
   void setCycleCallback(CycleCallback callback) override;
+  void setStampClock(std::function<int64_t()> clock) override { stamp_clock_ = std::move(clock); }
   CycleState latest() const override;
   std::string realtimeStatus() const override;
   const WinchDriverConfig& config() const { return config_; }
@@ -131,6 +132,7 @@ private:
   uint64_t sync_sequence_ = 0;
   int64_t sync_mono_ns_ = 0;
   int64_t sync_real_ns_ = 0;
+  std::function<int64_t()> stamp_clock_;
   int64_t last_reply_ns_ = 0;
   uint64_t cycle_overruns_ = 0;
   PeriodStatsAccumulator jitter_;

@@ -69,7 +69,7 @@ struct DriveStatus
 struct CycleState
 {
   uint64_t sync_sequence = 0;
-  /// CLOCK_REALTIME time of the SYNC, ns.
+  /// Time of the SYNC, ns: CLOCK_REALTIME, or the clock set by setStampClock.
   int64_t sync_stamp_ns = 0;
   /// Every drive is operational and answered this SYNC.
   bool complete = false;
@@ -131,6 +131,10 @@ public:
   /// Called once per SYNC, right after the replies are in (or the reply timeout), from the
   /// receive thread. Set it before start().
   virtual void setCycleCallback(CycleCallback callback) = 0;
+  /// The clock a SYNC is stamped with when it goes out (ns), instead of CLOCK_REALTIME: a
+  /// simulator's clock, whose time at the SYNC is the time the drives read their encoders.
+  /// Called from the SYNC thread; it must not block. Set it before start().
+  virtual void setStampClock(std::function<int64_t()> clock) = 0;
   virtual CycleState latest() const = 0;
   virtual std::string realtimeStatus() const = 0;
 };
