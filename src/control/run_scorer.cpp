@@ -167,7 +167,13 @@ void RunScorer::addEstimate(const EstimateSample& e)
   {
     return;
   }
-  estimate_error_.add((e.b_m - truth.b_m).norm());
+  const Eigen::Vector3d error = e.b_m - truth.b_m;
+  if (error.norm() > estimate_error_.maxAbs())
+  {
+    estimate_worst_t_s_ = e.stamp_s;
+    estimate_worst_m_ = error;
+  }
+  estimate_error_.add(error.norm());
   for (int i = 0; i < core::kNumCables; ++i)
   {
     radius_error_.add(e.drum_radius_m[i] - truth.drum_radius_m[i]);
@@ -185,7 +191,9 @@ void RunScorer::addLidarFix(double stamp_s, double x_m, double y_m, double yaw_r
   TruthSample truth;
   if (truthAt(stamp_s, &truth))
   {
-    localisation_.add(std::hypot(x_m - truth.b_m.x(), y_m - truth.b_m.y()));
+    const double error = std::hypot(x_m - truth.b_m.x(), y_m - truth.b_m.y());
+    localisation_worst_t_s_ = error > localisation_.maxAbs() ? stamp_s : localisation_worst_t_s_;
+    localisation_.add(error);
     yaw_error_.add(wrapAngle(yaw_rad - truth.yaw_rad));
   }
 }
@@ -195,7 +203,9 @@ void RunScorer::addHeightFix(double stamp_s, double z_m)
   TruthSample truth;
   if (truthAt(stamp_s, &truth))
   {
-    height_.add(z_m - truth.b_m.z());
+    const double error = z_m - truth.b_m.z();
+    height_worst_t_s_ = std::abs(error) > height_.maxAbs() ? stamp_s : height_worst_t_s_;
+    height_.add(error);
   }
 }
 
@@ -268,12 +278,16 @@ std::string RunScorer::summary(double sim_s, double wall_s) const
   add("powder laid                 %9.2f kg", deposited_kg_);
   add("B estimate vs truth         %9.2f mm mean, %.2f mm max (%ld states, %ld invalid)",
       1e3 * estimate_error_.mean(), 1e3 * estimate_error_.maxAbs(), states_, invalid_);
+  add("  worst estimate            t = %.2f s, error (%.2f, %.2f, %.2f) mm", estimate_worst_t_s_,
+      1e3 * estimate_worst_m_.x(), 1e3 * estimate_worst_m_.y(), 1e3 * estimate_worst_m_.z());
   add("lidar fix vs truth (x, y)   %9.2f mm mean, %.2f mm RMS, %.2f mm max (%ld fixes)",
       1e3 * localisation_.mean(), 1e3 * localisation_.rms(), 1e3 * localisation_.maxAbs(),
       localisation_.count());
+  add("  worst lidar fix           t = %.2f s", localisation_worst_t_s_);
   add("drum yaw vs truth           %9.3f deg max", yaw_error_.maxAbs() * 180.0 / M_PI);
   add("height fix vs truth         %9.2f mm mean, %.2f mm max (%ld fixes)", 1e3 * height_.mean(),
       1e3 * height_.maxAbs(), height_.count());
+  add("  worst height fix          t = %.2f s", height_worst_t_s_);
   add("drum radius vs truth        %9.3f mm RMS, %.3f mm max", 1e3 * radius_error_.rms(),
       1e3 * radius_error_.maxAbs());
   add("slack cable identified      %9.2f %% of %ld states (extra length >= %.0f mm)",

@@ -581,6 +581,7 @@ FixResult StateEstimator::applyFix(double stamp_s, const Eigen::Vector3d& measur
     fix_variance_m2_[a] = hard ? r : (1.0 - gain[a]) * p + gain[a] * gain[a] * r;
   }
   const Eigen::Vector3d correction = gain.cwiseProduct(innovation);
+  res.correction_m = correction;
   const char* why = "";
   if (!anchorAt(h, h.b + correction, false, &why))
   {

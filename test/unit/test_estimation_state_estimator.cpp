@@ -624,3 +624,38 @@ TEST(SyncClock, JitteredAndOutlyingStampsDoNotMoveTheSyncTime)
   EXPECT_NEAR(clock.time(5, 100.0), 100.0, 1e-12);
   EXPECT_NEAR(clock.time(6, NAN), 100.01, 1e-9);
 }
+
+TEST(StateEstimator, AFixMovesTheStateByItsGainTimesTheInnovation)
+{
+  // The correction a fix asks for (gain x innovation) is where the next state is: the
+  // re-anchored cables and the FK must not give part of it back.
+  Rig rig(shippedConfig(), 1.0);
+  rig.run(5.0);
+  ASSERT_TRUE(rig.estimator_.anchored());
+  rig.pose_offset_ = Vector3d(0.01, -0.008, 0.0);
+  int checked = 0, followed = 0;
+  for (int i = 0; i < 1500; ++i)
+  {
+    const std::uint64_t fixes = rig.estimator_.counters().pose_fixes;
+    rig.step();
+    if (rig.estimator_.counters().pose_fixes == fixes || rig.last_fix_.outcome != FixOutcome::kUpdated)
+    {
+      continue;
+    }
+    // The fix came after this step's state: the next state carries it.
+    const EstimatedState before = rig.last_state_;
+    const Vector3d asked = rig.last_fix_.correction_m;
+    rig.step();
+    const Vector3d moved = rig.last_state_.robot.b_m - before.robot.b_m;
+    // The motion of one step is 0.3 mm at 3 cm/s.
+    const double miss = (moved - asked).head<2>().norm();
+    std::printf("fix: innovation (%.2f, %.2f) mm, asked (%.2f, %.2f) mm, moved (%.2f, %.2f) mm\n",
+                1e3 * rig.last_fix_.innovation_m.x(), 1e3 * rig.last_fix_.innovation_m.y(),
+                1e3 * asked.x(), 1e3 * asked.y(), 1e3 * moved.x(), 1e3 * moved.y());
+    followed += miss < 0.0005 ? 1 : 0;
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
+  // A fix that lands while the slack cable changes may be partly taken back by the new triplet.
+  EXPECT_GE(followed, 0.85 * checked) << followed << " of " << checked;
+}

@@ -120,6 +120,9 @@ private:
   Statistic speed_windows_;
   double window_distance_m_ = 0.0, window_time_s_ = 0.0;
   Statistic estimate_error_, radius_error_, fk_time_us_, localisation_, yaw_error_, height_;
+  // Where the worst estimate, lidar fix and height fix were (stamp, s), to look there.
+  double estimate_worst_t_s_ = 0.0, localisation_worst_t_s_ = 0.0, height_worst_t_s_ = 0.0;
+  Eigen::Vector3d estimate_worst_m_ = Eigen::Vector3d::Zero();
   long states_ = 0, certified_ = 0, invalid_ = 0;
   long slack_checked_ = 0, slack_right_ = 0;
   double deposited_start_kg_ = -1.0, deposited_kg_ = 0.0;

@@ -173,6 +173,8 @@ struct FixResult
   const char* message = "";
   /// Fix minus the estimate at the fix's time (m).
   Eigen::Vector3d innovation_m = Eigen::Vector3d::Zero();
+  /// What the fix moved the estimate by: gain x innovation (m).
+  Eigen::Vector3d correction_m = Eigen::Vector3d::Zero();
   std::array<RadiusUpdate, core::kNumCables> radius{};
 };
 
