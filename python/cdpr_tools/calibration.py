@@ -62,6 +62,11 @@ def _construct_mapping(loader, node, deep=False):
 
 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+# YAML 1.2 numbers such as 1e-3 (PyYAML's YAML 1.1 reads them as text; yaml-cpp, the core's
+# reader, as numbers).
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
 
 
 def read_yaml(path):
@@ -593,7 +598,7 @@ def _loads_as(text, document):
 # Report
 
 
-def report_lines(measurements, result, template_path):
+def report_lines(result, template_path):
     lines = []
     deg = math.degrees(result.yaw)
     t = result.translation

@@ -311,3 +311,13 @@ def test_tighter_tolerance_catches_a_small_error(tmp_path):
     assert run_tool(path, "-o", str(tmp_path / "a.yaml")).returncode == 0
     run = run_tool(path, "-o", str(tmp_path / "b.yaml"), "--max-residual", "2")
     assert run.returncode == 2 and "cables.cable4.winch.W" in run.stderr, run.stderr
+
+
+def test_numbers_in_exponent_form_are_numbers(tmp_path):
+    # 1e-3 is a number for the core's YAML reader: so it is here, quoted or not a number is not.
+    path = write(tmp_path, measure(20.0, (0.0, 0.2, 1.5), 10))
+    text = open(path).read().replace("height: 1.5000", "height: 15e-1")
+    assert "height: 15e-1" in text
+    with open(path, "w") as stream:
+        stream.write(text)
+    assert run_tool(path, "-o", str(tmp_path / "out.yaml")).returncode == 0
