@@ -647,6 +647,9 @@ def report_lines(result, template_path):
                                                                  @ result.walls["WEST"][0])))))
     lines.append("         room: WEST-EAST %.4f m apart at y = 0, EAST %.3f deg from parallel,"
                  " NORTH %.3f deg from square" % (width, angle_ew, 90.0 - angle_wn))
+    offsets = [(1e3 * float(np.linalg.norm(a[:2] - a0[:2])), name) for name, a, a0 in result.anchors]
+    lines.append("         winches under their pulleys: %.2f mm max horizontal offset (%s; the core"
+                 " allows %.1f)" % (max(offsets)[0], max(offsets)[1], 1e3 * MAX_WINCH_AXIS_OFFSET_M))
     lines.append("         origin at %.4f m from WEST and %.4f m from NORTH (the template's, %s)"
                  % (-result.walls["WEST"][1], -result.walls["NORTH"][1], template_path))
     return lines
