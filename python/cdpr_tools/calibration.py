@@ -22,6 +22,7 @@ EAST window) keep their place relative to the walls.
 import datetime
 import math
 import re
+import textwrap
 
 import numpy as np
 import yaml
@@ -781,12 +782,14 @@ def measurements_text(document, header=MEASUREMENTS_HEADER):
 
 def output_header(measurements_path, template_path, description, result):
     today = datetime.date.today().isoformat()
-    lines = [
-        "Geometry of the machine calibrated from theodolite measurements (%s, %s) by"
-        % (measurements_path, today),
-        "`calibrate`; %s" % (description.strip() if description else "no description given."),
-        "A, A0 and the WEST, EAST and NORTH walls are measured; every other value is copied",
-        "from the template %s." % template_path,
+    origin = textwrap.wrap(
+        "Geometry of the machine calibrated by `calibrate` from theodolite measurements (%s,"
+        " %s): %s A, A0 and the WEST, EAST and NORTH walls are measured; every other value is"
+        " copied from the template %s." % (
+            measurements_path, today,
+            (description.strip() + ".") if description else "no description given.",
+            template_path), 92)
+    lines = origin + [
         "",
         "World frame: z up, z = 0 on the floor (the theodolite's height below its centre);",
         "x along the WEST wall's normal into the room (towards EAST), so that the WEST wall is",
