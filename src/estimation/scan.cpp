@@ -135,12 +135,15 @@ bool onDrum(const Eigen::Vector3d& p_drum, const core::PlatformConfig& platform,
          p_drum.z() > -platform.valve_below_b_m - model.drum_exclusion_margin_m;
 }
 
-void preprocessHorizontal(const LaserScan& scan, const Eigen::Vector3d& lidar_position_drum,
-                          const Eigen::Matrix3d& drum_to_level,
-                          const core::PlatformConfig& platform, const LidarModelConfig& model,
-                          std::vector<PlanarPoint>* out, DropCounts* drops)
+namespace
 {
-  out->clear();
+/// Calls visit(i, range, ray direction, point) in the drum frame for every usable return that
+/// is not on the drum itself; counts the others in `drops`.
+template <class Visit>
+void forEachReturn(const LaserScan& scan, const Eigen::Vector3d& lidar_position_drum,
+                   const core::PlatformConfig& platform, const LidarModelConfig& model,
+                   DropCounts* drops, Visit visit)
+{
   for (int i = 0; i < scan.size(); ++i)
   {
     double r = 0.0;
@@ -155,19 +158,33 @@ void preprocessHorizontal(const LaserScan& scan, const Eigen::Vector3d& lidar_po
       ++drops->on_drum;
       continue;
     }
-    PlanarPoint pt;
-    const Eigen::Vector3d p_level = drum_to_level * p_drum;
-    pt.q = p_level.head<2>();
-    pt.z_m = p_level.z();
-    const Eigen::Vector2d ray = (drum_to_level * u).head<2>();
-    const double ray_norm = ray.norm();
-    pt.ray = ray_norm > 1e-9 ? Eigen::Vector2d(ray / ray_norm) : Eigen::Vector2d(1.0, 0.0);
-    pt.range_m = r;
-    pt.sigma_m = model.sigma(r);
-    pt.time_s = scan.rayTime(i);
-    pt.index = i;
-    out->push_back(pt);
+    visit(i, r, u, p_drum);
   }
+}
+}  // namespace
+
+void preprocessHorizontal(const LaserScan& scan, const Eigen::Vector3d& lidar_position_drum,
+                          const Eigen::Matrix3d& drum_to_level,
+                          const core::PlatformConfig& platform, const LidarModelConfig& model,
+                          std::vector<PlanarPoint>* out, DropCounts* drops)
+{
+  out->clear();
+  forEachReturn(scan, lidar_position_drum, platform, model, drops,
+                [&](int i, double r, const Eigen::Vector3d& u, const Eigen::Vector3d& p_drum)
+                {
+                  PlanarPoint pt;
+                  const Eigen::Vector3d p_level = drum_to_level * p_drum;
+                  pt.q = p_level.head<2>();
+                  pt.z_m = p_level.z();
+                  const Eigen::Vector2d ray = (drum_to_level * u).head<2>();
+                  const double ray_norm = ray.norm();
+                  pt.ray = ray_norm > 1e-9 ? Eigen::Vector2d(ray / ray_norm) : Eigen::Vector2d(1.0, 0.0);
+                  pt.range_m = r;
+                  pt.sigma_m = model.sigma(r);
+                  pt.time_s = scan.rayTime(i);
+                  pt.index = i;
+                  out->push_back(pt);
+                });
 }
 
 void preprocessVertical(const LaserScan& scan, const Eigen::Vector3d& lidar_position_drum,
@@ -176,29 +193,18 @@ void preprocessVertical(const LaserScan& scan, const Eigen::Vector3d& lidar_posi
                         DropCounts* drops)
 {
   out->clear();
-  for (int i = 0; i < scan.size(); ++i)
-  {
-    double r = 0.0;
-    if (!usableRange(scan, i, model, &r, drops))
-    {
-      continue;
-    }
-    const Eigen::Vector3d u = rayDirectionDrum(scan, i);
-    const Eigen::Vector3d p_drum = lidar_position_drum + r * u;
-    if (onDrum(p_drum, platform, model))
-    {
-      ++drops->on_drum;
-      continue;
-    }
-    SpacePoint pt;
-    pt.p = drum_to_level * p_drum;
-    pt.off_axis_rad = std::acos(std::max(-1.0, std::min(1.0, -u.z())));
-    pt.range_m = r;
-    pt.sigma_m = model.sigma(r);
-    pt.time_s = scan.rayTime(i);
-    pt.index = i;
-    out->push_back(pt);
-  }
+  forEachReturn(scan, lidar_position_drum, platform, model, drops,
+                [&](int i, double r, const Eigen::Vector3d& u, const Eigen::Vector3d& p_drum)
+                {
+                  SpacePoint pt;
+                  pt.p = drum_to_level * p_drum;
+                  pt.off_axis_rad = std::acos(std::max(-1.0, std::min(1.0, -u.z())));
+                  pt.range_m = r;
+                  pt.sigma_m = model.sigma(r);
+                  pt.time_s = scan.rayTime(i);
+                  pt.index = i;
+                  out->push_back(pt);
+                });
 }
 
 }  // namespace estimation

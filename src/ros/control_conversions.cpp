@@ -20,6 +20,7 @@ control::ControllerConfig loadControllerParams(const ::ros::NodeHandle& pnh)
   c.supervisor.layers = static_cast<int>(doubleParam(pnh, "layers", c.supervisor.layers, 0, 100000));
   const double time_scale = doubleParam(pnh, "time_scale", 1.0, 1.0, 100.0);
   c.supervisor.stale_state_s *= time_scale;
+  c.supervisor.light_barrier_timeout_s *= time_scale;
   return c;
 }
 

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "test_support.h"
+#include "sim_machine_fixture.h"
 
 #include <cmath>
 #include <vector>
@@ -17,18 +17,9 @@ namespace sim
 {
 namespace
 {
-class MachineTest : public ::testing::Test
+class MachineTest : public test::SimMachineFixture
 {
 protected:
-  MachineTest()
-    : geometry_(test::referenceGeometry())
-    , machine_(geometry_, loadPlantConfigFile(test::shippedConfig("sim/plant.yaml"), geometry_),
-               loadSensorsConfigFile(test::shippedConfig("sim/sensors.yaml"), geometry_),
-               loadMachineConfigFile(test::shippedConfig("sim/machine.yaml"), geometry_))
-  {
-    sink_ = [this](const can::Frame& frame) { frames_.push_back(frame); };
-    machine_.start(sink_);
-  }
 
   // Brings a drive to operation enabled in profile velocity by SDO-equivalent writes.
   void enable(int index, double rpm)
@@ -55,11 +46,6 @@ protected:
       ASSERT_TRUE(r.plant.ok) << r.plant.message;
     }
   }
-
-  core::Geometry geometry_;
-  MachineSimulator machine_;
-  std::vector<can::Frame> frames_;
-  can::FrameSink sink_;
 };
 
 TEST_F(MachineTest, StartsAtTheConfiguredPoseWithDrivesBooted)

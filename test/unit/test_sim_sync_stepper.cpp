@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "cdpr_printer/can/canopen.h"
-#include "test_support.h"
+#include "sim_machine_fixture.h"
 
 namespace cdpr_printer
 {
@@ -17,23 +17,7 @@ namespace sim
 {
 namespace
 {
-class StepperTest : public ::testing::Test
-{
-protected:
-  StepperTest()
-    : geometry_(test::referenceGeometry())
-    , machine_(geometry_, loadPlantConfigFile(test::shippedConfig("sim/plant.yaml"), geometry_),
-               loadSensorsConfigFile(test::shippedConfig("sim/sensors.yaml"), geometry_),
-               loadMachineConfigFile(test::shippedConfig("sim/machine.yaml"), geometry_))
-  {
-    sink_ = [this](const can::Frame& frame) { frames_.push_back(frame); };
-    machine_.start(sink_);
-  }
-  core::Geometry geometry_;
-  MachineSimulator machine_;
-  can::FrameSink sink_;
-  std::vector<can::Frame> frames_;
-};
+using StepperTest = test::SimMachineFixture;
 }  // namespace
 
 TEST_F(StepperTest, EachSyncStepsTheDrivesOnceAndQueuesTheirSampleInOrder)

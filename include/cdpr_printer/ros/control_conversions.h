@@ -24,7 +24,7 @@ namespace cdpr_printer
 namespace ros_io
 {
 /// The controller's configuration: the file of ~config (default config/controller.yaml),
-/// ~layers (0: the file's) over it, and the stale-state limit stretched by ~time_scale
+/// ~layers (0: the file's) over it, and the stale-state and light-barrier limits stretched by ~time_scale
 /// (machine s per wall s) so that it keeps its wall-clock length against an accelerated
 /// simulator, as the winch driver's loss detection does.
 control::ControllerConfig loadControllerParams(const ::ros::NodeHandle& pnh);
