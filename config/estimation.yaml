@@ -98,10 +98,14 @@ kinematics:
   reanchor_after_rejections: 3  # ... unless this many in a row: re-anchored on the lidar
   provisional_extra_length: 0.01  # m, the fourth cable on a first anchor made before any slack
                                 # answer: slack enough that the three others hold B at the fix
-  min_fix_gain: 0.5             # floor of a fix's Kalman gain: the encoders' drift between
+  min_fix_gain: 0.3             # floor of a fix's Kalman gain: the encoders' drift between
                                 # fixes is systematic (a radius error ramps), not random
+  outlier_sigma: 2.5            # a fix beyond this many sigmas (state + fix) is weighted down
+                                # (Huber); from the third in a row it is drift: full gain
   process_noise: 1.0e-8         # m^2/s, random walk of B between fixes (besides radii)
-  min_fix_sigma: 5.0e-4         # m, floor of a fix's standard deviation
+  min_fix_sigma: 0.002          # m, floor of a fix's standard deviation: the localiser's formal
+                                # covariance (hundreds of points) says 0.3 mm, its fixes while
+                                # moving are 2.2 mm RMS off (the main job)
   min_anchor_tension: 10.0      # N, a cable is re-anchored only with this IK tension: a barely
                                 # loaded one sags by w^2 L^3/(24 T^2), hypersensitive to B
   taut_gamma_tolerance_deg: 2.0 # a triplet cable with gamma_t - gamma_m above this is not taut:

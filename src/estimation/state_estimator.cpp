@@ -134,6 +134,7 @@ StateEstimatorConfig loadStateEstimatorConfig(const core::YamlReader& root,
   c.slack_lag_s = r.inRange("slack_lag", 0.0, 5.0, c.slack_lag_s);
   c.max_step_jump_m = r.inRange("max_step_jump", 1e-4, 10.0, c.max_step_jump_m);
   c.min_fix_gain = r.inRange("min_fix_gain", 0.0, 1.0, c.min_fix_gain);
+  c.outlier_sigma = r.inRange("outlier_sigma", 0.0, 100.0, c.outlier_sigma);
   c.provisional_extra_length_m =
       r.inRange("provisional_extra_length", 0.0, 0.2, c.provisional_extra_length_m);
   c.max_stale_states =
@@ -566,6 +567,23 @@ FixResult StateEstimator::applyFix(double stamp_s, const Eigen::Vector3d& measur
   consecutive_rejections_[xy ? 0 : 1] = 0;
   last_fix_rejected_[xy ? 0 : 1] = false;
   const double floor = config_.min_fix_sigma_m * config_.min_fix_sigma_m;
+  // How many standard deviations the innovation is, state and fix together.
+  double sigmas_sq = 0.0;
+  for (int a = 0; a < 3; ++a)
+  {
+    if (mask[a] != 0.0)
+    {
+      sigmas_sq += innovation[a] * innovation[a] /
+                   (state_.b_covariance_m2(a, a) + std::max(floor, variance[a]));
+    }
+  }
+  const double sigmas = std::sqrt(sigmas_sq);
+  const bool outlying = config_.outlier_sigma > 0.0 && sigmas > config_.outlier_sigma;
+  // Outlying again and again is the encoders drifting, not bad scans: then no weight.
+  int& outlying_run = consecutive_outliers_[xy ? 0 : 1];
+  outlying_run = outlying ? outlying_run + 1 : 0;
+  const double weight = outlying && outlying_run <= 2 ? config_.outlier_sigma / sigmas : 1.0;
+  res.outlier_weight = weight;
   Eigen::Vector3d gain = Eigen::Vector3d::Zero();
   for (int a = 0; a < 3; ++a)
   {
@@ -577,7 +595,7 @@ FixResult StateEstimator::applyFix(double stamp_s, const Eigen::Vector3d& measur
     const double r = std::max(floor, variance[a]);
     // The encoders' error between fixes is mostly systematic (a radius error integrates into
     // a ramp), which a random-walk model under-weights: the gain has a floor.
-    gain[a] = hard ? 1.0 : std::max(config_.min_fix_gain, p / (p + r));
+    gain[a] = hard ? 1.0 : weight * std::max(config_.min_fix_gain, p / (p + r));
     fix_variance_m2_[a] = hard ? r : (1.0 - gain[a]) * p + gain[a] * gain[a] * r;
   }
   const Eigen::Vector3d correction = gain.cwiseProduct(innovation);

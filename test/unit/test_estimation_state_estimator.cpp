@@ -182,6 +182,13 @@ public:
       f.y_m = b.y() + noise_(rng_);
       f.x_m += pose_offset_.x();
       f.y_m += pose_offset_.y();
+      if (outlier_every_ > 0 && ++pose_fixes_sent_ % outlier_every_ == 0)
+      {
+        // A bad scan: off by outlier_m in a direction that turns from fix to fix.
+        const double a = 2.39996 * static_cast<double>(pose_fixes_sent_);
+        f.x_m += outlier_m_ * std::cos(a);
+        f.y_m += outlier_m_ * std::sin(a);
+      }
       last_fix_ = estimator_.onPoseFix(f);
     }
     if (lidar_on_ && ms % 1000 == 500)
@@ -256,6 +263,9 @@ public:
   bool lidar_on_ = true;
   bool feed_slack_ = true;
   Vector3d pose_offset_ = Vector3d::Zero();
+  int outlier_every_ = 0;
+  double outlier_m_ = 0.0;
+  long pose_fixes_sent_ = 0;
   core::CableArray encoder_offset_{};
   int stale_sync_ = 0;
   core::CableArray held_angles_{};
@@ -658,4 +668,28 @@ TEST(StateEstimator, AFixMovesTheStateByItsGainTimesTheInnovation)
   EXPECT_GE(checked, 10);
   // A fix that lands while the slack cable changes may be partly taken back by the new triplet.
   EXPECT_GE(followed, 0.85 * checked) << followed << " of " << checked;
+}
+
+TEST(StateEstimator, AnOutlyingFixMovesBLittle)
+{
+  // Every 6th x-y fix 15 mm off (a scan spoilt by a person, a swing): with the outlier weight
+  // B stays near truth; without it each bad fix pulls B by about half its error.
+  double max_error[2];
+  for (int weighted = 0; weighted < 2; ++weighted)
+  {
+    StateEstimatorConfig c = shippedConfig();
+    c.outlier_sigma = weighted ? shippedConfig().outlier_sigma : 0.0;
+    Rig rig(c, 1.0);
+    rig.run(5.0);
+    ASSERT_TRUE(rig.estimator_.anchored());
+    rig.outlier_every_ = 6;
+    rig.outlier_m_ = 0.015;
+    rig.resetStats();
+    rig.run(60.0);
+    max_error[weighted] = rig.max_error_;
+    std::printf("outlier weight %s: B error %.2f mm RMS, %.2f mm max\n", weighted ? "on " : "off",
+                1e3 * rig.rmsError(), 1e3 * rig.max_error_);
+  }
+  EXPECT_LT(max_error[1], 0.75 * max_error[0]);
+  EXPECT_LT(max_error[1], 0.0075);
 }

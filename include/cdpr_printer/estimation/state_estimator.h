@@ -55,7 +55,7 @@ struct StateEstimatorConfig
   /// Random walk of B between fixes (m^2/s), beyond the drum-radius drift.
   double process_noise_m2_s = 1e-8;
   /// Floor of a fix's standard deviation (m).
-  double min_fix_sigma_m = 5e-4;
+  double min_fix_sigma_m = 0.002;
   /// A taut cable is re-anchored on a fix only when its IK tension is at least this (N): a
   /// barely loaded cable's length is hypersensitive to B (5 mm of sag at 1 N on 3.8 m).
   double min_anchor_tension_n = 10.0;
@@ -69,7 +69,11 @@ struct StateEstimatorConfig
   /// slack answer (m): slack enough to carry nothing, so that B stays where the fix is.
   double provisional_extra_length_m = 0.01;
   /// Floor of the Kalman gain of a fix: the encoders' drift is systematic, not a random walk.
-  double min_fix_gain = 0.5;
+  double min_fix_gain = 0.3;
+  /// A fix whose innovation exceeds this many standard deviations (state and fix together)
+  /// has its gain scaled by outlier_sigma / (its number of sigmas), a Huber weight: one bad
+  /// scan moves B a little. From the third such fix in a row it is drift: full gain. 0: off.
+  double outlier_sigma = 2.5;
   /// Consecutive winch states with a drive that did not answer, before the state is degraded.
   int max_stale_states = 3;
   /// An FK result further than speed_bound x dt + this from the last state is refused (m).
@@ -175,6 +179,8 @@ struct FixResult
   Eigen::Vector3d innovation_m = Eigen::Vector3d::Zero();
   /// What the fix moved the estimate by: gain x innovation (m).
   Eigen::Vector3d correction_m = Eigen::Vector3d::Zero();
+  /// The outlier weight on its gain (1: none).
+  double outlier_weight = 1.0;
   std::array<RadiusUpdate, core::kNumCables> radius{};
 };
 
@@ -323,6 +329,7 @@ private:
   HeightFix first_height_;
   // Per kind of fix: x-y, z.
   std::array<int, 2> consecutive_rejections_{};
+  std::array<int, 2> consecutive_outliers_{};  // x-y, z: fixes in a row beyond outlier_sigma
   int stale_states_ = 0;
   double glitch_t_ = -1e300;  // time of the last encoder glitch
   bool provisional_ = false;
