@@ -61,3 +61,26 @@ if(TARGET test_estimation_cli)
     CDPR_ESTIMATE_CLI="${CDPR_TOOL_BIN_DIR}/cdpr_estimate")
   add_dependencies(test_estimation_cli cdpr_estimate)
 endif()
+
+# cdpr_simulate: the lockstep closed loop (cdpr_closed_loop) with a rosbag recorder that uses
+# the nodes' message conversions (cdpr_ros); rosbag writes without a master.
+# (Debian's rosbag_storageConfig.cmake pulls pluginlib's ament modules: the library is found
+# directly, with the include directories of the pluginlib headers that rosbag/bag.h includes.)
+find_library(CDPR_ROSBAG_STORAGE_LIBRARY rosbag_storage REQUIRED)
+set(CDPR_ROSBAG_INCLUDE_DIRS)
+foreach(dep pluginlib class_loader rcpputils rcutils ament_index_cpp)
+  if(IS_DIRECTORY /usr/include/${dep})
+    list(APPEND CDPR_ROSBAG_INCLUDE_DIRS /usr/include/${dep})
+  endif()
+endforeach()
+add_executable(cdpr_simulate ${CDPR_TOOLS_DIR}/cdpr_simulate.cpp ${CDPR_TOOLS_DIR}/simulate_bag.cpp)
+target_include_directories(cdpr_simulate SYSTEM PRIVATE ${CDPR_ROSBAG_INCLUDE_DIRS})
+target_link_libraries(cdpr_simulate cdpr_closed_loop cdpr_ros cdpr_tool_options
+  ${CDPR_ROSBAG_STORAGE_LIBRARY} ${catkin_LIBRARIES})
+add_dependencies(cdpr_simulate ${${PROJECT_NAME}_EXPORTED_TARGETS})
+set_target_properties(cdpr_simulate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CDPR_TOOL_BIN_DIR})
+install(TARGETS cdpr_simulate RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+if(TARGET test_tools_simulate)
+  target_compile_definitions(test_tools_simulate PRIVATE CDPR_TOOL_BIN_DIR="${CDPR_TOOL_BIN_DIR}")
+  add_dependencies(test_tools_simulate cdpr_simulate)
+endif()

@@ -10,6 +10,7 @@ velocity_controller:
   max_motor_speed_fraction: 0.9  # of the motor's 4000 rpm
   max_motor_accel_rad_s2: 400.0
   tracking_window_m: 0.15        # closest point searched within this arc length
+  ideal_cables: false            # true: J^-1 of straight rigid cables, not Irvine (an ablation only)
 
 supervisor:
   stale_state_s: 0.05            # an older /cdpr/state stops the machine

@@ -10,6 +10,7 @@ lidar:                          # what the lidar estimators assume about the RPL
   drum_exclusion_radius: 0.25   # m from the drum axis: returns from the drum itself are dropped
   drum_exclusion_margin: 0.03   # m above B and below the valve
   max_tilt_deg: 20.0            # gravity farther than this from the drum axis: IMU not trusted
+  tilt_correction: true         # false: scans taken as level, the IMU ignored (an ablation only)
 
 wall_localizer:
   yaw_range_deg: [-15.0, 15.0]  # G: yaws with which a NORTH-lidar line may be the NORTH wall

@@ -1,5 +1,6 @@
 #include "cdpr_printer/control/print_controller.h"
 
+#include "cdpr_printer/core/pulley.h"
 #include "cdpr_printer/core/yaml_reader.h"
 
 #include <cmath>
@@ -28,6 +29,7 @@ ControllerConfig loadControllerConfigFile(const std::string& path)
         v.inRange("max_motor_speed_fraction", 0.05, 1.0, l.max_motor_speed_fraction);
     l.max_motor_accel_rad_s2 = v.inRange("max_motor_accel_rad_s2", 1.0, 1e5, l.max_motor_accel_rad_s2);
     l.tracking_window_m = v.inRange("tracking_window_m", 0.01, 2.0, l.tracking_window_m);
+    l.ideal_cables = v.boolean("ideal_cables", l.ideal_cables);
   }
   if (root.has("supervisor"))
   {
@@ -65,7 +67,26 @@ PrintController::PrintController(const ControllerConfig& config, const core::Geo
   , law_(config.law, geometry, trajectory_)
   , supervisor_(config.supervisor, geometry, trajectory, trajectory_.length_m(),
                 trajectory_.point(0.0), config.initial_powder_kg)
+  , model_(core::KinematicsModel::fromGeometry(geometry))
+  , ideal_cables_(config.law.ideal_cables)
 {
+}
+
+Eigen::Matrix<double, core::kNumCables, 3> PrintController::idealInverseJacobian(
+    const Eigen::Vector3d& b) const
+{
+  Eigen::Matrix<double, core::kNumCables, 3> j = state_.inverse_jacobian;
+  for (int i = 0; i < core::kNumCables; ++i)
+  {
+    const core::CablePlane plane = core::cablePlane(model_.axis_points[i], b);
+    const core::IdealPulleyCable cable = core::idealPulleyCable(plane, model_.pulley_radius_m);
+    if (cable.ok)
+    {
+      j.row(i) << cable.direction.x() * plane.cos_beta, cable.direction.x() * plane.sin_beta,
+          cable.direction.y();
+    }
+  }
+  return j;
 }
 
 void PrintController::setSlack(int slack_cable, double gamma_error_rad, bool confident)
@@ -130,7 +151,7 @@ ControllerCommand PrintController::run(double now_s, bool new_state)
   }
   ControlInput in;
   in.b_m = state_.b_m;
-  in.inverse_jacobian = state_.inverse_jacobian;
+  in.inverse_jacobian = ideal_cables_ ? idealInverseJacobian(state_.b_m) : state_.inverse_jacobian;
   in.drum_radius_m = state_.drum_radius_m;
   // The slack term only with a cable named with confidence, and only the state's own.
   const bool slack_ok = slack_confident_ && slack_cable_ >= 0 && slack_cable_ == state_.slack_cable;

@@ -94,6 +94,7 @@ LidarModelConfig loadLidarModelConfig(const YamlReader& root)
   c.drum_exclusion_radius_m = nonNegativeOr(r, "drum_exclusion_radius", c.drum_exclusion_radius_m);
   c.drum_exclusion_margin_m = nonNegativeOr(r, "drum_exclusion_margin", c.drum_exclusion_margin_m);
   c.max_tilt_deg = r.has("max_tilt_deg") ? r.inRange("max_tilt_deg", 0.1, 60.0) : c.max_tilt_deg;
+  c.tilt_correction = r.boolean("tilt_correction", c.tilt_correction);
   r.rejectUnknownKeys();
   return c;
 }

@@ -34,6 +34,41 @@ bool parseLidarName(const std::string& name, LidarId* id)
   return false;
 }
 
+LaserScan scanFromDriver(LidarId lidar, double stamp_s, float angle_min, float angle_increment,
+                         float time_increment, float scan_time, float range_min, float range_max,
+                         const std::vector<float>& ranges, bool clockwise)
+{
+  LaserScan s;
+  s.lidar = lidar;
+  s.stamp_s = stamp_s;
+  s.angle_min = angle_min;
+  s.angle_increment = angle_increment;
+  s.range_min = range_min;
+  s.range_max = range_max > 0.0f ? static_cast<double>(range_max)
+                                 : std::numeric_limits<double>::infinity();
+  s.ranges = ranges;
+  double dt = time_increment;
+  if (!(dt > 0.0) && scan_time > 0.0f && ranges.size() > 1)
+  {
+    dt = scan_time / static_cast<double>(ranges.size() - 1);
+  }
+  if (std::isfinite(dt) && dt > 0.0)
+  {
+    setRayTimes(dt, clockwise, &s);
+  }
+  return s;
+}
+
+bool gravityFromSpecificForce(const Eigen::Vector3d& specific_force, Eigen::Vector3d* gravity)
+{
+  if (!specific_force.allFinite() || !(specific_force.norm() > 1e-6))
+  {
+    return false;
+  }
+  *gravity = -specific_force.normalized();
+  return true;
+}
+
 void setRayTimes(double time_increment_s, bool clockwise, LaserScan* scan)
 {
   const int n = scan->size();

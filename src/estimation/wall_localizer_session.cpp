@@ -10,7 +10,7 @@ namespace estimation
 LocalizationSession::LocalizationSession(const core::Geometry& geometry,
                                          const LidarModelConfig& lidar,
                                          const WallLocalizerConfig& config)
-  : config_(config), localizer_(geometry, lidar, config)
+  : config_(config), localizer_(geometry, lidar, config), tilt_correction_(lidar.tilt_correction)
 {
 }
 
@@ -41,7 +41,7 @@ LocalizationSession::Event LocalizationSession::addScan(LaserScan scan, double s
   const double period = std::max(0.1, std::isfinite(scan_time_s) ? scan_time_s : 1.0);
   Stored s;
   const double t0 = scan.stamp_s;
-  tilt_corrected_ = gravity_.mean(t0, t0 + period, &s.gravity);
+  tilt_corrected_ = tilt_correction_ && gravity_.mean(t0, t0 + period, &s.gravity);
   if (!tilt_corrected_)
   {
     s.gravity = Eigen::Vector3d(0.0, 0.0, -1.0);  // no IMU yet: taken as level

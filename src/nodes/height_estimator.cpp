@@ -2,7 +2,7 @@
 // vertical lidar, and the 3D model of the structure (a full scan every few seconds placed in
 // the world with /cdpr/state and the drum yaw of /cdpr/lidar_pose), published as
 // PointCloud2 and saved as PCD at the end of each layer (~end_layer). The work is in
-// estimation::HeightEstimator and estimation::StructureModel.
+// estimation::HeightSession.
 #include <cdpr_printer/CdprState.h>
 #include <cdpr_printer/HeightEstimate.h>
 #include <diagnostic_updater/diagnostic_updater.h>
@@ -11,9 +11,7 @@
 
 #include <filesystem>
 
-#include "cdpr_printer/estimation/height_estimator.h"
-#include "cdpr_printer/estimation/scan_history.h"
-#include "cdpr_printer/estimation/structure_model.h"
+#include "cdpr_printer/estimation/height_session.h"
 #include "cdpr_printer/ros/estimation_conversions.h"
 #include "cdpr_printer/ros/parameters.h"
 
@@ -29,7 +27,7 @@ class HeightEstimatorNode
 public:
   HeightEstimatorNode(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh, const core::Geometry& g,
                       const est::LidarEstimationConfig& c)
-    : height_(g, c.lidar, c.height_estimator), model_(g, c.structure)
+    : session_(g, c)
   {
     clockwise_ = cros::boolParam(pnh, "clockwise", true);
     directory_ = cros::stringParam(pnh, "pcd_directory", "/tmp/cdpr_structure");
@@ -41,17 +39,17 @@ public:
       Eigen::Vector3d gd;
       if (cros::gravityFromImu(*m, Eigen::Quaterniond::Identity(), &gd))
       {
-        gravity_.add(m->header.stamp.toSec(), gd);
+        session_.addGravity(m->header.stamp.toSec(), gd);
       }
     }));
     subs_.push_back(nh.subscribe<cdpr_printer::CdprState>("cdpr/state", 1000, [this](const auto& m) {
       if (m->valid)
       {
-        motion_.add(m->header.stamp.toSec(), Eigen::Vector3d(m->b.x, m->b.y, m->b.z));
+        session_.addState(m->header.stamp.toSec(), Eigen::Vector3d(m->b.x, m->b.y, m->b.z));
       }
     }));
     subs_.push_back(nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
-        "cdpr/lidar_pose", 5, [this](const auto& m) { yaw_ = cros::fromPoseMsg(*m).yaw; }));
+        "cdpr/lidar_pose", 5, [this](const auto& m) { session_.setYaw(cros::fromPoseMsg(*m).yaw); }));
     end_layer_srv_ = pnh.advertiseService("end_layer", &HeightEstimatorNode::onEndLayer, this);
     updater_.setHardwareID("lidar_vertical");
     updater_.add("height", this, &HeightEstimatorNode::diagnose);
@@ -65,58 +63,37 @@ public:
 private:
   void onScan(const sensor_msgs::LaserScan& msg)
   {
-    const est::LaserScan scan = cros::fromMsg(msg, est::LidarId::kVertical, clockwise_);
-    Eigen::Vector3d g(0.0, 0.0, -1.0);
-    tilt_corrected_ = gravity_.mean(scan.stamp_s, scan.stamp_s + msg.scan_time, &g);
-    if (!tilt_corrected_)
+    const est::HeightResult& r =
+        session_.addScan(cros::fromMsg(msg, est::LidarId::kVertical, clockwise_), msg.scan_time);
+    if (!session_.tiltCorrected())
     {
       ROS_WARN_THROTTLE(10.0, "height_estimator: no /drum/imu: the tilt is not corrected");
     }
-    last_ = height_.estimate(scan, g);
-    // z refers to the time its floor points were measured.
-    const double t_mid = last_.ok ? last_.time_s : scan.stamp_s + 0.5 * msg.scan_time;
-    ++scans_;
-    if (!last_.ok)
+    if (!r.ok)
     {
-      ++failures_;
-      ROS_WARN_THROTTLE(5.0, "height_estimator: %s", last_.message.c_str());
+      ROS_WARN_THROTTLE(5.0, "height_estimator: %s", r.message.c_str());
     }
+    const double t_mid = session_.resultStamp();
     cdpr_printer::HeightEstimate h, f;
-    cros::toMsg(last_, false, t_mid, &h);
-    cros::toMsg(last_, true, t_mid, &f);
+    cros::toMsg(r, false, t_mid, &h);
+    cros::toMsg(r, true, t_mid, &f);
     height_pub_.publish(h);
     fictive_pub_.publish(f);
-    addToModel(scan, g, t_mid);
-  }
-
-  void addToModel(const est::LaserScan& scan, const Eigen::Vector3d& g, double t_mid)
-  {
-    if (!model_.due(t_mid))
+    switch (session_.structureEvent())
     {
-      return;
+      case est::HeightSession::StructureEvent::kNoState:
+        ROS_WARN_THROTTLE(30.0, "height_estimator: no /cdpr/state: the structure is not built");
+        break;
+      case est::HeightSession::StructureEvent::kAdded:
+      {
+        sensor_msgs::PointCloud2 cloud;
+        cros::toMsg(session_.model().cloud(), t_mid, "world", &cloud);
+        cloud_pub_.publish(cloud);
+        break;
+      }
+      default:
+        break;
     }
-    if (motion_.size() == 0)
-    {
-      ROS_WARN_THROTTLE(30.0, "height_estimator: no /cdpr/state: the structure is not built");
-      return;
-    }
-    est::DropCounts drops;
-    std::string why;
-    if (!height_.levelledPoints(scan, g, &points_, &drops, &why))
-    {
-      return;
-    }
-    const est::MotionAtTime motion = [this](double t, est::DrumMotionSample* m)
-    { return motion_.at(t, m); };
-    est::placeInWorld(points_, motion, yaw_, t_mid, &world_);
-    if (world_.empty())
-    {
-      return;
-    }
-    model_.addScan(world_, t_mid);
-    sensor_msgs::PointCloud2 cloud;
-    cros::toMsg(model_.cloud(), t_mid, "world", &cloud);
-    cloud_pub_.publish(cloud);
   }
 
   bool onEndLayer(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
@@ -124,8 +101,8 @@ private:
     std::error_code ec;
     std::filesystem::create_directories(directory_, ec);
     std::string path, error;
-    const std::size_t points = model_.cloud().size();
-    res.success = model_.endLayer(directory_, &path, &error);
+    const std::size_t points = session_.model().cloud().size();
+    res.success = session_.model().endLayer(directory_, &path, &error);
     res.message = res.success ? "layer saved to " + path + " (" + std::to_string(points) + " points)"
                               : error;
     ROS_INFO("height_estimator: end of layer: %s", res.message.c_str());
@@ -134,42 +111,35 @@ private:
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& d)
   {
-    if (scans_ == 0)
+    const est::HeightResult& last = session_.last();
+    if (session_.scans() == 0)
     {
       d.summary(DiagnosticStatus::WARN, "no vertical scan yet");
     }
-    else if (!last_.ok)
+    else if (!last.ok)
     {
-      d.summary(DiagnosticStatus::WARN, last_.message);
+      d.summary(DiagnosticStatus::WARN, last.message);
     }
     else
     {
       d.summary(DiagnosticStatus::OK, "ok");
     }
-    d.add("scans", scans_);
-    d.add("failures", failures_);
-    d.add("z of B (m)", last_.z_m);
-    d.add("fictive height (m)", last_.fictive_height_m);
-    d.add("floor points", last_.floor_points);
-    d.add("tilt corrected", tilt_corrected_);
-    d.add("dropped: no return", last_.drops.no_return);
-    d.add("dropped: below range_min", last_.drops.below_min);
-    d.add("dropped: above range_max", last_.drops.above_max);
-    d.add("dropped: on the drum", last_.drops.on_drum);
-    d.add("layer", model_.layer());
-    d.add("structure points", model_.cloud().size());
+    d.add("scans", session_.scans());
+    d.add("failures", session_.failures());
+    d.add("z of B (m)", last.z_m);
+    d.add("fictive height (m)", last.fictive_height_m);
+    d.add("floor points", last.floor_points);
+    d.add("tilt corrected", session_.tiltCorrected());
+    d.add("dropped: no return", last.drops.no_return);
+    d.add("dropped: below range_min", last.drops.below_min);
+    d.add("dropped: above range_max", last.drops.above_max);
+    d.add("dropped: on the drum", last.drops.on_drum);
+    d.add("layer", session_.model().layer());
+    d.add("structure points", session_.model().cloud().size());
   }
 
-  est::HeightEstimator height_;
-  est::StructureModel model_;
-  est::GravityHistory gravity_{1024};
-  est::MotionHistory motion_{2048};
-  std::vector<est::SpacePoint> points_;
-  std::vector<Eigen::Vector3d> world_;
-  est::HeightResult last_;
-  bool clockwise_ = true, tilt_corrected_ = false;
-  double yaw_ = 0.0;
-  long scans_ = 0, failures_ = 0;
+  est::HeightSession session_;
+  bool clockwise_ = true;
   std::string directory_;
   ::ros::Publisher height_pub_, fictive_pub_, cloud_pub_;
   std::vector<::ros::Subscriber> subs_;

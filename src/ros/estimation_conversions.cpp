@@ -17,25 +17,9 @@ constexpr double kUnknownVariance = 1e6;
 estimation::LaserScan fromMsg(const sensor_msgs::LaserScan& msg, estimation::LidarId lidar,
                               bool clockwise)
 {
-  estimation::LaserScan s;
-  s.lidar = lidar;
-  s.stamp_s = msg.header.stamp.toSec();
-  s.angle_min = msg.angle_min;
-  s.angle_increment = msg.angle_increment;
-  s.range_min = msg.range_min;
-  s.range_max = msg.range_max > 0.0f ? static_cast<double>(msg.range_max)
-                                     : std::numeric_limits<double>::infinity();
-  s.ranges = msg.ranges;
-  double dt = msg.time_increment;
-  if (!(dt > 0.0) && msg.scan_time > 0.0f && msg.ranges.size() > 1)
-  {
-    dt = msg.scan_time / static_cast<double>(msg.ranges.size() - 1);
-  }
-  if (std::isfinite(dt) && dt > 0.0)
-  {
-    estimation::setRayTimes(dt, clockwise, &s);
-  }
-  return s;
+  return estimation::scanFromDriver(lidar, msg.header.stamp.toSec(), msg.angle_min,
+                                    msg.angle_increment, msg.time_increment, msg.scan_time,
+                                    msg.range_min, msg.range_max, msg.ranges, clockwise);
 }
 
 bool gravityFromImu(const sensor_msgs::Imu& msg, const Eigen::Quaterniond& imu_to_drum,
@@ -43,12 +27,7 @@ bool gravityFromImu(const sensor_msgs::Imu& msg, const Eigen::Quaterniond& imu_t
 {
   const Eigen::Vector3d f(msg.linear_acceleration.x, msg.linear_acceleration.y,
                           msg.linear_acceleration.z);
-  if (!f.allFinite() || !(f.norm() > 1e-6))
-  {
-    return false;
-  }
-  *gravity_drum = -(imu_to_drum * f).normalized();
-  return true;
+  return estimation::gravityFromSpecificForce(imu_to_drum * f, gravity_drum);
 }
 
 void toMsg(const estimation::Candidate& c, cdpr_printer::LocalizationCandidate* msg)

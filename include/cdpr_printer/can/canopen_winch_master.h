@@ -18,6 +18,7 @@
 #define CDPR_PRINTER_CAN_CANOPEN_WINCH_MASTER_H
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -52,6 +53,17 @@ public:
   CycleState latest() const override;
   std::string realtimeStatus() const override;
   const WinchDriverConfig& config() const { return config_; }
+
+  /// Lockstep use (a simulator in the same process steps the master): instead of start(),
+  /// no thread is started and `clock_ns` is the machine clock (ns). The caller then runs
+  /// the cycle itself: syncNow() at each SYNC time, pollNow() whenever frames may be in.
+  void startStepped(std::function<int64_t()> clock_ns);
+  /// One SYNC at the clock's now: what the SYNC thread does at its deadline.
+  void syncNow();
+  /// Handles every frame waiting on the bus, runs the timers and closes the cycle when due
+  /// (its state goes to the cycle callback): what the receive thread does. Returns the
+  /// frames handled.
+  int pollNow();
   /// Age (machine s) beyond which a command no longer counts: command_timeout, kept at least
   /// its real-time wall length when time-scaled (like the loss detection, see lossScale()).
   double commandTimeoutS() const;
@@ -77,6 +89,10 @@ private:
 
   void syncLoop();
   void receiveLoop();
+  /// One SYNC cycle at machine time `wake` (deadline: when it was due).
+  void syncCycle(int64_t wake, int64_t deadline);
+  /// One receive of at most timeout_ns (wall) and what follows it; false on a timeout.
+  bool receiveOnce(int64_t timeout_ns);
   /// Machine time (ns): the monotonic clock, run time_scale times faster from construction.
   int64_t nowNs() const;
   /// Factor on the heartbeat timeout and the missed-SYNC limit (>= 1, see time_scale).
@@ -142,6 +158,11 @@ private:
   std::string realtime_status_;
 
   std::atomic<bool> running_{false};
+  std::function<int64_t()> stepped_clock_;
+  // SYNC cycle bookkeeping (the SYNC thread, or syncNow()).
+  int64_t next_heartbeat_ns_ = -1;
+  int64_t previous_sync_ns_ = 0;
+  int64_t last_reopen_try_ns_ = 0;
   std::thread sync_thread_;
   int64_t clock_epoch_ns_ = 0;
   std::thread receive_thread_;

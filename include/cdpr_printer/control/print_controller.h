@@ -8,6 +8,7 @@
 #include "cdpr_printer/control/trajectory.h"
 #include "cdpr_printer/control/velocity_controller.h"
 #include "cdpr_printer/core/config.h"
+#include "cdpr_printer/core/kinematics.h"
 
 #include <array>
 #include <cstdint>
@@ -82,11 +83,14 @@ public:
   ControllerCommand onTick(double now_s);
 
   PrintSupervisor& supervisor() { return supervisor_; }
+  const PrintSupervisor& supervisor() const { return supervisor_; }
   const Trajectory& trajectory() const { return trajectory_; }
   const TrajectoryConfig& trajectoryConfig() const { return trajectory_config_; }
 
 private:
   ControllerCommand run(double now_s, bool new_state);
+  /// J^-1 of straight cables at b (the ideal-cable ablation).
+  Eigen::Matrix<double, core::kNumCables, 3> idealInverseJacobian(const Eigen::Vector3d& b) const;
 
   TrajectoryConfig trajectory_config_;
   Trajectory trajectory_;
@@ -101,6 +105,8 @@ private:
   bool slack_confident_ = false;
   StopReason last_stop_ = StopReason::kNone;
   uint32_t stops_ = 0;
+  core::KinematicsModel model_;
+  bool ideal_cables_ = false;
 };
 
 }  // namespace control

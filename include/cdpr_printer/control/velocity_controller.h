@@ -36,6 +36,9 @@ struct VelocityControllerConfig
   double max_motor_accel_rad_s2 = 400.0;
   /// How far along the curve the closest point may move in one update (m).
   double tracking_window_m = 0.15;
+  /// true: J^-1 from straight (massless, rigid) cables from B to their pulleys instead of the
+  /// estimated state's Irvine tangents (an ablation of the method, never for the machine).
+  bool ideal_cables = false;
 };
 
 /// What the law needs of the estimated state (one /cdpr/state).

@@ -31,6 +31,9 @@ struct LidarModelConfig
   double drum_exclusion_margin_m = 0.03;
   /// A gravity direction further than this from the drum axis is rejected (IMU fault).
   double max_tilt_deg = 20.0;
+  /// false: the scans are taken as level, the IMU's gravity is not used to correct them
+  /// (an ablation of the method, never for the machine).
+  bool tilt_correction = true;
 
   double sigma(double range_m) const;
 };

@@ -61,6 +61,17 @@ struct LaserScan
 /// a clockwise head (the RPLIDAR A1) measures the last index first, at stamp_s.
 void setRayTimes(double time_increment_s, bool clockwise, LaserScan* scan);
 
+/// A scan as a driver lays it out (sensor_msgs/LaserScan's fields, as rplidar_ros publishes
+/// them): range_max <= 0 means unbounded; the ray times from time_increment, or from
+/// scan_time spread over the rays when time_increment is not given.
+LaserScan scanFromDriver(LidarId lidar, double stamp_s, float angle_min, float angle_increment,
+                         float time_increment, float scan_time, float range_min, float range_max,
+                         const std::vector<float>& ranges, bool clockwise);
+
+/// Gravity direction in the drum frame (unit, pointing down) from an accelerometer's specific
+/// force at rest; false when it is not finite or zero.
+bool gravityFromSpecificForce(const Eigen::Vector3d& specific_force, Eigen::Vector3d* gravity);
+
 /// Why rays were not used.
 struct DropCounts
 {

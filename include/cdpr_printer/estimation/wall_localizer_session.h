@@ -96,6 +96,7 @@ private:
   double b_height_ = std::numeric_limits<double>::quiet_NaN(), b_height_variance_ = 1e6;
   long fixes_ = 0, failures_ = 0, dark_scans_ = 0;
   bool tilt_corrected_ = true;
+  bool tilt_correction_ = true;
   std::string message_;
   ScanStatistics stats_;
 };

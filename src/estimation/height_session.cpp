@@ -1,0 +1,64 @@
+#include "cdpr_printer/estimation/height_session.h"
+
+namespace cdpr_printer
+{
+namespace estimation
+{
+HeightSession::HeightSession(const core::Geometry& geometry, const LidarEstimationConfig& config)
+  : height_(geometry, config.lidar, config.height_estimator)
+  , model_(geometry, config.structure)
+  , tilt_correction_(config.lidar.tilt_correction)
+{
+}
+
+const HeightResult& HeightSession::addScan(const LaserScan& scan, double scan_time_s)
+{
+  Eigen::Vector3d g(0.0, 0.0, -1.0);
+  tilt_corrected_ = tilt_correction_ && gravity_.mean(scan.stamp_s, scan.stamp_s + scan_time_s, &g);
+  if (!tilt_corrected_)
+  {
+    g = Eigen::Vector3d(0.0, 0.0, -1.0);  // taken as level
+  }
+  last_ = height_.estimate(scan, g);
+  // z refers to the time its floor points were measured.
+  stamp_s_ = last_.ok ? last_.time_s : scan.stamp_s + 0.5 * scan_time_s;
+  ++scans_;
+  if (!last_.ok)
+  {
+    ++failures_;
+  }
+  addToModel(scan, g, stamp_s_);
+  return last_;
+}
+
+void HeightSession::addToModel(const LaserScan& scan, const Eigen::Vector3d& g, double t_mid)
+{
+  structure_event_ = StructureEvent::kNotDue;
+  if (!model_.due(t_mid))
+  {
+    return;
+  }
+  structure_event_ = StructureEvent::kNoState;
+  if (motion_.size() == 0)
+  {
+    return;
+  }
+  structure_event_ = StructureEvent::kNoPoints;
+  DropCounts drops;
+  std::string why;
+  if (!height_.levelledPoints(scan, g, &points_, &drops, &why))
+  {
+    return;
+  }
+  const MotionAtTime motion = [this](double t, DrumMotionSample* m) { return motion_.at(t, m); };
+  placeInWorld(points_, motion, yaw_, t_mid, &world_);
+  if (world_.empty())
+  {
+    return;
+  }
+  model_.addScan(world_, t_mid);
+  structure_event_ = StructureEvent::kAdded;
+}
+
+}  // namespace estimation
+}  // namespace cdpr_printer

@@ -1,0 +1,203 @@
+// cdpr_simulate: the whole printer on the simulated machine, headless, in lockstep, as fast as
+// it goes (closed_loop::ClosedLoop): no ROS master, no wall clock. Prints the main job's
+// summary (sim_score's lines), the wall time and the speed-up, the memory, and optionally
+// writes a bag with the topics of launch/record.launch plus /sim/truth.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "cdpr_printer/closed_loop/closed_loop.h"
+#include "cdpr_printer/core/config.h"
+#include "simulate_bag.h"
+#include "tool_options.h"
+
+using namespace cdpr_printer;
+
+namespace
+{
+/// Resident and peak memory of this process (MB), from /proc/self/status.
+void memoryMb(double* rss_mb, double* peak_mb)
+{
+  *rss_mb = *peak_mb = 0.0;
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+  {
+    long kb = 0;
+    if (std::sscanf(line.c_str(), "VmRSS: %ld kB", &kb) == 1)
+      *rss_mb = kb / 1024.0;
+    else if (std::sscanf(line.c_str(), "VmHWM: %ld kB", &kb) == 1)
+      *peak_mb = kb / 1024.0;
+  }
+}
+
+class ProgressBar
+{
+public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled) {}
+  void update(double done_s, double total_s, double wall_s, bool force = false)
+  {
+    if (!enabled_ || (!force && wall_s - last_wall_s_ < 0.25))
+    {
+      return;
+    }
+    last_wall_s_ = wall_s;
+    const double f = total_s > 0.0 ? std::min(1.0, done_s / total_s) : 0.0;
+    const int width = 30;
+    const int filled = static_cast<int>(f * width + 0.5);
+    std::fprintf(stderr, "\r[%s%s] %5.1f %%  %8.1f / %.0f s machine, %6.1f s wall, %5.1fx",
+                 std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(),
+                 100.0 * f, done_s, total_s, wall_s, wall_s > 0.0 ? done_s / wall_s : 0.0);
+    std::fflush(stderr);
+  }
+  void finish()
+  {
+    if (enabled_)
+    {
+      std::fprintf(stderr, "\n");
+    }
+  }
+
+private:
+  bool enabled_;
+  double last_wall_s_ = -1.0;
+};
+
+std::string layerLine(const closed_loop::LayerEstimateError& e)
+{
+  char text[160];
+  std::snprintf(text, sizeof(text), "layer %d: %.2f mm mean, %.2f mm max (%ld states)", e.layer,
+                1e3 * e.mean_m, 1e3 * e.max_m, e.states);
+  return text;
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  tools::ToolOptions options(
+      "cdpr_simulate", "[options]",
+      "The whole printer on the simulated machine, headless, in lockstep and as fast as it goes:\n"
+      "plant, sensors, the CiA 402 drives and the winch driver's CANopen master on an in-process\n"
+      "bus, the four estimators, the controller; then the main job's summary. Exit status 0:\n"
+      "PASS, 1: FAIL or not finished, 2: bad option or configuration.");
+  options.value("trajectory", core::configPath("trajectories/default.yaml"), "trajectory file")
+      .value("layers", "1", "layers to print (0: the trajectory file's)")
+      .value("seed", "42", "seed of the sensor noise (0: the sensors file's)")
+      .value("duration-s", "0", "stop after this much machine time (s; 0: when the print is done)")
+      .value("bag", "write a rosbag with the topics of record.launch plus /sim/truth")
+      .value("light-barrier-rate", "0", "light-barrier crossings per hour of machine time, at random")
+      .value("min-self-intersections", "2", "trajectory check (0 for test curves)")
+      .flag("constant-radius", "ablation: drum radii stay at their initial value")
+      .flag("no-slack-regulation", "ablation: no gamma_t - gamma_m term on the slack cable")
+      .flag("no-tilt-correction", "ablation: lidar scans taken as level (IMU not used)")
+      .flag("ideal-cables", "ablation: the controller's J^-1 from straight rigid cables")
+      .flag("progress", "progress bar on stderr even when it is not a terminal")
+      .flag("no-progress", "no progress bar");
+  const auto outcome = options.parse(argc, argv, std::cout, std::cerr);
+  if (outcome != tools::ToolOptions::Outcome::kRun)
+  {
+    return tools::ToolOptions::exitStatus(outcome);
+  }
+  closed_loop::ClosedLoopOptions o;
+  try
+  {
+    o.trajectory_path = options.text("trajectory");
+    o.layers = static_cast<int>(options.integer("layers", 0, 100000));
+    o.seed = static_cast<std::uint64_t>(options.integer("seed", 0, 4294967295L));
+    o.duration_s = options.number("duration-s", 0.0, 1e8);
+    o.light_barrier_rate_per_hour = options.number("light-barrier-rate", 0.0, 3600.0);
+    o.min_self_intersections = static_cast<int>(options.integer("min-self-intersections", 0, 1000));
+    o.ablations.constant_radius = options.flagSet("constant-radius");
+    o.ablations.no_slack_regulation = options.flagSet("no-slack-regulation");
+    o.ablations.no_tilt_correction = options.flagSet("no-tilt-correction");
+    o.ablations.ideal_cables = options.flagSet("ideal-cables");
+  }
+  catch (const tools::OptionError& e)
+  {
+    return options.fail(e.what(), std::cerr);
+  }
+  const auto wall0 = std::chrono::steady_clock::now();
+  const auto wall = [&wall0]
+  { return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(); };
+  std::unique_ptr<closed_loop::ClosedLoopObserver> recorder;
+  std::unique_ptr<closed_loop::ClosedLoop> loop;
+  try
+  {
+    if (options.given("bag"))
+    {
+      recorder = tools::makeBagRecorder(options.text("bag"));
+    }
+    loop = std::make_unique<closed_loop::ClosedLoop>(o, recorder.get());
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "cdpr_simulate: " << e.what() << std::endl;
+    return 2;
+  }
+  double rss0_mb = 0.0, peak_mb = 0.0;
+  memoryMb(&rss0_mb, &peak_mb);
+  const double setup_s = wall();
+  ProgressBar bar(!options.flagSet("no-progress") &&
+                  (options.flagSet("progress") || isatty(STDERR_FILENO)));
+  // The bar's total: the nominal print time (the run's own limit when it is shorter).
+  const double nominal_s = loop->layersRequested() * loop->controller().trajectory().length_m() /
+                           loop->controller().trajectoryConfig().speed_m_s;
+  const double total_s = o.duration_s > 0.0 ? o.duration_s : std::min(loop->endTime(), nominal_s + 60.0);
+  const double t0 = wall();
+  long steps = 0;
+  try
+  {
+    while (loop->step())
+    {
+      if (++steps % 100 == 0)
+      {
+        bar.update(loop->machineTime(), total_s, wall() - t0);
+      }
+    }
+  }
+  catch (const std::exception& e)
+  {
+    bar.finish();
+    std::cerr << "cdpr_simulate: at t = " << loop->machineTime() << " s: " << e.what() << std::endl;
+    return 1;
+  }
+  const double run_s = wall() - t0;
+  bar.update(loop->machineTime(), total_s, run_s, true);
+  bar.finish();
+  recorder.reset();  // closes the bag
+  double rss1_mb = 0.0;
+  memoryMb(&rss1_mb, &peak_mb);
+
+  std::printf("\n%s", loop->summary(run_s).c_str());
+  std::printf("%-28s%8.1f s of machine time in %.1f s of wall clock (%.1fx; set-up %.1f s)\n",
+              "lockstep run", loop->machineTime(), run_s, run_s > 0 ? loop->machineTime() / run_s : 0.0,
+              setup_s);
+  std::printf("%-28s%8.1f MB after set-up, %.1f MB at the end (peak %.1f MB)\n", "memory (RSS)",
+              rss0_mb, rss1_mb, peak_mb);
+  std::printf("%-28s%8ld\n", "light-barrier crossings", loop->lightBarrierCrossings());
+  const auto& layers = loop->layerErrors();
+  if (!layers.empty())
+  {
+    std::printf("%-28s%s\n", "B estimate, first layer", layerLine(layers.front()).c_str());
+    if (layers.size() > 1)
+    {
+      std::printf("%-28s%s\n", "B estimate, last layer", layerLine(layers.back()).c_str());
+    }
+  }
+  if (!loop->lastWarning().empty())
+  {
+    std::printf("%-28s%s\n", "last warning", loop->lastWarning().c_str());
+  }
+  if (options.given("bag"))
+  {
+    std::printf("%-28s%s\n", "bag", options.text("bag").c_str());
+  }
+  std::fflush(stdout);
+  return loop->finished() && loop->scorer().passed() ? 0 : 1;
+}
