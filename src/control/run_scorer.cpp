@@ -12,6 +12,7 @@ namespace control
 namespace
 {
 constexpr double kTruthHistoryS = 10.0;
+constexpr double kMaxSlackExtraM = 0.3;
 constexpr double kSpeedWindowS = 1.0;
 
 double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
@@ -173,6 +174,12 @@ void RunScorer::addEstimate(const EstimateSample& e)
     radius_error_.add(e.drum_radius_m[i] - truth.drum_radius_m[i]);
   }
   const double extra = slackExtra(truth);
+  // Beyond 0.3 m the IK's taut length comes from another branch of the triplet (no cable of
+  // this machine hangs that slack while printing): not a length of the slack cable.
+  if (std::isfinite(extra) && printing_ && std::abs(extra) <= kMaxSlackExtraM)
+  {
+    slack_extra_.add(extra);
+  }
   if (std::isfinite(extra) && extra >= goals_.slack_min_extra_m)
   {
     ++slack_checked_;

@@ -151,6 +151,7 @@ int main(int argc, char** argv)
   const double total_s = o.duration_s > 0.0 ? o.duration_s : std::min(loop->endTime(), nominal_s + 60.0);
   const double t0 = wall();
   long steps = 0;
+  std::size_t layers_reported = 0;
   try
   {
     while (loop->step())
@@ -158,6 +159,19 @@ int main(int argc, char** argv)
       if (++steps % 100 == 0)
       {
         bar.update(loop->machineTime(), total_s, wall() - t0);
+        // A layer is over when the next one has begun: its line, with the memory then.
+        const auto& layers = loop->layerErrors();
+        if (loop->layersRequested() > 1 && layers.size() > layers_reported + 1)
+        {
+          double rss_mb = 0.0, peak = 0.0;
+          memoryMb(&rss_mb, &peak);
+          bar.finish();
+          std::printf("%-28s%s, at %.0f s, RSS %.1f MB, %ld light-barrier crossings\n",
+                      "B estimate", layerLine(layers[layers_reported]).c_str(), loop->machineTime(),
+                      rss_mb, loop->lightBarrierCrossings());
+          std::fflush(stdout);
+          ++layers_reported;
+        }
       }
     }
   }
@@ -181,6 +195,10 @@ int main(int argc, char** argv)
   std::printf("%-28s%8.1f MB after set-up, %.1f MB at the end (peak %.1f MB)\n", "memory (RSS)",
               rss0_mb, rss1_mb, peak_mb);
   std::printf("%-28s%8ld\n", "light-barrier crossings", loop->lightBarrierCrossings());
+  const control::Statistic& extra = loop->scorer().slackExtraLength();
+  std::printf("%-28s%8.2f mm mean, %.2f mm std, %.2f mm max (truth, while printing)\n",
+              "slack cable extra length", 1e3 * extra.mean(), 1e3 * extra.stddev(),
+              1e3 * extra.maxAbs());
   const auto& layers = loop->layerErrors();
   if (!layers.empty())
   {

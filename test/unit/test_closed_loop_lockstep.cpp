@@ -108,6 +108,24 @@ TEST(ClosedLoop, ConstantRadiusLetsTheEstimateDriftWithoutLidar)
   EXPECT_GT(constant, 1.25 * estimated) << "estimated " << estimated << " m, constant " << constant;
 }
 
+TEST(ClosedLoop, WithoutSlackRegulationTheSlackCableHangsSlacker)
+{
+  // The gamma_t - gamma_m term keeps the slack cable a few millimetres slack; without it the
+  // cable's extra length is whatever the other three leave it.
+  const auto extra_length = [](bool regulated)
+  {
+    closed_loop::ClosedLoopOptions o = circle(50.0);
+    o.ablations.no_slack_regulation = !regulated;
+    closed_loop::ClosedLoop loop(o);
+    loop.run();
+    EXPECT_GT(loop.scorer().slackExtraLength().count(), 1000);
+    return loop.scorer().slackExtraLength().mean();
+  };
+  const double regulated = extra_length(true);
+  const double free = extra_length(false);
+  EXPECT_GT(free, 2.0 * regulated) << "regulated " << regulated << " m, free " << free << " m";
+}
+
 TEST(ClosedLoop, LightBarrierCrossingsStopAndResume)
 {
   closed_loop::ClosedLoopOptions o = circle(40.0);

@@ -95,6 +95,9 @@ public:
 
   const Statistic& tracking() const { return tracking_; }
   const Statistic& estimateError() const { return estimate_error_; }
+  /// True extra length of the slack cable over its taut length (m), states while printing
+  /// (within 0.3 m: beyond, the IK answered for another branch).
+  const Statistic& slackExtraLength() const { return slack_extra_; }
   double slackRate() const { return slack_checked_ ? double(slack_right_) / slack_checked_ : 1.0; }
 
 private:
@@ -119,6 +122,7 @@ private:
   double printed_distance_m_ = 0.0, printed_time_s_ = 0.0;
   Statistic speed_windows_;
   double window_distance_m_ = 0.0, window_time_s_ = 0.0;
+  Statistic slack_extra_;
   Statistic estimate_error_, radius_error_, fk_time_us_, localisation_, yaw_error_, height_;
   long states_ = 0, certified_ = 0, invalid_ = 0;
   long slack_checked_ = 0, slack_right_ = 0;
