@@ -468,6 +468,35 @@ bool StateEstimator::anchorAt(const HistoryEntry& at, const Eigen::Vector3d& b, 
   return true;
 }
 
+bool StateEstimator::shiftAnchor(const HistoryEntry& at, const Eigen::Vector3d& correction,
+                                 const char** why)
+{
+  // Every cable's pay-out moves along its tangent at B (the state's J^-1): B moves by the
+  // correction and the tensions stay shared as they are, whichever cables carry the load.
+  // Re-solving the triplet instead assumes the fourth cable carries nothing, which is wrong
+  // while it takes load at a hand-over, and pulls B off the fix.
+  const Eigen::Matrix<double, core::kNumCables, 3>& jinv = state_.inverse_jacobian;
+  for (int k = 0; k < core::kNumCables; ++k)
+  {
+    payout_m_[k] += jinv.row(k).dot(correction);
+  }
+  // A cable that really hangs slack takes its length from its measured angle (its extra
+  // length is what the accelerometer sees), as on a full anchor.
+  const SlackInput* slack = slackAt(at.t);
+  if (slack && slack->slack_cable >= 0 && slack->slack_cable < core::kNumCables &&
+      state_.tension_n[slack->slack_cable] < config_.min_anchor_tension_n)
+  {
+    const int k = slack->slack_cable;
+    AnchorPayouts a;
+    if (anchorPayouts(at.b + correction, slack, false, &a) && a.known[k] && a.slack_cable == k)
+    {
+      payout_m_[k] = a.payout_m[k] + kTwoPi * radius_.radius(k) * (turns_[k] - at.turns[k]);
+    }
+  }
+  *why = "ok";
+  return true;
+}
+
 void StateEstimator::tryFirstAnchor(FixResult* result)
 {
   if (!(pending_pose_ && pending_height_ && have_turns_))
@@ -601,7 +630,10 @@ FixResult StateEstimator::applyFix(double stamp_s, const Eigen::Vector3d& measur
   const Eigen::Vector3d correction = gain.cwiseProduct(innovation);
   res.correction_m = correction;
   const char* why = "";
-  if (!anchorAt(h, h.b + correction, false, &why))
+  // A full anchor while the lengths are provisional or the last FK did not certify (its J^-1
+  // is stale); else the shift along the cables' tangents.
+  const bool shift = !hard && !provisional_ && state_.fk_certified;
+  if (!(shift ? shiftAnchor(h, correction, &why) : anchorAt(h, h.b + correction, false, &why)))
   {
     res.outcome = FixOutcome::kInvalid;
     res.message = why;

@@ -270,6 +270,9 @@ private:
   bool historyAt(double t, HistoryEntry* out) const;
   /// Sets the cable pay-outs so that B was `b` at the history entry `at` (the slack cable
   /// from dL0 when `slack_known`, else left as it is when `keep_slack`).
+  /// A fix's correction: every pay-out shifted along its cable's tangent (the slack cable's
+  /// from its measured angle); `at`: the history entry of the fix.
+  bool shiftAnchor(const HistoryEntry& at, const Eigen::Vector3d& correction, const char** why);
   bool anchorAt(const HistoryEntry& at, const Eigen::Vector3d& b, bool initial, const char** why);
   /// What a fix at B says about each cable's pay-out.
   struct AnchorPayouts
