@@ -158,6 +158,55 @@ def dump(path, name, points, speed=0.03, layers=146, first_layer_height=1.0, lay
     lines.append("  first_layer_height: %r" % float(first_layer_height))
     lines.append("  layer_rise: %r" % float(layer_rise))
     for key, value in (extra or {}).items():
-        lines.append("  %s: %s" % (key, yaml.safe_dump(value, default_flow_style=True).strip()))
+        # One line per key: a wrapped flow collection would continue at the key's indentation.
+        lines.append("  %s: %s" % (key, yaml.safe_dump(value, default_flow_style=True,
+                                                       width=1 << 20).strip()))
     with open(path, "w") as stream:
         stream.write("\n".join(lines) + "\n")
+
+
+def crossings(closed):
+    """Crossings of a closed polyline with itself: the index pairs (i, j) of
+    polyline_crossings (same test, same order) with the crossing points and the angles between
+    the two strands (deg, 0..90). A grid of cells twice the longest segment keeps it near
+    linear in the number of segments: two crossing segments start in neighbouring cells."""
+    a = np.asarray(closed[:-1], dtype=float)
+    b = np.asarray(closed[1:], dtype=float)
+    n = len(a)
+    none = (np.zeros((0, 2), dtype=int), np.zeros((0, 2)), np.zeros(0))
+    if n < 4:
+        return none
+    cell_size = 2.0 * max(float(np.max(np.linalg.norm(b - a, axis=1))), 1e-12)
+    cell = np.floor((a - a.min(axis=0)) / cell_size).astype(np.int64)
+    stride = int(cell[:, 1].max()) + 3
+    key = (cell[:, 0] + 1) * stride + cell[:, 1] + 1
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    first, second = [], []
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            lo = np.searchsorted(sorted_key, key + dx * stride + dy, side="left")
+            hi = np.searchsorted(sorted_key, key + dx * stride + dy, side="right")
+            counts = hi - lo
+            within = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+            first.append(np.repeat(np.arange(n), counts))
+            second.append(order[np.repeat(lo, counts) + within])
+    i = np.concatenate(first)
+    j = np.concatenate(second)
+    keep = (j >= i + 2) & ~((i == 0) & (j == n - 1))
+    i, j = i[keep], j[keep]
+    d = b[i] - a[i]
+    e = b[j] - a[j]
+    denom = d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0]
+    w = a[j] - a[i]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / denom
+        t = (w[:, 0] * d[:, 1] - w[:, 1] * d[:, 0]) / denom
+    hit = (np.abs(denom) > 1e-15) & (s >= 0) & (s < 1) & (t >= 0) & (t < 1)
+    i, j, s, d, e = i[hit], j[hit], s[hit], d[hit], e[hit]
+    rank = np.lexsort((j, i))
+    i, j, s, d, e = i[rank], j[rank], s[rank], d[rank], e[rank]
+    points = a[i] + s[:, None] * d
+    cosine = np.abs(np.sum(d * e, axis=1)) / (np.linalg.norm(d, axis=1) * np.linalg.norm(e, axis=1))
+    angles = np.degrees(np.arccos(np.minimum(1.0, cosine)))
+    return np.c_[i, j], points, angles
