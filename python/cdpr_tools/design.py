@@ -49,8 +49,9 @@ ATTEMPTS_BEFORE_FIRST = 3000
 ATTEMPTS_PER_CURVE = 400
 
 FAMILIES = ("loops", "rosette", "lissajous", "wheels")
-# Draw probabilities: the last two pass the checks less often, they are drawn more often.
-FAMILY_WEIGHTS = (0.15, 0.15, 0.35, 0.35)
+# Draw probabilities, so that each family gives a fair share of the accepted curves (the
+# rosettes pass the checks most often, the Lissajous ribbons least).
+FAMILY_WEIGHTS = (0.22, 0.08, 0.35, 0.35)
 REJECTIONS = ("too large for the workspace", "turn tighter than the minimum radius",
               "fewer crossings than required", "grazing crossing", "stacked crossings",
               "spline check failed")
@@ -289,20 +290,23 @@ class Generator:
         self.feasible_hi = 0.0
 
     def _measure(self, base, detail, weights):
-        """For each weight: (length, smallest radius, extent x and y) of base + w detail."""
-        pb, pd = base[0][None], detail[0][None]
-        w = np.asarray(weights, dtype=float)[:, None, None]
-        p = pb + w * pd
-        d1 = base[1][None] + w * detail[1][None]
-        d2 = base[2][None] + w * detail[2][None]
-        step = np.linalg.norm(p - np.roll(p, -1, axis=1), axis=2)
-        length = np.sum(step, axis=1)
-        cross = np.abs(d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0])
-        speed = np.linalg.norm(d1, axis=2)
+        """For each weight w: (length, smallest radius, extent x and y) of base + w detail.
+        |p'|^2 and p' x p'' are quadratics in w: their coefficients are computed once."""
+        (bx, by), (b1x, b1y), (b2x, b2y) = (base[k].T for k in range(3))
+        (dx, dy), (d1x, d1y), (d2x, d2y) = (detail[k].T for k in range(3))
+        w = np.asarray(weights, dtype=float)[:, None]
+        speed2 = (b1x * b1x + b1y * b1y) + w * (2.0 * (b1x * d1x + b1y * d1y)) + \
+            w * w * (d1x * d1x + d1y * d1y)
+        cross = (b1x * b2y - b1y * b2x) + w * (b1x * d2y + d1x * b2y - b1y * d2x - d1y * b2x) + \
+            w * w * (d1x * d2y - d1y * d2x)
+        speed = np.sqrt(speed2)
+        length = np.sum(speed, axis=1) * (2.0 * math.pi / len(self.t))
+        curvature = np.max(np.abs(cross) / (speed2 * speed), axis=1)
         with np.errstate(divide="ignore"):
-            radius = np.min(np.where(cross > 0, speed ** 3 / np.maximum(cross, 1e-300), np.inf),
-                            axis=1)
-        extent = np.ptp(p, axis=1)
+            radius = np.where(curvature > 0.0, 1.0 / curvature, np.inf)
+        x = bx + w * dx
+        y = by + w * dy
+        extent = np.c_[np.ptp(x, axis=1), np.ptp(y, axis=1)]
         return length, radius, extent
 
     def _limits(self, length, radius, extent):
@@ -342,8 +346,10 @@ class Generator:
         if not r[0] <= self.length <= f[0]:
             weight = _WEIGHTS[k]
             length, radius, extent = self._measure(base, detail, [weight])
-        s = self.length / float(length[0])
-        closed = s * (base[0] + weight * detail[0])
+        closed = base[0] + weight * detail[0]
+        s = self.length / float(np.sum(np.linalg.norm(np.diff(np.vstack([closed, closed[:1]]),
+                                                               axis=0), axis=1)))
+        closed = s * closed
         _, crossing_xy, angles = trajectory.crossings(np.vstack([closed, closed[:1]]))
         if len(angles) < self.min_crossings:
             self.rejections["fewer crossings than required"] += 1
