@@ -544,9 +544,11 @@ def write_contact_sheet(path, designs, workspace, title):
     pitch_x = width * 1.12
     pitch_y = height * 1.22
     cell_in = 1.25
-    figure = pyplot.figure(figsize=(columns * cell_in * pitch_x / pitch_y + 0.4,
-                                    rows * cell_in + 0.6), dpi=100)
-    axes = figure.add_axes([0.01, 0.01, 0.98, 0.98 - 0.45 / (rows * cell_in + 0.6)])
+    # Two lines of title on top, at least 5 inches wide so that they fit.
+    figure_w = max(5.0, columns * cell_in * pitch_x / pitch_y + 0.4)
+    figure_h = rows * cell_in + 0.75
+    figure = pyplot.figure(figsize=(figure_w, figure_h), dpi=100)
+    axes = figure.add_axes([0.01, 0.01, 0.98, 0.98 - 0.6 / figure_h])
     for k, d in enumerate(designs):
         col, row = k % columns, k // columns
         offset = (col * pitch_x - workspace.x[0], -row * pitch_y - workspace.y[0])
@@ -560,11 +562,11 @@ def write_contact_sheet(path, designs, workspace, title):
                   "%d  r%.2f  x%d" % (d.index, d.scores["min_radius_m"],
                                       d.scores["self_intersections"]),
                   fontsize=6.5, va="bottom", ha="left")
-    axes.set_aspect("equal")
+    axes.set_aspect("equal", anchor="N")
     axes.set_xlim(-0.05 * width, columns * pitch_x)
     axes.set_ylim(-(rows - 1) * pitch_y - 0.05 * height, height * 1.18)
     axes.axis("off")
-    figure.suptitle(title, fontsize=9, y=0.995)
+    figure.suptitle(title, fontsize=9, y=1.0 - 0.08 / figure_h, va="top")
     figure.savefig(path)
     pyplot.close(figure)
     return path
