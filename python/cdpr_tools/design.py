@@ -380,11 +380,12 @@ class Generator:
 
 
 def lengths_hint(generator):
-    """'lengths from A to B m' that some tried shape would have allowed, or ''."""
+    """'lengths from A to B m' at which some tried shape fits and turns wide enough, or ''."""
     if not generator.feasible_lo <= generator.feasible_hi:
         return ""
     lo, hi = generator.feasible_lo, generator.feasible_hi
-    return "; with these bounds the generator's shapes allow lengths from %.1f to %.1f m" % (lo, hi)
+    return ("; the shapes tried fit and turn wide enough (before the crossing checks) at lengths"
+            " from %.1f to %.1f m" % (lo, hi))
 
 
 def design(count, seed, workspace, length=28.0, speed=0.03, layers=146,
