@@ -32,7 +32,7 @@ protected:
     b_ = std::make_unique<UnixCanBus>(path_);
     c_ = std::make_unique<UnixCanBus>(path_);
     // Wait until the hub has accepted all three.
-    for (int i = 0; i < 200 && hub_->stats().peers < 3; ++i)
+    for (int i = 0; i < 3000 && hub_->stats().peers < 3; ++i)  // 3 s: a loaded machine
       usleep(1000);
     ASSERT_EQ(hub_->stats().peers, 3u);
   }
@@ -156,7 +156,7 @@ TEST_F(HubTest, PeerLeavingDoesNotDisturbOthers)
   Frame r;
   ASSERT_TRUE(get(*b_, r));
   EXPECT_EQ(r.data[0], 7);
-  for (int i = 0; i < 200 && hub_->stats().peers != 2; ++i)
+  for (int i = 0; i < 3000 && hub_->stats().peers != 2; ++i)
     usleep(1000);
   EXPECT_EQ(hub_->stats().peers, 2u);
 }
@@ -191,7 +191,7 @@ TEST_F(HubTest, RelaysOnlyWellFormedClassicFramesFromPeers)
       });
   const int fd = rawPeer(path_);
   ASSERT_GE(fd, 0);
-  for (int i = 0; i < 200 && hub_->stats().peers < 4; ++i)
+  for (int i = 0; i < 3000 && hub_->stats().peers < 4; ++i)
     usleep(1000);
   ASSERT_EQ(hub_->stats().peers, 4u);
   const struct can_frame good = toKernelFrame(Frame::make(0x181, {1, 2, 3}));
@@ -222,7 +222,7 @@ TEST_F(HubTest, RelaysOnlyWellFormedClassicFramesFromPeers)
   EXPECT_EQ(s.peers, 4u);  // the empty datagram does not drop the sender
   EXPECT_NE(hubControl(path_, "stats").find("rejected=7"), std::string::npos);
   ::close(fd);
-  for (int i = 0; i < 200 && hub_->stats().peers != 3; ++i)
+  for (int i = 0; i < 3000 && hub_->stats().peers != 3; ++i)
     usleep(1000);
   EXPECT_EQ(hub_->stats().peers, 3u);
   std::lock_guard<std::mutex> lock(log_mutex);
@@ -244,14 +244,25 @@ TEST(Hub, DelayQueueIsBoundedAndClearEmptiesIt)
   faults.max_delayed_frames = 16;
   CanHub hub(path, faults);
   std::thread thread([&] { hub.run(); });
+  // Stops and joins the hub however the test leaves (a failed ASSERT returns early).
+  struct Joiner
+  {
+    CanHub& hub;
+    std::thread& thread;
+    ~Joiner()
+    {
+      hub.stop();
+      thread.join();
+    }
+  } joiner{hub, thread};
   {
     UnixCanBus a(path), b(path);
-    for (int i = 0; i < 200 && hub.stats().peers < 2; ++i)
+    for (int i = 0; i < 3000 && hub.stats().peers < 2; ++i)
       usleep(1000);
     ASSERT_EQ(hubControl(path, "delay 500").substr(0, 2), "ok");
     for (int i = 0; i < 20; ++i)
       ASSERT_TRUE(a.send(Frame::make(0x181, {static_cast<uint8_t>(i)})).ok());
-    for (int i = 0; i < 200 && hub.stats().relayed < 20; ++i)
+    for (int i = 0; i < 3000 && hub.stats().relayed < 20; ++i)
       usleep(1000);
     HubStats s = hub.stats();
     EXPECT_EQ(s.queued, 16u);
@@ -266,8 +277,6 @@ TEST(Hub, DelayQueueIsBoundedAndClearEmptiesIt)
     ASSERT_TRUE(b.receive(r, 200000000).ok());
     EXPECT_EQ(r.id, 0x182u);
   }
-  hub.stop();
-  thread.join();
 }
 
 TEST_F(HubTest, ControlNumbersMustBeWholeWords)
