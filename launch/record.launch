@@ -15,5 +15,8 @@
               /winch/command /winch/state /drum/cable_accel /drum/imu /drum/valve/command
               /drum/valve_distance /drum/temperature /drum/humidity
               /lidar_north/scan /lidar_south/scan /lidar_vertical/scan /safety/light_barrier
-              /tf /tf_static /diagnostics $(arg extra_topics)"/>
+              /tf /tf_static /diagnostics /cdpr/parameters $(arg extra_topics)"/>
+  <!-- The controller's parameters and its trajectory file's text, latched on /cdpr/parameters:
+       the bag alone then says which curve was printed (analyze_bags). -->
+  <node pkg="cdpr_printer" type="parameter_recorder" name="parameter_recorder"/>
 </launch>

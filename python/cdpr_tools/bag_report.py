@@ -24,13 +24,16 @@ TOPICS = ("/sim/truth", "/cdpr/state", "/cdpr/controller_status", "/cdpr/slack",
           "/safety/light_barrier", "/cdpr/structure", "/cdpr/fictive_height", "/diagnostics",
           "/cdpr/parameters")
 
+THROTTLED = ("/drum/imu", "/cdpr/slack")  # only for figures: a few messages per bin
+STATUS_MAX_AGE_S = 0.1  # a B sample further from the last controller status: phase unknown
+
 PHASE_PRINTING = 3
 PHASE_BETWEEN_LAYERS = 4
 PHASE_FINISHED = 8
 
 GAP_S = 1.0             # samples further apart than this: a break (between bags, a dropout)
 MOTION_WINDOW_S = 1.0   # distance and motion time from chords of B over about 1 s
-MOTION_MIN_SPEED = 0.002  # m/s over a window: below it B is at rest (estimate noise)
+MOTION_MIN_SPEED = 0.005  # m/s over a window: below it B is at rest (lidar fixes step the estimate)
 SPEED_WINDOW_S = 1.0    # the speed's variance over 1 s windows, as the main job's summary
 TRACK_WINDOW_M = 0.15   # the closest point is searched within this arc length of the last one
 SERIES_POINTS = 4000    # bins of a time series in a figure
@@ -303,7 +306,8 @@ def inspect_bags(paths):
             bad.append((path, "no such file"))
             continue
         try:
-            with rosbag.Bag(path, "r") as bag:
+            # Chunk records only (start, end, counts): the index is read once, in the full pass.
+            with rosbag.Bag(path, "r", skip_index=True) as bag:
                 info = bag.get_type_and_topic_info()
                 counts = {t: v.message_count for t, v in info.topics.items()}
                 if sum(counts.values()) == 0:
@@ -409,6 +413,8 @@ class Analysis:
         self.fictive_cells = {}
         self.parameters = None
         self.state_count = 0
+        self.throttle = {}
+        self.status_stamp = None
 
     # ---- run clock: bags back to back, gaps between them removed
     def start_bag(self, info):
@@ -422,6 +428,8 @@ class Analysis:
         self.tracker.reset()
         self.last_unwrapped = None
         self.barrier_state = False
+        self.status_stamp = None
+        self.throttle = {}
 
     def end_bag(self, info):
         self._close_window()
@@ -432,6 +440,16 @@ class Analysis:
         return self.offset + max(0.0, stamp - self.bag_start)
 
     # ---- dispatch
+    def skip(self, topic, bag_t):
+        """True for a message of a 100 Hz figure-only topic not needed: a few per figure bin."""
+        if topic not in THROTTLED:
+            return False
+        run_t = self.run_time(bag_t)
+        if run_t - self.throttle.get(topic, -1e30) < self.bin_s / 4.0:
+            return True
+        self.throttle[topic] = run_t
+        return False
+
     def add(self, topic, msg, bag_t):
         handler = self._handlers.get(topic)
         if handler is not None:
@@ -484,7 +502,9 @@ class Analysis:
         error, s, unwrapped = self.tracker.update(b[0], b[1])
         ds = unwrapped - self.last_unwrapped if self.last_unwrapped is not None else 0.0
         self.last_unwrapped = unwrapped
-        if self.phase == PHASE_PRINTING:
+        printing = self.phase == PHASE_PRINTING and self.status_stamp is not None and \
+            abs(stamp - self.status_stamp) <= STATUS_MAX_AGE_S
+        if printing:
             if self.worst is None or abs(error) > self.worst[0]:
                 self.worst = (abs(error), s, b[0], b[1], run_t)
             self.tracking.add(error)
@@ -517,6 +537,7 @@ class Analysis:
         if self.phase == PHASE_PRINTING and msg.phase in (PHASE_BETWEEN_LAYERS, PHASE_FINISHED):
             self.layers_completed += 1
         self.phase = msg.phase
+        self.status_stamp = msg.header.stamp.to_sec() or bag_t
         self.status_speed = msg.speed_m_s
         self.last_layer = max(self.last_layer, msg.layer)
         self.layers_requested = max(self.layers_requested, msg.layers)
@@ -633,12 +654,18 @@ def cloud_xyz(msg):
 
 
 def _grid_max(cells, xyz):
+    """Each cell's median z in this cloud (the surface without the noise's upper tail); a cell
+    keeps the highest of its values over the clouds (the layers)."""
     ij = np.floor(xyz[:, :2] / HEIGHT_CELL_M).astype(np.int64)
     order = np.lexsort((xyz[:, 2], ij[:, 1], ij[:, 0]))
     ij, z = ij[order], xyz[order, 2]
-    last = np.ones(len(z), dtype=bool)
-    last[:-1] = np.any(ij[1:] != ij[:-1], axis=1)  # the highest z of each cell comes last
-    for (i, j), value in zip(ij[last].tolist(), z[last].tolist()):
+    first = np.ones(len(z), dtype=bool)
+    first[1:] = np.any(ij[1:] != ij[:-1], axis=1)
+    starts = np.flatnonzero(first)
+    counts = np.diff(np.r_[starts, len(z)])
+    middle = starts + (counts - 1) // 2
+    medians = 0.5 * (z[middle] + z[starts + counts // 2])
+    for (i, j), value in zip(ij[starts].tolist(), medians.tolist()):
         if value > cells.get((i, j), -math.inf):
             cells[(i, j)] = value
 
@@ -652,7 +679,8 @@ def parameters_trajectory(text):
         document = yaml.safe_load(text)
     except yaml.YAMLError:
         return None
-    if isinstance(document, dict) and isinstance(document.get("trajectory_file_text"), str):
+    if isinstance(document, dict) and isinstance(document.get("trajectory_file_text"), str) and \
+            document["trajectory_file_text"].strip():
         return document["trajectory_file_text"], document.get("trajectory", "(recorded)")
     return None
 
@@ -668,40 +696,38 @@ def analyze(paths, out_dir, trajectory_path=None, geometry=DEFAULT_GEOMETRY, str
         raise ReportError("no readable bag: " + "; ".join("%s: %s" % b for b in bad))
     truth = all("/sim/truth" in b.counts for b in good)
     span = sum(max(0.0, b.end - b.start) for b in good)
-
-    parameters_text = _first_parameters(good)
-    trajectory_note = None
     if trajectory_path:
-        trajectory_source = "--trajectory %s" % trajectory_path
-        traj = _load_trajectory(trajectory_path)
-    elif parameters_text and parameters_trajectory(parameters_text):
-        text, name = parameters_trajectory(parameters_text)
-        tmp = os.path.join(out_dir, "recorded_trajectory.yaml")
-        os.makedirs(out_dir, exist_ok=True)
-        with open(tmp, "w") as f:
-            f.write(text)
-        traj = _load_trajectory(tmp)
-        trajectory_source = "the controller's parameters recorded on /cdpr/parameters (%s)" % name
+        chosen = (_load_trajectory(trajectory_path), "--trajectory %s" % trajectory_path)
     else:
-        traj = _load_trajectory(DEFAULT_TRAJECTORY)
-        trajectory_source = "the default (%s): no --trajectory, no recorded parameters" % \
-            os.path.relpath(DEFAULT_TRAJECTORY, ROOT)
-    curve = traj["curve"]
+        chosen = None  # from the first bag's /cdpr/parameters, once it is open
 
     taut = None
     tool = find_kinematics_tool() if (use_kinematics and truth) else None
     if tool:
         taut = TautLengths(tool, geometry)
-    analysis = Analysis(good, curve, float(traj["speed"]), truth, span, taut)
+    analysis = None
+    read_bags = []
     wanted = list(TOPICS)
     total = sum(sum(b.counts.get(t, 0) for t in wanted) for b in good)
     bar = Progress(total, "reading bags", stream=stream)
     try:
         for info in good:
-            analysis.start_bag(info)
-            read = 0
             try:
-                with rosbag.Bag(info.path, "r") as bag:
+                bag = rosbag.Bag(info.path, "r")  # reads the index: the first full check
+            except Exception as error:  # noqa: BLE001 - rosbag raises many kinds for a bad file
+                bad.append((info.path, _why(error)))
+                bar.update(sum(info.counts.get(t, 0) for t in wanted))
+                continue
+            with bag:
+                if chosen is None:
+                    chosen = _recorded_or_default_trajectory(bag, out_dir)
+                if analysis is None:
+                    analysis = Analysis(good, chosen[0]["curve"], float(chosen[0]["speed"]), truth,
+                                        span, taut)
+                read_bags.append(info)
+                analysis.start_bag(info)
+                read = 0
+                try:
                     for topic, raw, t in bag.read_messages(topics=wanted, raw=True):
                         read += 1
                         if read % 2000 == 0:
@@ -709,37 +735,53 @@ def analyze(paths, out_dir, trajectory_path=None, geometry=DEFAULT_GEOMETRY, str
                         if topic == "/cdpr/structure":
                             analysis._on_structure_raw(raw)
                             continue
+                        if analysis.skip(topic, t.to_sec()):
+                            continue
                         msg = raw[4]()
                         msg.deserialize(raw[1])
                         analysis.add(topic, msg, t.to_sec())
-            except Exception as error:  # noqa: BLE001 - a bad chunk: keep what was read
-                analysis.read_problems.append(
-                    (info.path, "read stopped after %d messages: %s" % (read, _why(error))))
-            bar.update(read % 2000)
-            analysis.end_bag(info)
+                except Exception as error:  # noqa: BLE001 - a bad chunk: keep what was read
+                    analysis.read_problems.append(
+                        (info.path, "read stopped after %d messages: %s" % (read, _why(error))))
+                bar.update(read % 2000)
+                analysis.end_bag(info)
     finally:
         bar.close()
         if taut is not None:
             taut.close()
+    if analysis is None:
+        raise ReportError("no readable bag: " + "; ".join("%s: %s" % b for b in bad))
+    traj, trajectory_source = chosen
+    curve = traj["curve"]
+    trajectory_note = None
     if analysis.curve_length_status and abs(analysis.curve_length_status - curve.length()) > 0.01:
         trajectory_note = ("the controller reported a curve of %.3f m, the trajectory used here is "
                            "%.3f m long: not the trajectory that was printed" %
                            (analysis.curve_length_status, curve.length()))
-    return write_report(analysis, good, bad, traj, trajectory_source, trajectory_note, out_dir)
+    return write_report(analysis, read_bags, bad, traj, trajectory_source, trajectory_note, out_dir)
 
 
-def _first_parameters(good):
-    import rosbag
-
-    for info in good:
-        if info.counts.get("/cdpr/parameters"):
-            try:
-                with rosbag.Bag(info.path, "r") as bag:
-                    for _, msg, _ in bag.read_messages(topics=["/cdpr/parameters"]):
-                        return msg.data
-            except Exception:  # noqa: BLE001 - reported when the bag is read in full
-                continue
-    return None
+def _recorded_or_default_trajectory(bag, out_dir):
+    """(trajectory, its source): the one recorded on /cdpr/parameters, else the default."""
+    try:
+        for _, msg, _ in bag.read_messages(topics=["/cdpr/parameters"]):
+            recorded = parameters_trajectory(msg.data)
+            if recorded:
+                text, name = recorded
+                path = os.path.join(out_dir, "recorded_trajectory.yaml")
+                os.makedirs(out_dir, exist_ok=True)
+                with open(path, "w") as f:
+                    f.write(text)
+                return (_load_trajectory(path),
+                        "the controller's parameters recorded on /cdpr/parameters (%s)" % name)
+            break
+    except ReportError:
+        raise
+    except Exception:  # noqa: BLE001 - a bad chunk: reported by the full read
+        pass
+    return (_load_trajectory(DEFAULT_TRAJECTORY),
+            "the default (%s): no --trajectory, no recorded parameters" %
+            os.path.relpath(DEFAULT_TRAJECTORY, ROOT))
 
 
 def _load_trajectory(path):
@@ -1027,10 +1069,18 @@ def make_figures(a, out_dir):
             sel = g[:, 0] == i
             if np.any(sel):
                 ax.scatter(1e3 * g[sel, 1], np.degrees(g[sel, 2]), s=4, label="cable %d" % i)
+        # A few samples far out (the IK's other branch at a stop) would squash the plot.
+        lo, hi = np.percentile(1e3 * g[:, 1], [0.5, 99.5])
+        pad = 0.1 * max(hi - lo, 1.0)
+        outside = int(np.sum((1e3 * g[:, 1] < lo - pad) | (1e3 * g[:, 1] > hi + pad)))
+        ax.set_xlim(lo - pad, hi + pad)
+        if outside:
+            ax.text(0.98, 0.02, "%d of %d samples outside the axis" % (outside, len(g)),
+                    transform=ax.transAxes, ha="right", va="bottom", fontsize=8)
         ax.set_xlabel("dL0: extra unstrained length (mm)")
         ax.set_ylabel("γ_t − γ_m (deg)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(loc="upper left", fontsize=8)
         save(fig, "gamma_error_vs_dl0.png", "γ_t − γ_m against dL0; dL0 from %s" % a.dl0_source)
 
     # tracking error along the path
@@ -1068,11 +1118,16 @@ def make_figures(a, out_dir):
         fig, ax = plt.subplots(figsize=(8, 7))
         extent = [i0 * HEIGHT_CELL_M, (i0 + grid.shape[0]) * HEIGHT_CELL_M,
                   j0 * HEIGHT_CELL_M, (j0 + grid.shape[1]) * HEIGHT_CELL_M]
+        ax.set_facecolor("0.85")  # cells without a point
         im = ax.imshow(1e3 * grid.T, origin="lower", extent=extent, cmap="viridis")
+        _, curve = a.curve.sample(3000)
+        ax.plot(np.r_[curve[:, 0], curve[:1, 0]], np.r_[curve[:, 1], curve[:1, 1]], color="k",
+                lw=0.6, alpha=0.6, label="trajectory")
+        ax.legend(loc="upper right", fontsize=8)
         fig.colorbar(im, ax=ax, label="height (mm)")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
-        save(fig, "structure_height_map.png", "Structure height map, highest point per %.0f cm cell, from %s" %
+        save(fig, "structure_height_map.png", "Structure height map: median height per %.0f cm cell, the highest over the layers, from %s" %
              (100 * HEIGHT_CELL_M, source))
 
     # FK time distribution

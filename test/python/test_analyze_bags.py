@@ -172,7 +172,10 @@ def write_bag(path, t0, run0, duration, moved0=None, truth=True, state=True, ik=
         if structure:
             gx, gy = np.meshgrid(np.arange(-0.2, 0.2, 0.01), np.arange(0.7, 1.1, 0.01))
             floor = np.c_[gx.ravel(), gy.ravel(), np.zeros(gx.size)]
-            heap = [[0.305, 0.905, 0.05], [0.305, 0.905, 0.01]]
+            # a heap 5 cm high (one low point in its cell) and a stray point 20 cm up over the
+            # floor: each cell is its median, so the map's top is the heap
+            heap = [[0.305, 0.905, 0.05], [0.307, 0.905, 0.05], [0.305, 0.907, 0.01],
+                    [0.005, 0.905, 0.20]]
             bag.write("/cdpr/structure", cloud(floor[:10]), stamp(t0 + 1.0))
             bag.write("/cdpr/structure", cloud(np.vstack([floor, heap])), stamp(t0 + 2.0))
 
