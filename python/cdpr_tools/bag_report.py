@@ -328,7 +328,7 @@ def _why(error):
     text = text[0] if text else ""
     name = type(error).__name__
     if name == "ROSBagUnindexedException":
-        return "unindexed (truncated or not closed): %s" % (text or "no index at its end")
+        return "unindexed: truncated or not closed (rosbag reindex may recover it)"
     return "%s: %s" % (name, text) if text else name
 
 
