@@ -257,18 +257,39 @@ def find_kinematics_tool():
 
 class TautLengths:
     """Unstrained length of each cable if it were taut at B (IK of a triplet holding it), from
-    the package's kinematics tool: dL0 = L0 - that length."""
+    the package's kinematics tool: dL0 = L0 - that length. Requests go in batches (one round
+    trip per batch, not per sample); a tool that dies leaves NaN, never an exception."""
+
+    BATCH = 64
 
     def __init__(self, tool, geometry):
         self.proc = subprocess.Popen([tool, "--config", geometry], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        self.pending = []
+        self.failed = False
 
-    def extra_lengths(self, b, mass_kg, free_length, slack_cable):
-        request = {"op": "ik", "pose": [b[0], b[1], b[2]], "mass": mass_kg}
-        self.proc.stdin.write(json.dumps(request) + "\n")
-        self.proc.stdin.flush()
-        answer = json.loads(self.proc.stdout.readline() or "{}")
-        solutions = answer.get("solutions") or []
+    def queue(self, b, mass_kg, free_length, slack_cable, done):
+        """done(extra[4]) is called when the batch is answered (at the latest by flush())."""
+        self.pending.append(((b[0], b[1], b[2]), mass_kg, tuple(free_length), slack_cable, done))
+        if len(self.pending) >= self.BATCH:
+            self.flush()
+
+    def flush(self):
+        pending, self.pending = self.pending, []
+        answers = [{}] * len(pending)
+        if pending and not self.failed:
+            try:
+                self.proc.stdin.write("".join(json.dumps({"op": "ik", "pose": list(p[0]), "mass": p[1]}) + "\n"
+                                              for p in pending))
+                self.proc.stdin.flush()
+                answers = [json.loads(self.proc.stdout.readline() or "{}") for _ in pending]
+            except (OSError, ValueError):
+                self.failed = True
+        for (_, _, free_length, slack_cable, done), answer in zip(pending, answers):
+            done(self._extra(answer.get("solutions") or [], free_length, slack_cable))
+
+    @staticmethod
+    def _extra(solutions, free_length, slack_cable):
         out = [float("nan")] * 4
         for cable in range(4):
             # The slack cable against any triplet that holds it; a taut one against the triplet
@@ -432,6 +453,8 @@ class Analysis:
         self.throttle = {}
 
     def end_bag(self, info):
+        if self.taut_lengths is not None:
+            self.taut_lengths.flush()
         self._close_window()
         self._finish_structure()
         self.offset += max(0.0, info.end - info.start)
@@ -558,22 +581,24 @@ class Analysis:
             return
         self.last_scatter_t = run_t
         errors = [msg.gamma_t_rad[i] - msg.gamma_m_rad[i] for i in range(4)]
+        ok = list(msg.sensor_ok)
         truth = self.last_truth
         if self.taut_lengths is not None and truth is not None and \
                 abs(truth.header.stamp.to_sec() - stamp) < 0.05:
-            extra = self.taut_lengths.extra_lengths((truth.b.x, truth.b.y, truth.b.z),
-                                                    truth.load_mass_kg, truth.free_length_m,
-                                                    truth.slack_cable)
+            slack = truth.slack_cable
+            self.taut_lengths.queue((truth.b.x, truth.b.y, truth.b.z), truth.load_mass_kg,
+                                    truth.free_length_m, slack,
+                                    lambda extra: self._add_scatter(extra, errors, ok, slack))
             self.dl0_source = "truth (/sim/truth L0 against the IK of the taut cable at true B)"
         elif self.taut_lengths is None or truth is None:
             k = msg.slack_cable
-            extra = [msg.slack_extra_length_m if i == k else float("nan") for i in range(4)]
+            self._add_scatter([msg.slack_extra_length_m if i == k else float("nan") for i in range(4)],
+                              errors, ok, k)
             self.dl0_source = "estimate (/cdpr/slack dL0 of the slack cable)"
-        else:
-            return
-        slack = truth.slack_cable if self.dl0_source.startswith("truth") else msg.slack_cable
+
+    def _add_scatter(self, extra, errors, ok, slack):
         for i in range(4):
-            if msg.sensor_ok[i] and math.isfinite(extra[i]) and math.isfinite(errors[i]):
+            if ok[i] and math.isfinite(extra[i]) and math.isfinite(errors[i]):
                 self.gamma_vs_dl0.append((i, extra[i], errors[i], 1.0 if i == slack else 0.0))
 
     def _on_imu(self, msg, bag_t):
