@@ -152,10 +152,19 @@ int main(int argc, char** argv)
   const double t0 = wall();
   long steps = 0;
   std::size_t layers_reported = 0;
+  std::string last_warning;
   try
   {
     while (loop->step())
     {
+      if (loop->lastWarning() != last_warning)
+      {
+        // Stops and refused commands as they happen (a long run's log).
+        last_warning = loop->lastWarning();
+        bar.finish();
+        std::fprintf(stderr, "cdpr_simulate: t = %.2f s: %s\n", loop->machineTime(),
+                     last_warning.c_str());
+      }
       if (++steps % 100 == 0)
       {
         bar.update(loop->machineTime(), total_s, wall() - t0);
