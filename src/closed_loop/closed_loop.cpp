@@ -640,6 +640,12 @@ void ClosedLoop::onHorizontalScan(sim::LidarId id)
   }
   // /cdpr/lidar_pose to the state estimator, the height estimator and the referee.
   const est::PlanarPose& p = localizer_->lastFix();
+  if (e == Event::kConfirmed)
+  {
+    // The drum has not moved yet: the truth now is the truth of the start-up scans.
+    const Eigen::Vector3d& b = machine_->plant().position();
+    static_fix_error_m_ = std::hypot(p.x - b.x(), p.y - b.y());
+  }
   const Eigen::Matrix3d& c = localizer_->lastCovariance();
   est::PoseFix fix;
   fix.stamp_s = localizer_->lastFixTime();

@@ -2,15 +2,22 @@
 // it goes (closed_loop::ClosedLoop): no ROS master, no wall clock. Prints the main job's
 // summary (sim_score's lines), the wall time and the speed-up, the memory, and optionally
 // writes a bag with the topics of launch/record.launch plus /sim/truth.
+#include <dirent.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <iterator>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cdpr_printer/closed_loop/closed_loop.h"
 #include "cdpr_printer/core/config.h"
@@ -35,6 +42,46 @@ void memoryMb(double* rss_mb, double* peak_mb)
     else if (std::sscanf(line.c_str(), "VmHWM: %ld kB", &kb) == 1)
       *peak_mb = kb / 1024.0;
   }
+}
+
+/// CPU seconds of each thread of this process (/proc/self/task/*/stat), largest first.
+std::vector<double> threadCpuSeconds()
+{
+  std::vector<double> out;
+  const long ticks = sysconf(_SC_CLK_TCK);
+  DIR* dir = opendir("/proc/self/task");
+  if (dir == nullptr || ticks <= 0)
+  {
+    return out;
+  }
+  while (const dirent* entry = readdir(dir))
+  {
+    if (entry->d_name[0] == '.')
+    {
+      continue;
+    }
+    std::ifstream stat(std::string("/proc/self/task/") + entry->d_name + "/stat");
+    std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+    const std::size_t close = text.rfind(')');
+    if (close == std::string::npos)
+    {
+      continue;
+    }
+    std::istringstream fields(text.substr(close + 2));
+    std::string field;
+    double utime = 0.0, stime = 0.0;
+    for (int i = 3; i <= 15 && fields >> field; ++i)
+    {
+      if (i == 14)
+        utime = std::atof(field.c_str());
+      else if (i == 15)
+        stime = std::atof(field.c_str());
+    }
+    out.push_back((utime + stime) / static_cast<double>(ticks));
+  }
+  closedir(dir);
+  std::sort(out.begin(), out.end(), std::greater<double>());
+  return out;
 }
 
 class ProgressBar
@@ -175,9 +222,10 @@ int main(int argc, char** argv)
           double rss_mb = 0.0, peak = 0.0;
           memoryMb(&rss_mb, &peak);
           bar.finish();
-          std::printf("%-28s%s, at %.0f s, RSS %.1f MB, %ld light-barrier crossings\n",
+          std::printf("%-28s%s, at %.0f s, RSS %.1f MB, structure %zu points, %ld light-barrier "
+                      "crossings\n",
                       "B estimate", layerLine(layers[layers_reported]).c_str(), loop->machineTime(),
-                      rss_mb, loop->lightBarrierCrossings());
+                      rss_mb, loop->structurePoints(), loop->lightBarrierCrossings());
           std::fflush(stdout);
           ++layers_reported;
         }
@@ -191,6 +239,7 @@ int main(int argc, char** argv)
     return 1;
   }
   const double run_s = wall() - t0;
+  const std::vector<double> thread_cpu_s = threadCpuSeconds();
   bar.update(loop->machineTime(), total_s, run_s, true);
   bar.finish();
   recorder.reset();  // closes the bag
@@ -201,6 +250,17 @@ int main(int argc, char** argv)
   std::printf("%-28s%8.1f s of machine time in %.1f s of wall clock (%.1fx; set-up %.1f s)\n",
               "lockstep run", loop->machineTime(), run_s, run_s > 0 ? loop->machineTime() / run_s : 0.0,
               setup_s);
+  if (thread_cpu_s.size() >= 2)
+  {
+    // On an idle machine the wall time tends to the busiest thread's CPU time.
+    std::printf("%-28s%8.1f s and %.1f s of CPU (the two busiest threads)\n", "threads",
+                thread_cpu_s[0], thread_cpu_s[1]);
+  }
+  if (std::isfinite(loop->staticFixError()))
+  {
+    std::printf("%-28s%8.2f mm (x, y, at rest)\n", "start-up fix vs truth",
+                1e3 * loop->staticFixError());
+  }
   std::printf("%-28s%8.1f MB after set-up, %.1f MB at the end (peak %.1f MB)\n", "memory (RSS)",
               rss0_mb, rss1_mb, peak_mb);
   std::printf("%-28s%8ld\n", "light-barrier crossings", loop->lightBarrierCrossings());

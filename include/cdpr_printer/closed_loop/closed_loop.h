@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -149,6 +150,10 @@ public:
   const estimation::StateEstimator& estimator() const { return *estimator_; }
   const sim::MachineSimulator& machine() const { return *machine_; }
   long lightBarrierCrossings() const { return barrier_crossings_; }
+  /// Points of the height estimator's structure model (what /cdpr/structure carries).
+  std::size_t structurePoints() const { return height_->model().cloud().size(); }
+  /// The confirmed start-up fix against the true B (the drum at rest), m; NaN before it.
+  double staticFixError() const { return static_fix_error_m_; }
   int layersRequested() const { return layers_requested_; }
   const std::string& trajectoryName() const { return trajectory_name_; }
   /// What a stop or a refused command said last (empty: nothing).
@@ -213,6 +218,7 @@ private:
 
   std::mt19937_64 barrier_rng_;
   long barrier_crossings_ = 0;
+  double static_fix_error_m_ = std::numeric_limits<double>::quiet_NaN();
   std::string last_warning_;
   std::deque<sim::DriveSample> samples_;
   struct PendingFix
