@@ -89,9 +89,11 @@ private:
 
   void syncLoop();
   void receiveLoop();
-  /// One SYNC cycle at machine time `wake` (deadline: when it was due).
+  /// Stepped mode: one SYNC cycle at machine time `wake` (deadline: when it was due), what
+  /// the SYNC thread does at its deadline.
   void syncCycle(int64_t wake, int64_t deadline);
-  /// One receive of at most timeout_ns (wall) and what follows it; false on a timeout.
+  /// Stepped mode: one receive of at most timeout_ns and what follows it, what the receive
+  /// thread does; false on a timeout.
   bool receiveOnce(int64_t timeout_ns);
   /// Machine time (ns): the monotonic clock, run time_scale times faster from construction.
   int64_t nowNs() const;
