@@ -435,7 +435,7 @@ void CanopenWinchMaster::syncLoop()
     sleepUntilNs(wallNs(deadline));
     const int64_t wake = nowNs();
     bus_->send(sync);
-    const int64_t real = detail::realtimeNowNs();
+    const int64_t real = stamp_clock_ ? stamp_clock_() : detail::realtimeNowNs();
     FrameBatch out;
     bool publish_late = false;
     {
