@@ -446,12 +446,22 @@ bool StateEstimator::anchorAt(const HistoryEntry& at, const Eigen::Vector3d& b, 
   }
   // Without the accelerometers' angles the first anchor had to assume every cable just taut.
   provisional_ = initial ? slack == nullptr : provisional_ && slack == nullptr;
+  // B moves by at most this from the state (the fix's innovation), and a cable's length by that
+  // plus the slack a cable can take up: farther is a wrong IK branch, never taken.
+  const double max_change_m =
+      (b - at.b).norm() + config_.max_extra_length_m + config_.max_innovation_m;
   for (int k = 0; k < core::kNumCables; ++k)
   {
     // Cables without a trustworthy length at the fix keep their encoder length.
+    const double payout = a.payout_m[k] + kTwoPi * radius_.radius(k) * (turns_[k] - at.turns[k]);
+    if (a.known[k] && !initial && !(std::abs(payout - payout_m_[k]) <= max_change_m))
+    {
+      ++counters_.anchor_refused;
+      continue;
+    }
     if (a.known[k])
     {
-      payout_m_[k] = a.payout_m[k] + kTwoPi * radius_.radius(k) * (turns_[k] - at.turns[k]);
+      payout_m_[k] = payout;
     }
   }
   if (initial)
@@ -490,7 +500,15 @@ bool StateEstimator::shiftAnchor(const HistoryEntry& at, const Eigen::Vector3d& 
     AnchorPayouts a;
     if (anchorPayouts(at.b + correction, slack, false, &a) && a.known[k] && a.slack_cable == k)
     {
-      payout_m_[k] = a.payout_m[k] + kTwoPi * radius_.radius(k) * (turns_[k] - at.turns[k]);
+      const double payout = a.payout_m[k] + kTwoPi * radius_.radius(k) * (turns_[k] - at.turns[k]);
+      if (std::abs(payout - payout_m_[k]) <= config_.max_extra_length_m + config_.max_innovation_m)
+      {
+        payout_m_[k] = payout;
+      }
+      else
+      {
+        ++counters_.anchor_refused;  // a wrong branch of the slack cable's catenary
+      }
     }
   }
   *why = "ok";

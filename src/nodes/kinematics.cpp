@@ -202,6 +202,7 @@ private:
     d.add("winch states", c.winch_states);
     d.add("FK uncertified (total)", c.fk_uncertified_total);
     d.add("FK implausible jumps", c.fk_implausible);
+    d.add("anchor pay-outs refused (wrong IK branch)", c.anchor_refused);
     d.add("fixes x-y / z", std::to_string(c.pose_fixes) + " / " + std::to_string(c.height_fixes));
     d.add("fixes refused / too old", std::to_string(c.fixes_rejected) + " / " +
                                          std::to_string(c.fixes_too_old));

@@ -231,6 +231,7 @@ struct EstimatorCounters
   long fk_implausible = 0;      // certified, but B jumped beyond the speed bound
   long stale_states = 0;        // winch states where a drive had not answered
   long encoder_glitches = 0;    // encoder steps beyond the motor's speed, dropped
+  long anchor_refused = 0;      // anchor pay-outs far from the encoders' (a wrong IK branch)
   double update_time_max_us = 0.0;
   double update_time_sum_us = 0.0;
 };
