@@ -25,9 +25,8 @@ namespace
 {
 est::StateEstimatorConfig loadConfig(const ::ros::NodeHandle& pnh, const core::Geometry& g)
 {
-  const std::string path =
-      cros::stringParam(pnh, "config", core::configPath("estimation.yaml"));
-  est::StateEstimatorConfig c = est::loadStateEstimatorConfigFile(path, g);
+  est::StateEstimatorConfig c = est::loadStateEstimatorConfigFile(
+      cros::stringParam(pnh, "config", core::configPath("estimation.yaml")), g);
   // Overrides for tests and comparisons (e.g. a 5 % wrong start, a constant radius).
   c.radius.initial_radius_m = cros::doubleParam(pnh, "initial_drum_radius",
                                                 c.radius.initial_radius_m, c.radius.min_radius_m,
@@ -201,8 +200,8 @@ private:
     d.add("height fix age (s)", s.height_fix_age_s);
     d.add("winch states", c.winch_states);
     d.add("FK uncertified (total)", c.fk_uncertified_total);
-    d.add("FK implausible jumps", c.fk_implausible);
-    d.add("anchor pay-outs refused (wrong IK branch)", c.anchor_refused);
+    d.add("FK implausible jumps / anchor pay-outs refused",
+          std::to_string(c.fk_implausible) + " / " + std::to_string(c.anchor_refused));
     d.add("fixes x-y / z", std::to_string(c.pose_fixes) + " / " + std::to_string(c.height_fixes));
     d.add("fixes refused / too old", std::to_string(c.fixes_rejected) + " / " +
                                          std::to_string(c.fixes_too_old));

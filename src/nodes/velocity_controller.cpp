@@ -178,8 +178,7 @@ private:
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const control::ControllerCommand command = controller_.onTick(::ros::Time::now().toSec());
-    // At rest the zero command and the status repeat at 20 Hz (every 10th tick), not 200 Hz:
-    // enough for the driver and the operator; a change goes out at once.
+    // At rest the zero command and the status repeat at 20 Hz; a change goes out at once.
     const bool changed = command.status.phase != last_.status.phase || command.new_stop;
     if (changed || (!command.status.move && ++idle_ticks_ % 10 == 0))
     {
