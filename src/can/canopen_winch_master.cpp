@@ -52,7 +52,7 @@ CanopenWinchMaster::CanopenWinchMaster(const WinchDriverConfig& config, std::uni
     drives_.emplace_back(id, makeConfigurationSteps(id, config_), timing, config_);
   }
   enable_requested_ = config_.enable_on_start;
-  fillState(latest_, nowNs());
+  fillState(latest_);
 }
 
 CanopenWinchMaster::~CanopenWinchMaster()
@@ -337,6 +337,7 @@ void CanopenWinchMaster::buildRpdos(int64_t now_ns, FrameBatch& out, bool from_s
   }
   const bool command_valid = have_command_ && command_ns_ >= recovered_ns_ &&
                              now_ns - command_ns_ <= toNs(commandTimeoutS());
+  rpdo_command_valid_ = command_valid;
   const double limit = config_.max_speed_rpm * 2.0 * cia::kPi / 60.0;
   for (std::size_t i = 0; i < drives_.size(); ++i)
   {
@@ -645,13 +646,13 @@ bool CanopenWinchMaster::closeCycleIfDue(int64_t now_ns, bool force, CycleState&
       latch("%s", failure);
     }
   }
-  fillState(out, now_ns);
+  fillState(out);
   out.complete = all_in && all_operational;
   latest_ = out;
   return true;
 }
 
-void CanopenWinchMaster::fillState(CycleState& s, int64_t now_ns) const
+void CanopenWinchMaster::fillState(CycleState& s) const
 {
   s.sync_sequence = sync_sequence_;
   s.sync_stamp_ns = sync_real_ns_;
@@ -669,8 +670,9 @@ void CanopenWinchMaster::fillState(CycleState& s, int64_t now_ns) const
                              ? SafetyState::kEnabled
                              : (all_operational ? SafetyState::kReady : SafetyState::kStarting));
   s.enable_requested = enable_requested_;
-  s.command_timeout = !(have_command_ && command_ns_ >= recovered_ns_ &&
-                        now_ns - command_ns_ <= toNs(commandTimeoutS()));
+  // What the RPDOs of this cycle did, not the clock at publishing: a state never says
+  // "timed out" beside the non-zero speeds its SYNC still sent.
+  s.command_timeout = !rpdo_command_valid_;
   s.bus_off = bus_off_;
   s.bus_error_passive = bus_error_passive_;
   s.stop_reason = stop_reason_;

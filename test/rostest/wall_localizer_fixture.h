@@ -42,6 +42,16 @@ public:
     command_pub_ = nh.advertise<cdpr_printer::WinchCommand>("/winch/command", 10);
   }
 
+  // The spinner's threads outlive the fixture: no callback may run on into a destroyed
+  // publisher (roscpp asserts; the test binary died before writing its results).
+  ~SimFixture()
+  {
+    truth_sub_.shutdown();
+    winch_sub_.shutdown();
+    std::lock_guard<std::mutex> lock(callback_mutex_);
+    alive_ = false;
+  }
+
   /// Truth at time t (nearest sample); false when not recorded.
   bool truthAt(double t, cdpr_printer::SimTruth* out)
   {
@@ -100,6 +110,11 @@ public:
 private:
   void onTruth(const cdpr_printer::SimTruth::ConstPtr& m)
   {
+    std::lock_guard<std::mutex> alive(callback_mutex_);
+    if (!alive_)
+    {
+      return;
+    }
     bool steer = false;
     {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -124,6 +139,11 @@ private:
 
   void onWinch(const cdpr_printer::WinchState::ConstPtr& m)
   {
+    std::lock_guard<std::mutex> alive(callback_mutex_);
+    if (!alive_)
+    {
+      return;
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     winch_safety_ = m->safety;
   }
@@ -171,6 +191,8 @@ private:
   core::Geometry geometry_;
   core::KinematicsModel model_;
   std::mutex mutex_;
+  std::mutex callback_mutex_;  // held by a callback from start to end
+  bool alive_ = true;
   std::deque<cdpr_printer::SimTruth> truths_;
   uint8_t winch_safety_ = 0;
   bool steering_ = false, have_fk_ = false;

@@ -114,7 +114,7 @@ private:
   /// (`force`: now). Returns true if it closed one.
   bool closeCycleIfDue(int64_t now_ns, bool force, CycleState& out);
   void publish(const CycleState& s);
-  void fillState(CycleState& s, int64_t now_ns) const;
+  void fillState(CycleState& s) const;
   void sendAll(const FrameBatch& out);
   Drive* findDrive(uint8_t node_id);
 
@@ -151,6 +151,7 @@ private:
   int64_t sync_mono_ns_ = 0;
   int64_t sync_real_ns_ = 0;
   std::function<int64_t()> stamp_clock_;
+  bool rpdo_command_valid_ = false;  // the last RPDOs carried a valid command
   int64_t last_reply_ns_ = 0;
   uint64_t cycle_overruns_ = 0;
   PeriodStatsAccumulator jitter_;
