@@ -12,43 +12,17 @@
 #include <unistd.h>
 #include <vector>
 
+#include "program_run.h"
+
 namespace
 {
-struct ProgramRun
-{
-  int status = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const std::string& path)
-{
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using cdpr_printer::test::ProgramRun;
 
 // Runs a program of the devel bin directory with `args` (shell words) and `input` on stdin.
 ProgramRun run(const std::string& program, const std::string& args, const std::string& input = "")
 {
-  const std::string base = "/tmp/cdpr_tools_cli_" + std::to_string(::getpid());
-  {
-    std::ofstream in(base + ".in", std::ios::binary);
-    in << input;
-  }
-  const std::string command = std::string(CDPR_TOOL_BIN_DIR) + "/" + program + " " + args + " < " +
-                              base + ".in > " + base + ".out 2> " + base + ".err";
-  ProgramRun r;
-  const int raw = std::system(command.c_str());
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
-  r.out = slurp(base + ".out");
-  r.err = slurp(base + ".err");
-  for (const char* ext : {".in", ".out", ".err"})
-  {
-    std::remove((base + ext).c_str());
-  }
-  return r;
+  return cdpr_printer::test::runCommand(std::string(CDPR_TOOL_BIN_DIR) + "/" + program + " " + args, input,
+                          "cdpr_tools_cli");
 }
 
 std::vector<nlohmann::json> lines(const std::string& text)

@@ -11,35 +11,15 @@
 #include <sstream>
 #include <string>
 
+#include "program_run.h"
+
 namespace
 {
-struct ProgramRun
-{
-  int status = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const std::string& path)
-{
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using cdpr_printer::test::ProgramRun;
 
 ProgramRun run(const std::string& command_line)
 {
-  const std::string base = "/tmp/cdpr_simulate_test_" + std::to_string(::getpid());
-  const std::string command = command_line + " > " + base + ".out 2> " + base + ".err";
-  ProgramRun r;
-  const int raw = std::system(command.c_str());
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
-  r.out = slurp(base + ".out");
-  r.err = slurp(base + ".err");
-  std::remove((base + ".out").c_str());
-  std::remove((base + ".err").c_str());
-  return r;
+  return cdpr_printer::test::runCommand(command_line, "", "cdpr_simulate_test");
 }
 
 std::string simulate(const std::string& args)
