@@ -11,6 +11,8 @@ lidar:                          # what the lidar estimators assume about the RPL
   drum_exclusion_margin: 0.03   # m above B and below the valve
   max_tilt_deg: 20.0            # gravity farther than this from the drum axis: IMU not trusted
   tilt_correction: true         # false: scans taken as level, the IMU ignored (an ablation only)
+  level_at_start: 2.0           # s: the IMU levelled at rest over its first samples (the drum
+                                # hangs plumb: removes the accelerometer's bias); 0: off
 
 wall_localizer:
   yaw_range_deg: [-15.0, 15.0]  # G: yaws with which a NORTH-lidar line may be the NORTH wall
@@ -52,12 +54,20 @@ height_estimator:
   fictive_radius: 0.45          # m around B's vertical projection: the structure under the drum
   structure_sigma: 3.0          # higher than the floor by this many noise sigmas: structure
   min_structure_points: 3
+  use_known_structure: true     # cone returns on or beside the laid track are left out of the
+                                # floor while enough others remain
+  wide_cone_half_angle_deg: 35.0  # else (the cone along the track) the floor beside it within this
 
 structure:
   period: 2.0                   # s between the full scans added to the model
   voxel_size: 0.01              # m
   xy_margin: 0.3                # m around the workspace
   z_range: [-0.03, 1.5]         # m, world z kept (the floor around the structure included)
+  track_cell: 0.01              # m, cells of the laid track's footprint (where B has been)
+  track_revisit_time: 60.0      # s away before B over a cell again counts as a new layer there
+  ridge_half_width: 0.018       # m, one layer's ridge each side of the track (flow / speed /
+                                # density as a heap at the angle of repose); k layers: sqrt(k) x
+  track_margin: 0.02            # m beyond it: B's x-y error, the rays' footprint
 
 # Cable accelerometers -> which cable is slack and by how much (slack_detector node).
 slack_detector:

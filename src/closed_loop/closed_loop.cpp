@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <condition_variable>
+#include <filesystem>
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -136,6 +137,16 @@ void validateOptions(const ClosedLoopOptions& o)
           "measured_error_y_m", o.measured_error_y_m, "must be within 0.5 m");
   require(std::isfinite(o.time_offset_s) && o.time_offset_s > 0.0, "time_offset_s",
           o.time_offset_s, "must be > 0");
+  if (!o.pcd_directory.empty())
+  {
+    std::error_code ec;
+    std::filesystem::create_directories(o.pcd_directory, ec);
+    if (!std::filesystem::is_directory(o.pcd_directory, ec))
+    {
+      throw core::ConfigError(kOptions, "pcd_directory", o.pcd_directory,
+                              "is not a directory and cannot be created");
+    }
+  }
 }
 
 ClosedLoop::ClosedLoop(const ClosedLoopOptions& options, ClosedLoopObserver* observer)
@@ -503,6 +514,19 @@ void ClosedLoop::publish(const control::ControllerCommand& command)
   scorer_.setLayers(done ? layers : std::max(0, s.layer - 1), layers);
   printing_ = printing;
   layer_ = s.layer;
+  for (int k = height_->layersToEnd(s.layer, done); k > 0; --k)
+  {
+    if (options_.pcd_directory.empty())
+    {
+      height_->model().nextLayer();
+      continue;
+    }
+    std::string path, error;
+    if (!height_->model().endLayer(options_.pcd_directory, &path, &error))
+    {
+      std::fprintf(stderr, "cdpr_simulate: %s\n", error.c_str());
+    }
+  }
   finished_ = finished_ || done;
 }
 

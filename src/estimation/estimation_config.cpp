@@ -95,6 +95,7 @@ LidarModelConfig loadLidarModelConfig(const YamlReader& root)
   c.drum_exclusion_margin_m = nonNegativeOr(r, "drum_exclusion_margin", c.drum_exclusion_margin_m);
   c.max_tilt_deg = r.has("max_tilt_deg") ? r.inRange("max_tilt_deg", 0.1, 60.0) : c.max_tilt_deg;
   c.tilt_correction = r.boolean("tilt_correction", c.tilt_correction);
+  c.level_at_start_s = r.inRange("level_at_start", 0.0, 600.0, c.level_at_start_s);
   r.rejectUnknownKeys();
   return c;
 }
@@ -168,6 +169,13 @@ HeightEstimatorConfig loadHeightEstimatorConfig(const YamlReader& root)
   c.structure_sigma = r.inRange("structure_sigma", 0.0, 20.0, c.structure_sigma);
   c.min_structure_points =
       static_cast<int>(r.integer("min_structure_points", 1, 10000, c.min_structure_points));
+  c.use_known_structure = r.boolean("use_known_structure", c.use_known_structure);
+  c.wide_cone_half_angle_rad =
+      degreesOr(r, "wide_cone_half_angle_deg", 1.0, 80.0, c.wide_cone_half_angle_rad);
+  if (c.wide_cone_half_angle_rad < c.cone_half_angle_rad)
+  {
+    r.fail("wide_cone_half_angle_deg", "must not be narrower than cone_half_angle_deg");
+  }
   r.rejectUnknownKeys();
   return c;
 }
@@ -187,6 +195,10 @@ StructureConfig loadStructureConfig(const YamlReader& root)
   {
     c.z_range_m = r.interval("z_range");
   }
+  c.track_cell_m = r.inRange("track_cell", 0.002, 0.5, c.track_cell_m);
+  c.track_revisit_time_s = r.inRange("track_revisit_time", 1.0, 1e6, c.track_revisit_time_s);
+  c.ridge_half_width_m = r.inRange("ridge_half_width", 0.0, 1.0, c.ridge_half_width_m);
+  c.track_margin_m = r.inRange("track_margin", 0.0, 1.0, c.track_margin_m);
   r.rejectUnknownKeys();
   return c;
 }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace cdpr_printer
 {
@@ -59,7 +60,7 @@ void HeightEstimator::markFlanks(double a, double b, bool active)
   {
     const SpacePoint& pt = points_[cone_[m]];
     const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
-    normalised_[m] = (pt.p.z() - (a + b * pt.p.x())) / sz;
+    normalised_[m] = (points_[cone_[m]].p.z() - (a + b * pt.p.x())) / sz;
   }
   for (int m = 0; m < n; ++m)
   {
@@ -74,7 +75,8 @@ void HeightEstimator::markFlanks(double a, double b, bool active)
   }
 }
 
-HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vector3d& gravity_drum)
+HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vector3d& gravity_drum,
+                                       const NearKnownStructure& near_structure)
 {
   HeightResult result;
   result.time_s = scan.stamp_s;
@@ -84,14 +86,26 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     result.message = why;
     return result;
   }
-  cone_.clear();
-  for (int k = 0; k < static_cast<int>(points_.size()); ++k)
-  {
-    if (points_[k].off_axis_rad <= config_.cone_half_angle_rad)
+  // Returns on or beside the laid track are left out: a ridge as low as the noise still pulls
+  // the floor up. When the cone lies along the track too few remain, and the floor is looked
+  // for beside the track out to a wider cone.
+  auto select_cone = [&](double half_angle_rad) {
+    cone_.clear();
+    excluded_.clear();
+    int near_track = 0;
+    for (int k = 0; k < static_cast<int>(points_.size()); ++k)
     {
-      cone_.push_back(k);
+      if (points_[k].off_axis_rad <= half_angle_rad)
+      {
+        const bool near = near_structure && near_structure(points_[k]);
+        cone_.push_back(k);
+        excluded_.push_back(near ? 1 : 0);
+        near_track += near ? 1 : 0;
+      }
     }
-  }
+    return near_track;
+  };
+  int near_track = select_cone(config_.cone_half_angle_rad);
   result.cone_points = static_cast<int>(cone_.size());
   const int support =
       std::max(config_.min_floor_points,
@@ -102,17 +116,37 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
                      " returns within the cone (need " + std::to_string(support) + ")";
     return result;
   }
+  if (static_cast<int>(cone_.size()) - near_track < support)
+  {
+    result.wide_cone = true;
+    near_track = select_cone(config_.wide_cone_half_angle_rad);
+    if (static_cast<int>(cone_.size()) - near_track < support)
+    {
+      result.message = "floor hidden by the laid track: " +
+                       std::to_string(static_cast<int>(cone_.size()) - near_track) +
+                       " returns beside it within " +
+                       std::to_string(static_cast<int>(
+                           std::lround(config_.wide_cone_half_angle_rad * 180.0 / M_PI))) +
+                       " deg of the axis (need " + std::to_string(support) + ")";
+      return result;
+    }
+  }
+  result.excluded_points = near_track;
   // The lowest level with enough support: slide a window of the noise's width up the
   // sorted heights.
   sorted_.clear();
   double sigma_sum = 0.0;
-  for (int k : cone_)
+  for (std::size_t m = 0; m < cone_.size(); ++m)
   {
-    sorted_.push_back(points_[k].p.z());
-    sigma_sum += points_[k].sigma_m;
+    if (excluded_[m])
+    {
+      continue;
+    }
+    sorted_.push_back(points_[cone_[m]].p.z());
+    sigma_sum += points_[cone_[m]].sigma_m;
   }
   std::sort(sorted_.begin(), sorted_.end());
-  const double sigma_typ = sigma_sum / cone_.size();
+  const double sigma_typ = sigma_sum / std::max<std::size_t>(1, sorted_.size());
   const double width = 2.0 * config_.floor_inlier_sigma * sigma_typ;
   double level = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t i = 0, j = 0; i < sorted_.size(); ++i)
@@ -157,12 +191,12 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     used = 0;
     double below_sq = 0.0;
     int below = 0;
-    for (int k : cone_)
+    for (std::size_t m = 0; m < cone_.size(); ++m)
     {
-      const SpacePoint& pt = points_[k];
+      const SpacePoint& pt = points_[cone_[m]];
       const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
-      const double r = pt.p.z() - (a + b * pt.p.x());
-      if (r < 0.0 && r >= -lo * sz)
+      const double r = points_[cone_[m]].p.z() - (a + b * pt.p.x());
+      if (!excluded_[m] && r < 0.0 && r >= -lo * sz)
       {
         below_sq += (r / sz) * (r / sz);
         ++below;
@@ -178,15 +212,15 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
       const SpacePoint& pt = points_[cone_[m]];
       // Vertical component of the range noise.
       const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
-      const double r = pt.p.z() - (a + b * pt.p.x());
-      if (!inlier(r, sz) || flank_[m])
+      const double r = points_[cone_[m]].p.z() - (a + b * pt.p.x());
+      if (excluded_[m] || !inlier(r, sz) || flank_[m])
       {
         continue;
       }
       const double w = 1.0 / (sz * sz);
       const Eigen::Vector2d j(1.0, pt.p.x());
       h += w * j * j.transpose();
-      g += w * (pt.p.z() - c * kappa * sz) * j;
+      g += w * (points_[cone_[m]].p.z() - c * kappa * sz) * j;
       x_min = std::min(x_min, pt.p.x());
       x_max = std::max(x_max, pt.p.x());
       ++used;
@@ -222,8 +256,8 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
   {
     const SpacePoint& pt = points_[cone_[m]];
     const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
-    const double r = pt.p.z() - (a + b * pt.p.x());
-    if (inlier(r, sz) && !flank_[m])
+    const double r = points_[cone_[m]].p.z() - (a + b * pt.p.x());
+    if (!excluded_[m] && inlier(r, sz) && !flank_[m])
     {
       chi2 += (r - c * kappa * sz) * (r - c * kappa * sz) / (sz * sz);
       time_sum += pt.time_s;
@@ -233,6 +267,7 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
   result.time_s = timed > 0 ? time_sum / timed : scan.stamp_s;
   const Eigen::Matrix2d cov = h.inverse() * std::max(1.0, chi2 / std::max(1, used - 2));
   result.floor_points = used;
+  result.floor_level_m = a;
   result.floor_slope = b;
   // Under B (x = 0 of the levelled frame) the floor is at z = a below B.
   result.z_m = config_.floor_z_m - a;
@@ -272,7 +307,10 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     result.fictive_variance_m2 = cov(0, 0);
   }
   result.message = std::to_string(used) + " floor points of " + std::to_string(cone_.size()) +
-                   " in the cone, " + std::to_string(result.structure_points) +
+                   " in the cone (" + std::to_string(result.excluded_points) +
+                   " beside the laid track left out" +
+                   (result.wide_cone ? ", the cone along it: the wide cone's" : "") + "), " +
+                   std::to_string(result.structure_points) +
                    " structure points";
   return result;
 }

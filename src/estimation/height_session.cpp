@@ -8,7 +8,9 @@ HeightSession::HeightSession(const core::Geometry& geometry, const LidarEstimati
   : height_(geometry, config.lidar, config.height_estimator)
   , model_(geometry, config.structure)
   , tilt_correction_(config.lidar.tilt_correction)
+  , use_known_structure_(config.height_estimator.use_known_structure)
 {
+  gravity_.levelAtStart(config.lidar.level_at_start_s);
 }
 
 const HeightResult& HeightSession::addScan(const LaserScan& scan, double scan_time_s)
@@ -19,7 +21,7 @@ const HeightResult& HeightSession::addScan(const LaserScan& scan, double scan_ti
   {
     g = Eigen::Vector3d(0.0, 0.0, -1.0);  // taken as level
   }
-  last_ = height_.estimate(scan, g);
+  last_ = height_.estimate(scan, g, nearLaidTrack(scan.stamp_s + 0.5 * scan_time_s));
   // z refers to the time its floor points were measured.
   stamp_s_ = last_.ok ? last_.time_s : scan.stamp_s + 0.5 * scan_time_s;
   ++scans_;
@@ -29,6 +31,23 @@ const HeightResult& HeightSession::addScan(const LaserScan& scan, double scan_ti
   }
   addToModel(scan, g, stamp_s_);
   return last_;
+}
+
+NearKnownStructure HeightSession::nearLaidTrack(double t_ref_s)
+{
+  if (!use_known_structure_ || model_.maxPasses() == 0 || !motion_.at(t_ref_s, &known_ref_))
+  {
+    return NearKnownStructure();
+  }
+  return [this](const SpacePoint& pt) {
+    DrumMotionSample s;
+    if (!motion_.at(pt.time_s, &s))
+    {
+      return false;
+    }
+    const Eigen::Vector3d w = worldPoint(pt, s, known_ref_, yaw_);
+    return model_.nearLaidTrack(w.x(), w.y());
+  };
 }
 
 void HeightSession::addToModel(const LaserScan& scan, const Eigen::Vector3d& g, double t_mid)

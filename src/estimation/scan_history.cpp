@@ -1,5 +1,7 @@
 #include "cdpr_printer/estimation/scan_history.h"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -24,9 +26,30 @@ bool GravityHistory::add(double t_s, const Eigen::Vector3d& gravity_drum)
   {
     return false;
   }
+  const Eigen::Vector3d unit = gravity_drum / norm;
+  if (level_duration_s_ > 0.0 && !levelled_)
+  {
+    if (level_samples_ == 0)
+    {
+      level_start_s_ = t_s;
+    }
+    if (t_s - level_start_s_ <= level_duration_s_ || level_samples_ == 0)
+    {
+      level_sum_ += unit;
+      ++level_samples_;
+    }
+    else
+    {
+      const Eigen::Vector3d axis_down = level_sum_.normalized();
+      levelling_ = Eigen::Quaterniond::FromTwoVectors(axis_down, -Eigen::Vector3d::UnitZ())
+                       .toRotationMatrix();
+      levelled_tilt_rad_ = std::acos(std::min(1.0, std::max(-1.0, -axis_down.z())));
+      levelled_ = true;
+    }
+  }
   const std::size_t slot = (head_ + count_) % t_.size();
   t_[slot] = t_s;
-  g_[slot] = gravity_drum / norm;
+  g_[slot] = levelled_ ? Eigen::Vector3d(levelling_ * unit) : unit;
   if (count_ < t_.size())
   {
     ++count_;
@@ -36,6 +59,16 @@ bool GravityHistory::add(double t_s, const Eigen::Vector3d& gravity_drum)
     head_ = (head_ + 1) % t_.size();
   }
   return true;
+}
+
+void GravityHistory::levelAtStart(double duration_s)
+{
+  level_duration_s_ = std::isfinite(duration_s) ? std::max(0.0, duration_s) : 0.0;
+  level_sum_.setZero();
+  level_samples_ = 0;
+  levelled_ = false;
+  levelling_.setIdentity();
+  levelled_tilt_rad_ = 0.0;
 }
 
 bool GravityHistory::mean(double t0_s, double t1_s, Eigen::Vector3d* gravity_drum) const

@@ -3,6 +3,7 @@
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -27,12 +28,19 @@ int placeInWorld(const std::vector<SpacePoint>& points, const MotionAtTime& moti
     {
       continue;
     }
-    const double yaw = yaw_rad + s.yaw_rad - ref.yaw_rad;
-    const double c = std::cos(yaw), sn = std::sin(yaw);
-    out->emplace_back(s.b_world.x() + c * pt.p.x() - sn * pt.p.y(),
-                      s.b_world.y() + sn * pt.p.x() + c * pt.p.y(), s.b_world.z() + pt.p.z());
+    out->push_back(worldPoint(pt, s, ref, yaw_rad));
   }
   return static_cast<int>(out->size());
+}
+
+Eigen::Vector3d worldPoint(const SpacePoint& pt, const DrumMotionSample& at_point,
+                           const DrumMotionSample& ref, double yaw_rad)
+{
+  const double yaw = yaw_rad + at_point.yaw_rad - ref.yaw_rad;
+  const double c = std::cos(yaw), sn = std::sin(yaw);
+  return Eigen::Vector3d(at_point.b_world.x() + c * pt.p.x() - sn * pt.p.y(),
+                         at_point.b_world.y() + sn * pt.p.x() + c * pt.p.y(),
+                         at_point.b_world.z() + pt.p.z());
 }
 
 StructureModel::StructureModel(const core::Geometry& geometry, const StructureConfig& config)
@@ -43,6 +51,65 @@ StructureModel::StructureModel(const core::Geometry& geometry, const StructureCo
   const core::WorkspaceConfig& ws = geometry.workspace;
   x_range_ = Eigen::Vector2d(ws.min_m.x() - config.xy_margin_m, ws.max_m.x() + config.xy_margin_m);
   y_range_ = Eigen::Vector2d(ws.min_m.y() - config.xy_margin_m, ws.max_m.y() + config.xy_margin_m);
+  cells_x_ = static_cast<int>(std::ceil((x_range_[1] - x_range_[0]) / config.track_cell_m));
+  cells_y_ = static_cast<int>(std::ceil((y_range_[1] - y_range_[0]) / config.track_cell_m));
+  passes_.assign(static_cast<std::size_t>(cells_x_) * cells_y_, 0);
+  last_pass_s_.assign(passes_.size(), -std::numeric_limits<float>::infinity());
+}
+
+int StructureModel::cellOf(double x_m, double y_m) const
+{
+  if (!(x_m >= x_range_[0] && x_m <= x_range_[1] && y_m >= y_range_[0] && y_m <= y_range_[1]))
+  {
+    return -1;
+  }
+  const int ix = std::min(cells_x_ - 1, static_cast<int>((x_m - x_range_[0]) / config_.track_cell_m));
+  const int iy = std::min(cells_y_ - 1, static_cast<int>((y_m - y_range_[0]) / config_.track_cell_m));
+  return iy * cells_x_ + ix;
+}
+
+void StructureModel::addDrumPosition(double t_s, double x_m, double y_m)
+{
+  const int cell = cellOf(x_m, y_m);
+  if (cell < 0 || !std::isfinite(t_s))
+  {
+    return;
+  }
+  if (t_s - last_pass_s_[cell] > config_.track_revisit_time_s &&
+      passes_[cell] < std::numeric_limits<std::uint16_t>::max())
+  {
+    ++passes_[cell];
+    max_passes_ = std::max(max_passes_, static_cast<int>(passes_[cell]));
+  }
+  last_pass_s_[cell] = static_cast<float>(t_s);
+}
+
+bool StructureModel::nearLaidTrack(double x_m, double y_m) const
+{
+  const int cell = cellOf(x_m, y_m);
+  if (cell < 0 || max_passes_ == 0)
+  {
+    return false;
+  }
+  const double cell_m = config_.track_cell_m;
+  auto reach = [this](int passes) {
+    return config_.ridge_half_width_m * std::sqrt(static_cast<double>(passes)) +
+           config_.track_margin_m;
+  };
+  const int radius = static_cast<int>(std::ceil(reach(max_passes_) / cell_m));
+  const int ix = cell % cells_x_, iy = cell / cells_x_;
+  for (int y = std::max(0, iy - radius); y <= std::min(cells_y_ - 1, iy + radius); ++y)
+  {
+    for (int x = std::max(0, ix - radius); x <= std::min(cells_x_ - 1, ix + radius); ++x)
+    {
+      const int passes = passes_[y * cells_x_ + x];
+      if (passes > 0 && std::hypot(x - ix, y - iy) * cell_m <= reach(passes))
+      {
+        return true;
+      }
+    }
+  }
+  return false;
 }
 
 bool StructureModel::due(double t_s) const
@@ -119,10 +186,15 @@ bool StructureModel::endLayer(const std::string& directory, std::string* path, s
     *error = "cannot write " + *path + ": " + e.what();
     return false;
   }
+  nextLayer();
+  return true;
+}
+
+void StructureModel::nextLayer()
+{
   cloud_.reset(new pcl::PointCloud<pcl::PointXYZ>);
   scans_ = 0;
   ++layer_;
-  return true;
 }
 
 }  // namespace estimation

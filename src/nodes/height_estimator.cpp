@@ -4,6 +4,7 @@
 // PointCloud2 and saved as PCD at the end of each layer (~end_layer). The work is in
 // estimation::HeightSession.
 #include <cdpr_printer/CdprState.h>
+#include <cdpr_printer/ControllerStatus.h>
 #include <cdpr_printer/HeightEstimate.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <ros/ros.h>
@@ -50,6 +51,15 @@ public:
     }));
     subs_.push_back(nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
         "cdpr/lidar_pose", 5, [this](const auto& m) { session_.setYaw(cros::fromPoseMsg(*m).yaw); }));
+    // The controller says when a layer is done; ~end_layer does it by hand.
+    subs_.push_back(nh.subscribe<cdpr_printer::ControllerStatus>(
+        "cdpr/controller_status", 10, [this](const auto& m) {
+          const bool finished = m->phase == cdpr_printer::ControllerStatus::PHASE_FINISHED;
+          for (int k = session_.layersToEnd(m->layer, finished); k > 0; --k)
+          {
+            endLayer();
+          }
+        }));
     end_layer_srv_ = pnh.advertiseService("end_layer", &HeightEstimatorNode::onEndLayer, this);
     updater_.setHardwareID("lidar_vertical");
     updater_.add("height", this, &HeightEstimatorNode::diagnose);
@@ -98,15 +108,25 @@ private:
 
   bool onEndLayer(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
   {
+    res.success = endLayer(&res.message);
+    return true;
+  }
+
+  bool endLayer(std::string* message = nullptr)
+  {
     std::error_code ec;
     std::filesystem::create_directories(directory_, ec);
     std::string path, error;
     const std::size_t points = session_.model().cloud().size();
-    res.success = session_.model().endLayer(directory_, &path, &error);
-    res.message = res.success ? "layer saved to " + path + " (" + std::to_string(points) + " points)"
-                              : error;
-    ROS_INFO("height_estimator: end of layer: %s", res.message.c_str());
-    return true;
+    const bool ok = session_.model().endLayer(directory_, &path, &error);
+    const std::string text =
+        ok ? "layer saved to " + path + " (" + std::to_string(points) + " points)" : error;
+    ROS_INFO("height_estimator: end of layer: %s", text.c_str());
+    if (message != nullptr)
+    {
+      *message = text;
+    }
+    return ok;
   }
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& d)

@@ -138,6 +138,7 @@ int main(int argc, char** argv)
       .value("seed", "42", "seed of the sensor noise (0: the sensors file's)")
       .value("duration-s", "0", "stop after this much machine time (s; 0: when the print is done)")
       .value("bag", "write a rosbag with the topics of record.launch plus /sim/truth")
+      .value("pcd-dir", "write the structure model's layers there (layer_NNN.pcd)")
       .value("light-barrier-rate", "0", "light-barrier crossings per hour of machine time, at random")
       .value("min-self-intersections", "2", "trajectory check (0 for test curves)")
       .flag("constant-radius", "ablation: drum radii stay at their initial value")
@@ -164,6 +165,10 @@ int main(int argc, char** argv)
     o.ablations.no_slack_regulation = options.flagSet("no-slack-regulation");
     o.ablations.no_tilt_correction = options.flagSet("no-tilt-correction");
     o.ablations.ideal_cables = options.flagSet("ideal-cables");
+    if (options.given("pcd-dir"))
+    {
+      o.pcd_directory = options.text("pcd-dir");
+    }
   }
   catch (const tools::OptionError& e)
   {

@@ -188,6 +188,68 @@ TEST(HeightEstimator, LowHeapOverMostOfTheCone)
   EXPECT_LT(worst, 5e-3);
 }
 
+TEST(HeightEstimator, TheLaidTrackUnderTheWholeConeIsLeftOut)
+{
+  // Layer after layer B passes over its own ridge; when the scan plane lies along it, every
+  // cone return is on the ridge and the lowest level is its top. Told where the track is, the
+  // estimator leaves those returns out and takes the floor beside the track in the wide cone.
+  const core::Geometry& g = test::referenceGeometry();
+  sim::Room room(g, test::emptyRoom(), 1);
+  sim::HeightMap map(-1.0, -1.0, 1.0, 1.0, 0.005, 22.0);
+  const double top = 0.012, half_width = top / std::tan(22.0 * kDeg), x0 = 0.15, x1 = 0.45;
+  for (double x = x0; x <= x1; x += 0.005)
+  {
+    for (double y = -half_width; y <= half_width; y += 0.005)
+    {
+      const double h = top - std::abs(y) * std::tan(22.0 * kDeg);
+      if (h > 0.0)
+      {
+        map.addVolume(x, y, h * 0.005 * 0.005);
+      }
+    }
+  }
+  room.attachHeightMap(&map);
+  HeightEstimator h = makeEstimator();
+  const sim::DrumPose pose = test::drumPose(Vector3d(0.0, 0.0, 1.0), 0.0);
+  // B at the origin, yaw 0: a levelled point is its world position relative to B. The cone
+  // sees x 0.18-0.41 (the drum hides the rest), the wide cone out to 0.62.
+  const NearKnownStructure near_track = [&](const SpacePoint& pt) {
+    return pt.p.x() >= x0 - 0.04 && pt.p.x() <= x1 + 0.04 && std::abs(pt.p.y()) <= half_width + 0.02;
+  };
+  const HeightResult blind = h.estimate(verticalScan(pose, room, 1, false), test::gravityDrum(pose));
+  ASSERT_TRUE(blind.ok) << blind.message;
+  EXPECT_LT(blind.z_m - 1.0, -0.008) << "the ridge's top taken for the floor";
+  const HeightResult exact =
+      h.estimate(verticalScan(pose, room, 1, false), test::gravityDrum(pose), near_track);
+  ASSERT_TRUE(exact.ok) << exact.message;
+  EXPECT_TRUE(exact.wide_cone);
+  EXPECT_GT(exact.excluded_points, 0);
+  EXPECT_NEAR(exact.z_m, 1.0, 1e-4);
+  double sum = 0.0;
+  const int n = 20;
+  for (int k = 0; k < n; ++k)
+  {
+    const HeightResult r =
+        h.estimate(verticalScan(pose, room, 700 + k), test::gravityDrum(pose), near_track);
+    ASSERT_TRUE(r.ok) << r.message;
+    EXPECT_NEAR(r.z_m, 1.0, 8e-3) << k;
+    sum += r.z_m - 1.0;
+  }
+  EXPECT_LT(std::abs(sum / n), 2e-3);
+}
+
+TEST(HeightEstimator, ATrackAlongTheWholeWideConeHidesTheFloor)
+{
+  const core::Geometry& g = test::referenceGeometry();
+  sim::Room room(g, test::emptyRoom(), 1);
+  HeightEstimator h = makeEstimator();
+  const sim::DrumPose pose = test::drumPose(Vector3d(0.0, 0.0, 1.0), 0.0);
+  const HeightResult r = h.estimate(verticalScan(pose, room, 1, false), test::gravityDrum(pose),
+                                    [](const SpacePoint&) { return true; });
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("floor hidden by the laid track"), std::string::npos) << r.message;
+}
+
 TEST(HeightEstimator, BadInputsAreReported)
 {
   const core::Geometry& g = test::referenceGeometry();

@@ -193,6 +193,10 @@ TEST(EstimationConfig, BadValuesNameFileKeyValueAndReason)
       {"height_estimator: {min_floor_points: 2.5}", "height_estimator.min_floor_points", "2.5",
        "integer"},
       {"structure: {voxel_size: 0}", "structure.voxel_size", "0", "must be in [0.001,"},
+      {"structure: {track_revisit_time: 0}", "structure.track_revisit_time", "0", "must be in [1,"},
+      {"height_estimator: {wide_cone_half_angle_deg: 10}",
+       "height_estimator.wide_cone_half_angle_deg", "10", "narrower than cone_half_angle_deg"},
+      {"lidar: {level_at_start: -1}", "lidar.level_at_start", "-1", "must be in [0,"},
       {"structure: 3", "structure", "3", "map"},
   };
   for (const Case& c : cases)
@@ -239,6 +243,44 @@ TEST(ScanHistory, GravityMeanOverAScan)
   EXPECT_FALSE(h.mean(-1.0, 0.9, &g));
   ASSERT_TRUE(h.mean(0.0, 10.0, &g));
   EXPECT_NEAR((g - Vector3d(0, 0.2, -1).normalized()).norm(), 0.0, 1e-12);
+}
+
+TEST(ScanHistory, LevellingAtRestRemovesTheAccelerometersBias)
+{
+  // The drum hangs plumb at rest; the accelerometer reads it 3 mrad off (its bias). Levelled
+  // over the first 2 s, a later sample of the plumb drum reads plumb and a true 10 mrad tilt
+  // reads 10 mrad; before levelling the samples are kept as measured.
+  const Vector3d bias_dir = Vector3d(0.003, -0.002, -1.0).normalized();
+  GravityHistory h(512);
+  h.levelAtStart(2.0);
+  for (int k = 0; k <= 200; ++k)
+  {
+    ASSERT_TRUE(h.add(0.01 * k, bias_dir));
+  }
+  EXPECT_FALSE(h.levelled());
+  Vector3d g;
+  ASSERT_TRUE(h.mean(0.0, 2.0, &g));
+  EXPECT_NEAR((g - bias_dir).norm(), 0.0, 1e-12);
+  ASSERT_TRUE(h.add(2.05, bias_dir));
+  EXPECT_TRUE(h.levelled());
+  EXPECT_NEAR(h.levelledTilt(), std::acos(-bias_dir.z()), 1e-9);
+  ASSERT_TRUE(h.mean(2.04, 2.06, &g));
+  EXPECT_NEAR((g - Vector3d(0, 0, -1)).norm(), 0.0, 1e-12);
+  // A real tilt of 10 mrad about the drum's y axis, measured with the same bias.
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(0.01, Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d bias =
+      Eigen::Quaterniond::FromTwoVectors(Vector3d(0, 0, -1), bias_dir).toRotationMatrix();
+  ASSERT_TRUE(h.add(3.0, bias * tilt.transpose() * Vector3d(0, 0, -1)));
+  ASSERT_TRUE(h.mean(2.9, 3.1, &g));
+  EXPECT_NEAR(std::acos(-g.z()), 0.01, 1e-6);
+  // Off: as measured.
+  GravityHistory raw(8);
+  raw.levelAtStart(0.0);
+  ASSERT_TRUE(raw.add(0.0, bias_dir));
+  ASSERT_TRUE(raw.add(5.0, bias_dir));
+  ASSERT_TRUE(raw.mean(4.0, 6.0, &g));
+  EXPECT_FALSE(raw.levelled());
+  EXPECT_NEAR((g - bias_dir).norm(), 0.0, 1e-12);
 }
 
 TEST(ScanHistory, MotionInterpolatesWithinItsSpan)

@@ -11,6 +11,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <string>
 
 using namespace cdpr_printer;
 using namespace cdpr_printer::estimation;
@@ -116,4 +118,44 @@ TEST(StructureModel, VoxelFilterBoundsTheCloud)
   ASSERT_EQ(pcl::io::loadPCDFile(path, read), 0);
   EXPECT_LE(read.size(), 20u);
   std::remove(path.c_str());
+}
+
+TEST(StructureModel, TheLaidTrackWidensWithItsLayers)
+{
+  // B passes along y = 0 from x = -0.5 to 0.5: one layer's ridge reaches 18 mm + 20 mm of
+  // margin each side; four passes (each after the revisit time) twice as far.
+  const core::Geometry& g = test::referenceGeometry();
+  StructureConfig config = test::shippedEstimationConfig().structure;
+  StructureModel model(g, config);
+  EXPECT_FALSE(model.nearLaidTrack(0.0, 0.0));
+  auto pass = [&](double t0_s) {
+    for (int k = 0; k <= 1000; ++k)
+    {
+      model.addDrumPosition(t0_s + 0.033 * k, -0.5 + 0.001 * k, 0.0);
+    }
+  };
+  pass(0.0);
+  EXPECT_EQ(model.maxPasses(), 1);
+  const double reach1 = config.ridge_half_width_m + config.track_margin_m;
+  EXPECT_TRUE(model.nearLaidTrack(0.0, 0.0));
+  EXPECT_TRUE(model.nearLaidTrack(0.2, reach1 - 0.012));
+  EXPECT_FALSE(model.nearLaidTrack(0.2, reach1 + 0.012));
+  EXPECT_FALSE(model.nearLaidTrack(0.7, 0.0));
+  pass(10.0);  // back within the revisit time: the same layer
+  EXPECT_EQ(model.maxPasses(), 1);
+  for (int layer = 1; layer < 4; ++layer)
+  {
+    pass(100.0 * layer);
+  }
+  EXPECT_EQ(model.maxPasses(), 4);
+  const double reach4 = 2.0 * config.ridge_half_width_m + config.track_margin_m;
+  EXPECT_TRUE(model.nearLaidTrack(0.2, reach4 - 0.012));
+  EXPECT_FALSE(model.nearLaidTrack(0.2, reach4 + 0.012));
+  // Ending a layer keeps the footprint (the ridge stays on the floor).
+  std::string path, error;
+  ASSERT_TRUE(model.endLayer(::testing::TempDir(), &path, &error)) << error;
+  EXPECT_TRUE(model.nearLaidTrack(0.2, reach4 - 0.012));
+  model.addDrumPosition(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0);
+  model.addDrumPosition(1000.0, 50.0, 0.0);  // outside the area: ignored
+  EXPECT_EQ(model.maxPasses(), 4);
 }

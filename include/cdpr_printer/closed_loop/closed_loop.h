@@ -74,6 +74,9 @@ struct ClosedLoopOptions
   /// drives' state of the same SYNC (as the separate processes of the ROS graph do). The
   /// order of every input is the same either way: the results are identical.
   bool parallel_plant = true;
+  /// The structure model's layers are written here as PCD files when the controller finishes
+  /// each; empty: layers end without a file.
+  std::string pcd_directory;
 };
 
 /// Checks the options (core::ConfigError naming the option and why).

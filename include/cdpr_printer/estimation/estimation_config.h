@@ -34,6 +34,9 @@ struct LidarModelConfig
   /// false: the scans are taken as level, the IMU's gravity is not used to correct them
   /// (an ablation of the method, never for the machine).
   bool tilt_correction = true;
+  /// The IMU is levelled over its first level_at_start_s of samples, the machine at rest
+  /// (GravityHistory::levelAtStart); 0: the accelerometer is taken as it reads.
+  double level_at_start_s = 2.0;
 
   double sigma(double range_m) const;
 };
@@ -118,6 +121,11 @@ struct HeightEstimatorConfig
   /// ... higher than the floor by this many sigmas are structure.
   double structure_sigma = 3.0;
   int min_structure_points = 3;
+  /// Cone returns on or beside the laid track are left out of the floor while enough others
+  /// remain (a ridge as low as the noise still pulls the floor up); false: all are used.
+  bool use_known_structure = true;
+  /// When the cone lies along the track, the floor beside it within this of the axis (rad).
+  double wide_cone_half_angle_rad = 35.0 * M_PI / 180.0;
 };
 
 struct StructureConfig
@@ -128,6 +136,15 @@ struct StructureConfig
   /// Kept: points within the workspace's x-y range widened by xy_margin_m, z in z_range_m.
   double xy_margin_m = 0.3;
   Eigen::Vector2d z_range_m = Eigen::Vector2d(0.005, 1.5);
+  /// The laid track's footprint: cells of this side (m); a cell counts a new pass when B comes
+  /// back after this long (s); one layer's ridge is this wide on each side (m: the section the
+  /// valve lays per metre, flow / speed / bulk density, as a heap at the powder's angle of
+  /// repose; 0.0056 kg/s at 3 cm/s, 1500 kg/m^3, 22 deg: 18 mm), k layers sqrt(k) times; plus
+  /// a margin (m) for the error of B's x-y and the rays' footprint.
+  double track_cell_m = 0.01;
+  double track_revisit_time_s = 60.0;
+  double ridge_half_width_m = 0.018;
+  double track_margin_m = 0.02;
 };
 
 /// Loaders of one section each; `root` is the file's top level. A missing section gives the

@@ -1,12 +1,13 @@
 // Height of B and the fictive height of the structure from the vertical lidar.
 // The floor: the returns within a cone about the drum axis, levelled with the gravity
-// direction; the lowest level that holds a good share of them (a heap under part of the cone
+// direction, without those on or beside the track the machine has laid (while enough others
+// remain, else beside it within a wider cone); the lowest level that holds a good share of them (a heap under part of the cone
 // sits above it), then the weighted level of the points in a band about it, narrower above
 // than below, without runs of returns standing above it (a heap's flanks), its truncation
-// corrected (or, by
-// configuration, a line through them evaluated under B, which cancels a small tilt error:
-// the levelled frame turns about B). z of B = floor z - that level. The fictive height: how high the structure seen
-// within a radius of B's vertical projection stands above the floor line.
+// corrected (or, by configuration, a line through them evaluated under B, which cancels a
+// small tilt error: the levelled frame turns about B). z of B = floor z - that level. The
+// fictive height: how high the structure seen within a radius of B's vertical projection
+// stands above the floor line.
 #ifndef CDPR_PRINTER_ESTIMATION_HEIGHT_ESTIMATOR_H
 #define CDPR_PRINTER_ESTIMATION_HEIGHT_ESTIMATOR_H
 
@@ -16,6 +17,7 @@
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -32,6 +34,13 @@ struct HeightResult
   double variance_m2 = 0.0;
   int cone_points = 0;
   int floor_points = 0;
+  /// Cone returns on or beside the laid track, left out of the floor fit; wide_cone: too few
+  /// others remained (the cone along the track), the floor was taken beside the track within
+  /// the wide cone.
+  int excluded_points = 0;
+  bool wide_cone = false;
+  /// The floor line z = floor_level_m + floor_slope x in the levelled frame (origin B).
+  double floor_level_m = 0.0;
   /// Slope of the floor line in the levelled scan plane (dz/dx): a residual tilt.
   double floor_slope = 0.0;
   /// Height above the floor of the structure near B's vertical projection (0: none seen).
@@ -43,13 +52,19 @@ struct HeightResult
   double time_s = 0.0;
 };
 
+/// True when a levelled return hit on or beside what the machine has laid.
+using NearKnownStructure = std::function<bool(const SpacePoint&)>;
+
 class HeightEstimator
 {
 public:
   HeightEstimator(const core::Geometry& geometry, const LidarModelConfig& lidar,
                   const HeightEstimatorConfig& config);
 
-  HeightResult estimate(const LaserScan& scan, const Eigen::Vector3d& gravity_drum);
+  /// `near_structure` (optional): which returns hit on or beside the laid track. Layer after
+  /// layer the drum passes over its own ridge.
+  HeightResult estimate(const LaserScan& scan, const Eigen::Vector3d& gravity_drum,
+                        const NearKnownStructure& near_structure = NearKnownStructure());
 
   /// The scan's returns in the levelled frame (origin B, z up); false with the reason when the
   /// scan is not the vertical lidar's or the gravity direction is unusable.
@@ -67,6 +82,7 @@ private:
   HeightEstimatorConfig config_;
   std::vector<SpacePoint> points_;
   std::vector<int> cone_;
+  std::vector<char> excluded_;
   std::vector<double> sorted_;
   std::vector<double> normalised_;
   std::vector<char> flank_;

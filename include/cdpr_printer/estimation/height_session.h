@@ -6,6 +6,7 @@
 #ifndef CDPR_PRINTER_ESTIMATION_HEIGHT_SESSION_H
 #define CDPR_PRINTER_ESTIMATION_HEIGHT_SESSION_H
 
+#include <algorithm>
 #include <vector>
 
 #include "cdpr_printer/estimation/estimation_config.h"
@@ -33,7 +34,11 @@ public:
 
   void addGravity(double t_s, const Eigen::Vector3d& gravity_drum) { gravity_.add(t_s, gravity_drum); }
   /// B of a valid state between fixes.
-  void addState(double t_s, const Eigen::Vector3d& b_world) { motion_.add(t_s, b_world); }
+  void addState(double t_s, const Eigen::Vector3d& b_world)
+  {
+    motion_.add(t_s, b_world);
+    model_.addDrumPosition(t_s, b_world.x(), b_world.y());
+  }
   /// The drum yaw of the latest lidar fix (rad).
   void setYaw(double yaw_rad) { yaw_ = yaw_rad; }
 
@@ -44,6 +49,13 @@ public:
   double resultStamp() const { return stamp_s_; }
   bool tiltCorrected() const { return tilt_corrected_; }
   StructureEvent structureEvent() const { return structure_event_; }
+  /// How many of the model's layers the controller has finished (it prints `layer`, 1-based;
+  /// `finished`: the print is done): the layers to end now, one PCD file each.
+  int layersToEnd(int controller_layer, bool finished) const
+  {
+    const int done_through = finished ? controller_layer : controller_layer - 1;
+    return controller_layer >= 1 ? std::max(0, done_through - (model_.layer() - 1)) : 0;
+  }
   const StructureModel& model() const { return model_; }
   StructureModel& model() { return model_; }
   long scans() const { return scans_; }
@@ -52,6 +64,9 @@ public:
 
 private:
   void addToModel(const LaserScan& scan, const Eigen::Vector3d& g, double t_mid);
+  /// Whether a return of the scan centred on t_ref_s hit on or beside the laid track (empty
+  /// when there is no state to place it with, nothing laid yet, or by configuration).
+  NearKnownStructure nearLaidTrack(double t_ref_s);
 
   HeightEstimator height_;
   StructureModel model_;
@@ -61,6 +76,8 @@ private:
   std::vector<Eigen::Vector3d> world_;
   HeightResult last_;
   bool tilt_correction_ = true, tilt_corrected_ = false;
+  bool use_known_structure_ = true;
+  DrumMotionSample known_ref_;
   StructureEvent structure_event_ = StructureEvent::kNotDue;
   double yaw_ = 0.0, stamp_s_ = 0.0;
   long scans_ = 0, failures_ = 0;

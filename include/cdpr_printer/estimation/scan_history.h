@@ -28,10 +28,25 @@ public:
   bool mean(double t0_s, double t1_s, Eigen::Vector3d* gravity_drum) const;
   std::size_t size() const { return count_; }
 
+  /// Levels the IMU at rest: the drum hangs plumb from B (its centre of mass on its axis), so
+  /// the mean direction of the samples of the first duration_s is the drum axis, whatever the
+  /// accelerometer's bias and mounting error; every later sample is turned by the rotation
+  /// that maps that mean onto -z. Samples before that are kept as measured. 0: never.
+  void levelAtStart(double duration_s);
+  bool levelled() const { return levelled_; }
+  /// The levelling rotation (identity until levelled) and the tilt it removed (rad).
+  const Eigen::Matrix3d& levelling() const { return levelling_; }
+  double levelledTilt() const { return levelled_tilt_rad_; }
+
 private:
   std::vector<double> t_;
   std::vector<Eigen::Vector3d> g_;
   std::size_t head_ = 0, count_ = 0;
+  double level_duration_s_ = 0.0, level_start_s_ = 0.0, levelled_tilt_rad_ = 0.0;
+  Eigen::Vector3d level_sum_ = Eigen::Vector3d::Zero();
+  int level_samples_ = 0;
+  bool levelled_ = false;
+  Eigen::Matrix3d levelling_ = Eigen::Matrix3d::Identity();
 };
 
 /// B in the world from the state between fixes, linearly interpolated in time.

@@ -1,6 +1,8 @@
 // The 3D model of the printed structure: full vertical scans placed in the world with the
 // state at each ray's time, cropped to the printing area, accumulated per layer in a PCL
-// cloud thinned by a voxel grid, saved as a PCD file at the end of each layer.
+// cloud thinned by a voxel grid, saved as a PCD file at the end of each layer; and the
+// footprint of what was laid, from where B's vertical projection has been: the valve lays a
+// ridge under it, layer after layer on the same curve.
 #ifndef CDPR_PRINTER_ESTIMATION_STRUCTURE_MODEL_H
 #define CDPR_PRINTER_ESTIMATION_STRUCTURE_MODEL_H
 
@@ -13,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -23,6 +26,10 @@ namespace estimation
 /// World positions of levelled points: p_world = B(t) + Rz(yaw + yaw(t) - yaw(t_ref)) p, with
 /// B(t) and yaw(t) from `motion` at each point's time (yaw_rad: the drum's yaw at t_ref).
 /// Points whose time the motion does not know are left out; returns how many were placed.
+/// One levelled point in the world: B and the yaw change since `ref` at the point's time.
+Eigen::Vector3d worldPoint(const SpacePoint& pt, const DrumMotionSample& at_point,
+                           const DrumMotionSample& ref, double yaw_rad);
+
 int placeInWorld(const std::vector<SpacePoint>& points, const MotionAtTime& motion, double yaw_rad,
                  double t_ref_s, std::vector<Eigen::Vector3d>* out);
 
@@ -37,6 +44,14 @@ public:
   /// taken at t_s; returns how many were kept.
   int addScan(const std::vector<Eigen::Vector3d>& world_points, double t_s);
 
+  /// B's vertical projection at t_s (a valid state): the valve lays powder there. A cell counts
+  /// one more pass when B comes back to it after track_revisit_time.
+  void addDrumPosition(double t_s, double x_m, double y_m);
+  /// True when (x, y) lies on or beside the laid ridge: within ridge_half_width * sqrt(passes)
+  /// + track_margin of a cell B passed over (a ridge of k layers has k times the section).
+  bool nearLaidTrack(double x_m, double y_m) const;
+  int maxPasses() const { return max_passes_; }
+
   /// The current layer's cloud (voxel-filtered).
   const pcl::PointCloud<pcl::PointXYZ>& cloud() const { return *cloud_; }
   int layer() const { return layer_; }
@@ -45,9 +60,13 @@ public:
   /// Writes the layer's cloud to `directory`/layer_NNN.pcd (binary) and starts the next
   /// layer. False with the reason when the file cannot be written (the layer is kept).
   bool endLayer(const std::string& directory, std::string* path, std::string* error);
+  /// Starts the next layer without writing the current one (the footprint stays).
+  void nextLayer();
 
 private:
   void filter();
+  /// Index of the footprint cell holding (x, y), -1 outside the area.
+  int cellOf(double x_m, double y_m) const;
 
   StructureConfig config_;
   Eigen::Vector2d x_range_, y_range_;
@@ -55,6 +74,10 @@ private:
   double last_scan_s_;
   int layer_ = 1;
   int scans_ = 0;
+  int cells_x_ = 0, cells_y_ = 0;
+  std::vector<std::uint16_t> passes_;
+  std::vector<float> last_pass_s_;
+  int max_passes_ = 0;
 };
 
 }  // namespace estimation
