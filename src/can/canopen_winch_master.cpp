@@ -426,62 +426,11 @@ void CanopenWinchMaster::syncLoop()
     realtime_status_ = rt;
   }
   const int64_t period = toNs(config_.sync_period_s);
-  const int64_t hb_period = toNs(config_.master_heartbeat_period_s);
   int64_t deadline = nowNs() + period;
-  int64_t next_heartbeat = deadline;
-  int64_t previous = 0;
-  const Frame sync = makeSync();
   while (running_)
   {
     sleepUntilNs(wallNs(deadline));
-    const int64_t wake = nowNs();
-    bus_->send(sync);
-    const int64_t real = stamp_clock_ ? stamp_clock_() : detail::realtimeNowNs();
-    FrameBatch out;
-    bool publish_late = false;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (cycle_open_)
-      {
-        // The receive thread did not get to close the last cycle (stuck on a dead bus?):
-        // publish it from here, incomplete, so that the state never goes quiet.
-        cycle_overruns_++;
-        publish_late = closeCycleIfDue(wake, true, publish_sync_);
-      }
-      sync_sequence_++;
-      sync_mono_ns_ = wake;
-      sync_real_ns_ = real;
-      last_reply_ns_ = wake;
-      cycle_open_ = true;
-      for (auto& d : drives_)
-      {
-        d.got_tpdo1 = d.got_tpdo2 = false;
-      }
-      if (previous != 0)
-      {
-        jitter_.add((wake - previous) * 1e-9, (wake - deadline) * 1e-9);
-      }
-      buildRpdos(wake, out, true);
-      master_heartbeat_ = hb_period > 0 && heartbeatAllowed(wake);
-      if (hb_period > 0 && wake >= next_heartbeat)
-      {
-        if (master_heartbeat_)
-        {
-          out.push(makeHeartbeat(config_.master_node_id, NmtState::kOperational));
-        }
-        next_heartbeat += hb_period;
-        if (next_heartbeat <= wake)
-        {
-          next_heartbeat = wake + hb_period;
-        }
-      }
-    }
-    sendAll(out);
-    if (publish_late)
-    {
-      publish(publish_sync_);
-    }
-    previous = wake;
+    syncCycle(nowNs(), deadline);
     deadline += period;
     const int64_t now = nowNs();
     if (deadline <= now)
@@ -717,7 +666,6 @@ void CanopenWinchMaster::fillState(CycleState& s) const
 
 void CanopenWinchMaster::receiveLoop()
 {
-  int64_t last_reopen_try = 0;
   while (running_)
   {
     int64_t timeout = 1000000;  // at least every ms: timers and cycle deadlines
@@ -730,68 +678,7 @@ void CanopenWinchMaster::receiveLoop()
         timeout = std::clamp<int64_t>(static_cast<int64_t>(left / config_.time_scale), 0, timeout);
       }
     }
-    Frame frame;
-    const BusResult r = bus_->receive(frame, timeout);
-    const int64_t now = nowNs();
-    FrameBatch out;
-    bool cycle_closed = false;
-    bool reopen = false;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (r.ok())
-      {
-        handleFrame(frame, now, out);
-        bus_closed_since_ns_ = 0;
-      }
-      else if (r.status == BusStatus::kClosed || r.status == BusStatus::kError)
-      {
-        if (bus_closed_since_ns_ == 0)
-        {
-          bus_closed_since_ns_ = now;
-          std::snprintf(bus_text_.data(), bus_text_.size(), "bus %s: %s", bus_->describe().c_str(),
-                        toString(r.status));
-          latch("CAN bus connection lost (%s)", toString(r.status));
-        }
-        if (now - last_reopen_try > 200000000)
-        {
-          reopen = true;
-          last_reopen_try = now;
-        }
-      }
-      if (reopen_requested_)
-      {
-        reopen_requested_ = false;
-        reopen = true;
-      }
-      runTimers(now, out);
-      cycle_closed = closeCycleIfDue(now, false, publish_rx_);
-    }
-    sendAll(out);
-    if (reopen)
-    {
-      try
-      {
-        bus_->reopen();
-      }
-      catch (const BusError& e)
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        std::snprintf(bus_text_.data(), bus_text_.size(), "%s", e.what());
-      }
-    }
-    if (cycle_closed)
-    {
-      publish(publish_rx_);
-    }
-    if (r.status == BusStatus::kClosed || r.status == BusStatus::kError)
-    {
-      // Do not spin on a dead socket, but keep the timers and the cycles on time.
-      struct timespec ts
-      {
-        0, 1000000
-      };
-      nanosleep(&ts, nullptr);
-    }
+    receiveOnce(timeout);
   }
 }
 

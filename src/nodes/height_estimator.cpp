@@ -150,6 +150,8 @@ private:
     d.add("fictive height (m)", last.fictive_height_m);
     d.add("floor points", last.floor_points);
     d.add("tilt corrected", session_.tiltCorrected());
+    d.add("IMU levelled at rest: tilt removed (deg)",
+          session_.gravity().levelled() ? session_.gravity().levelledTilt() * 180.0 / M_PI : 0.0);
     d.add("dropped: no return", last.drops.no_return);
     d.add("dropped: below range_min", last.drops.below_min);
     d.add("dropped: above range_max", last.drops.above_max);

@@ -203,6 +203,8 @@ private:
     d.add("last fix age (s)", session_.confirmed() ? age : -1.0);
     d.add("last message", session_.message());
     d.add("tilt corrected", session_.tiltCorrected());
+    d.add("IMU levelled at rest: tilt removed (deg)",
+          session_.gravity().levelled() ? session_.gravity().levelledTilt() * 180.0 / M_PI : 0.0);
     d.add("rays", s.rays);
     d.add("dropped: no return", s.drops.no_return);
     d.add("dropped: below range_min", s.drops.below_min);

@@ -90,11 +90,11 @@ private:
 
   void syncLoop();
   void receiveLoop();
-  /// Stepped mode: one SYNC cycle at machine time `wake` (deadline: when it was due), what
-  /// the SYNC thread does at its deadline.
+  /// One SYNC cycle at machine time `wake` (deadline: when it was due): what the SYNC thread
+  /// does at each deadline, called directly in stepped mode.
   void syncCycle(int64_t wake, int64_t deadline);
-  /// Stepped mode: one receive of at most timeout_ns and what follows it, what the receive
-  /// thread does; false on a timeout.
+  /// One receive of at most timeout_ns and what follows it (timers, the cycle's close): the
+  /// receive thread's loop body, called directly in stepped mode; false on a timeout.
   bool receiveOnce(int64_t timeout_ns);
   /// Machine time (ns): the monotonic clock, run time_scale times faster from construction.
   int64_t nowNs() const;

@@ -48,6 +48,8 @@ public:
   const HeightResult& last() const { return last_; }
   double resultStamp() const { return stamp_s_; }
   bool tiltCorrected() const { return tilt_corrected_; }
+  /// The IMU's levelling at rest (GravityHistory::levelAtStart).
+  const GravityHistory& gravity() const { return gravity_; }
   StructureEvent structureEvent() const { return structure_event_; }
   /// How many of the model's layers the controller has finished (it prints `layer`, 1-based;
   /// `finished`: the print is done): the layers to end now, one PCD file each.

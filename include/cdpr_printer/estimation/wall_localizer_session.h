@@ -68,6 +68,8 @@ public:
   long darkScans() const { return dark_scans_; }
   long consecutiveFailures() const { return failures_; }
   bool tiltCorrected() const { return tilt_corrected_; }
+  /// The IMU's levelling at rest (GravityHistory::levelAtStart).
+  const GravityHistory& gravity() const { return gravity_; }
   double bHeight() const { return b_height_; }
   double bHeightVariance() const { return b_height_variance_; }
   const WallLocalizer& localizer() const { return localizer_; }
