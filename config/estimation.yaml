@@ -56,7 +56,7 @@ height_estimator:
   min_structure_points: 3
   use_known_structure: true     # cone returns on or beside the laid track are left out of the
                                 # floor while enough others remain
-  wide_cone_half_angle_deg: 35.0  # else (the cone along the track) the floor beside it within this
+  wide_cone_half_angle_deg: 50.0  # else (the cone along the track) the floor beside it within this
 
 structure:
   period: 2.0                   # s between the full scans added to the model
@@ -104,6 +104,8 @@ kinematics:
   fix_degraded_age: 3.0         # s without an x-y (or z) fix: degraded, encoders only (fixes
                                 # are stamped at their scans, so 1-2 s old when they arrive)
   fix_invalid_age: 10.0         # s: invalid
+  height_fix_invalid_age: 60.0  # s, the same for z (the print can hide the floor for a while;
+                                # the encoders and the x-y fixes keep z meanwhile)
   slack_timeout: 0.5            # s without a confident slack answer: slack detection lost
   max_innovation: 0.05          # m, a fix further from the estimate is refused ...
   reanchor_after_rejections: 3  # ... unless this many in a row: re-anchored on the lidar

@@ -440,12 +440,15 @@ void ClosedLoop::noteLayerError(const est::EstimatedState& s)
   }
   if (layer_errors_.empty() || layer_errors_.back().layer != layer_)
   {
-    layer_errors_.push_back(LayerEstimateError{layer_, 0, 0.0, 0.0});
+    layer_errors_.push_back(LayerEstimateError());
+    layer_errors_.back().layer = layer_;
   }
   LayerEstimateError& e = layer_errors_.back();
-  const double d = (s.robot.b_m - truth_b_).norm();
+  const Eigen::Vector3d error = s.robot.b_m - truth_b_;
+  const double d = error.norm();
   ++e.states;
   e.mean_m += (d - e.mean_m) / static_cast<double>(e.states);
+  e.mean_error_m += (error - e.mean_error_m) / static_cast<double>(e.states);
   e.max_m = std::max(e.max_m, d);
 }
 

@@ -120,6 +120,12 @@ StateEstimatorConfig loadStateEstimatorConfig(const core::YamlReader& root,
   {
     r.fail("fix_invalid_age", "must be above fix_degraded_age");
   }
+  c.height_fix_invalid_age_s =
+      r.inRange("height_fix_invalid_age", 0.1, 3600.0, c.height_fix_invalid_age_s);
+  if (!(c.height_fix_invalid_age_s > c.fix_degraded_age_s))
+  {
+    r.fail("height_fix_invalid_age", "must be above fix_degraded_age");
+  }
   c.slack_timeout_s = r.inRange("slack_timeout", 0.01, 600.0, c.slack_timeout_s);
   c.max_innovation_m = r.inRange("max_innovation", 0.001, 10.0, c.max_innovation_m);
   c.reanchor_after_rejections = static_cast<int>(
@@ -1004,9 +1010,10 @@ void StateEstimator::updateStatus(double t)
                     st.fk_uncertified_count);
       appendText(&st.text, &used, buf);
     }
-    auto age = [&](double a, std::uint32_t silent, std::uint32_t lost, const char* what)
+    auto age = [&](double a, double invalid_age_s, std::uint32_t silent, std::uint32_t lost,
+                   const char* what)
     {
-      if (a > config_.fix_invalid_age_s)
+      if (a > invalid_age_s)
       {
         flags |= lost;
         std::snprintf(buf, sizeof(buf), "%s silent for %.1f s: lost", what, a);
@@ -1019,8 +1026,10 @@ void StateEstimator::updateStatus(double t)
         appendText(&st.text, &used, buf);
       }
     };
-    age(st.lidar_fix_age_s, kFlagLidarSilent, kFlagLidarLost, "lidar x-y");
-    age(st.height_fix_age_s, kFlagHeightSilent, kFlagHeightLost, "lidar height");
+    age(st.lidar_fix_age_s, config_.fix_invalid_age_s, kFlagLidarSilent, kFlagLidarLost,
+        "lidar x-y");
+    age(st.height_fix_age_s, config_.height_fix_invalid_age_s, kFlagHeightSilent, kFlagHeightLost,
+        "lidar height");
     const bool slack_fresh =
         have_slack_ && slack_.confident && std::abs(t - slack_.stamp_s) <= config_.slack_timeout_s;
     if (!slack_fresh)

@@ -118,9 +118,11 @@ private:
 
 std::string layerLine(const closed_loop::LayerEstimateError& e)
 {
-  char text[160];
-  std::snprintf(text, sizeof(text), "layer %d: %.2f mm mean, %.2f mm max (%ld states)", e.layer,
-                1e3 * e.mean_m, 1e3 * e.max_m, e.states);
+  char text[200];
+  std::snprintf(text, sizeof(text),
+                "layer %d: %.2f mm mean, %.2f mm max (%ld states), mean error (%.2f, %.2f, %.2f) mm",
+                e.layer, 1e3 * e.mean_m, 1e3 * e.max_m, e.states, 1e3 * e.mean_error_m.x(),
+                1e3 * e.mean_error_m.y(), 1e3 * e.mean_error_m.z());
   return text;
 }
 }  // namespace

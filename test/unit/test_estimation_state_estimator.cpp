@@ -191,7 +191,7 @@ public:
       }
       last_fix_ = estimator_.onPoseFix(f);
     }
-    if (lidar_on_ && ms % 1000 == 500)
+    if (lidar_on_ && height_on_ && ms % 1000 == 500)
     {
       HeightFix h;
       h.stamp_s = plant_.time() - 0.2;
@@ -261,6 +261,7 @@ public:
   double radius_m_ = 0.3;
   double speed_m_s_ = 0.03;
   bool lidar_on_ = true;
+  bool height_on_ = true;
   bool feed_slack_ = true;
   Vector3d pose_offset_ = Vector3d::Zero();
   int outlier_every_ = 0;
@@ -448,6 +449,47 @@ TEST(StateEstimator, LidarBlackoutDegradesThenInvalidatesAndTheEstimatedRadiusDr
     }
   }
   EXPECT_LT(drift[1], drift[0]);
+}
+
+TEST(StateEstimator, AHiddenFloorDegradesZForLongerThanTheLidarLimit)
+{
+  // The vertical lidar along the printed ridge sees no floor for a while: the x-y fixes and
+  // the encoders keep B (z too), degraded; invalid only after height_fix_invalid_age.
+  StateEstimatorConfig c = shippedConfig();
+  ASSERT_GT(c.height_fix_invalid_age_s, c.fix_invalid_age_s);
+  Rig rig(c, 1.05);
+  rig.speed_m_s_ = 0.03;
+  rig.run(60.0);
+  rig.height_on_ = false;
+  bool degraded_seen = false, lost_seen = false;
+  double worst_m = 0.0;
+  const int steps = static_cast<int>((c.height_fix_invalid_age_s + 3.0) * 100.0);
+  for (int i = 0; i < steps; ++i)
+  {
+    rig.step();
+    const EstimatedState& s = rig.last_state_;
+    if (s.height_fix_age_s > c.fix_degraded_age_s + 0.5 &&
+        s.height_fix_age_s < c.height_fix_invalid_age_s - 0.5)
+    {
+      EXPECT_EQ(s.status, StateStatus::kDegraded) << s.height_fix_age_s << ": " << s.text.data();
+      EXPECT_TRUE(s.flags & kFlagHeightSilent);
+      EXPECT_FALSE(s.flags & kFlagLidarSilent);
+      worst_m = std::max(worst_m, rig.error());
+      degraded_seen = true;
+    }
+    if (s.height_fix_age_s > c.height_fix_invalid_age_s + 0.5)
+    {
+      EXPECT_EQ(s.status, StateStatus::kInvalid);
+      EXPECT_TRUE(s.flags & kFlagHeightLost);
+      EXPECT_NE(std::string(s.text.data()).find("lidar height silent"), std::string::npos);
+      lost_seen = true;
+    }
+  }
+  EXPECT_TRUE(degraded_seen);
+  EXPECT_TRUE(lost_seen);
+  std::printf("%.0f s without a height fix at 3 cm/s: B error at most %.1f mm\n",
+              c.height_fix_invalid_age_s, 1e3 * worst_m);
+  EXPECT_LT(worst_m, 0.01);
 }
 
 TEST(StateEstimator, UncertifiedFkKeepsTheLastStateCountsAndThenInvalidates)

@@ -121,6 +121,8 @@ struct LayerEstimateError
   long states = 0;
   double mean_m = 0.0;
   double max_m = 0.0;
+  /// Mean of the signed error per axis (estimate - truth): a drift shows here.
+  Eigen::Vector3d mean_error_m = Eigen::Vector3d::Zero();
 };
 
 class ClosedLoop

@@ -125,7 +125,7 @@ struct HeightEstimatorConfig
   /// remain (a ridge as low as the noise still pulls the floor up); false: all are used.
   bool use_known_structure = true;
   /// When the cone lies along the track, the floor beside it within this of the axis (rad).
-  double wide_cone_half_angle_rad = 35.0 * M_PI / 180.0;
+  double wide_cone_half_angle_rad = 50.0 * M_PI / 180.0;
 };
 
 struct StructureConfig

@@ -46,6 +46,10 @@ struct StateEstimatorConfig
   /// Age of the last x-y (or z) fix beyond which the state is degraded / invalid (s).
   double fix_degraded_age_s = 3.0;
   double fix_invalid_age_s = 10.0;
+  /// The same for z: longer, because the floor can be hidden by the print itself for a while
+  /// (the vertical lidar along the ridge), and the encoders with the x-y fixes keep z (the
+  /// three taut lengths fix B; the radii are estimated on the x-y fixes).
+  double height_fix_invalid_age_s = 60.0;
   /// No confident slack answer for this long: slack detection lost (s).
   double slack_timeout_s = 0.5;
   /// A fix further than this from the estimate is refused (m) ...
@@ -111,8 +115,8 @@ enum StateFlag : std::uint32_t
   kFlagFkInvalid = 1u << 2,        // too many in a row
   kFlagLidarSilent = 1u << 3,      // x-y fix older than fix_degraded_age
   kFlagLidarLost = 1u << 4,        // older than fix_invalid_age
-  kFlagHeightSilent = 1u << 5,
-  kFlagHeightLost = 1u << 6,
+  kFlagHeightSilent = 1u << 5,     // z fix older than fix_degraded_age
+  kFlagHeightLost = 1u << 6,       // older than height_fix_invalid_age
   kFlagSlackLost = 1u << 7,        // no confident slack answer
   kFlagDrivesStale = 1u << 8,      // drives' encoders did not answer for several SYNCs
   kFlagFixRejected = 1u << 9,      // the last fix was refused (too far from the estimate)
