@@ -39,6 +39,8 @@ void BM_PlantStep100Hz(benchmark::State& state)
   const double red = s.geometry.winch.reduction;
   long k = 0;
   long failures = 0;
+  long evaluations = 0;
+  long rounds = 0;
   for (auto _ : state)
   {
     // +-2 cm/s of cable, in opposition on the cable pairs, slowly varying.
@@ -50,11 +52,15 @@ void BM_PlantStep100Hz(benchmark::State& state)
     }
     const auto st = plant.step(0.01, motors, 0.5);
     failures += st.ok ? 0 : 1;
+    evaluations += plant.lastEquilibrium().evaluations;
+    rounds += plant.lastEquilibrium().pulley_iterations;
     ++k;
     benchmark::DoNotOptimize(plant.position());
   }
   state.counters["failed_steps"] = static_cast<double>(failures);
-  state.counters["evals_last"] = plant.lastEquilibrium().evaluations;
+  // Energy evaluations (each: four chains, their pay-out splits) and pulley rounds per step.
+  state.counters["evals_per_step"] = k > 0 ? static_cast<double>(evaluations) / k : 0.0;
+  state.counters["rounds_per_step"] = k > 0 ? static_cast<double>(rounds) / k : 0.0;
 }
 BENCHMARK(BM_PlantStep100Hz)->Arg(10)->Arg(20)->Arg(40)->Unit(benchmark::kMicrosecond);
 

@@ -31,51 +31,91 @@ void CableChain::setSegments(int segments)
   have_solution_ = false;
 }
 
-double CableChain::dual(const Eigen::Vector2d& f, const Eigen::Vector2d& d, Eigen::Vector2d* grad,
-                        Eigen::Matrix2d* hess, double* scale) const
+void CableChain::dual(const Eigen::Vector2d& f, const Eigen::Vector2d& d, DualEval* out) const
 {
+  // Per segment j: G_j = -F + k_j L0 e_z, k_j = w (j + 1/2) / N; m_j = dpsi/dG = n + G/EA
+  // (n = G/|G|), P_j = d2psi/dG2 = (I - n n') / |G| + I / EA. The derivatives with respect
+  // to L0 (l = L0 / N):
+  //   Psi_L  = sum (|G_j| + |G_j|^2/2EA) / N + l k_j m_j,z
+  //   Psi_FL = -sum m_j / N + l k_j P_j e_z,  Psi_LL = sum 2 k_j m_j,z / N + l k_j^2 P_j,zz
+  //   Psi_FF = sum l P_j.
+  // One sqrt and one division per segment serve all of them.
+  const double n_seg = static_cast<double>(segments_);
+  const double inv_n = 1.0 / n_seg;
   const double l = free_length_m_ / segments_;
+  const double inv_ea = 1.0 / ea_n_;
   double psi = f.dot(d);
-  *scale = 0.0;
-  Eigen::Vector2d span = Eigen::Vector2d::Zero();
-  Eigen::Matrix2d h = Eigen::Matrix2d::Zero();
-  double sum_inv_g = 0.0;
+  double scale = 0.0;
+  double span_x = 0.0;
+  double span_z = 0.0;
+  double h_xx = 0.0;
+  double h_xz = 0.0;
+  double h_zz = 0.0;
+  double elastic_sum = 0.0;
+  double rise = 0.0;
+  double weighted_rise = 0.0;
+  double psi_l = 0.0;
+  double psi_ll = 0.0;
+  double psi_fl_x = 0.0;
+  double psi_fl_z = 0.0;
+  const double gx = -f.x();
+  const double gx2 = gx * gx;
   for (int j = 0; j < segments_; ++j)
   {
-    const Eigen::Vector2d g(-f.x(), -f.y() + w_n_per_m_ * (j + 0.5) * l);
-    const double g2 = g.squaredNorm();
+    const double gz = -f.y() + w_n_per_m_ * (j + 0.5) * l;
+    const double k = w_n_per_m_ * (j + 0.5) * inv_n;
+    const double g2 = gx2 + gz * gz;
     const double gn = std::sqrt(g2 + kTensionEpsilonSq);
-    psi += l * (gn + 0.5 * g2 / ea_n_);
-    *scale += l * gn;
-    if (grad != nullptr)
-    {
-      span += (l / gn) * g;
-    }
-    if (hess != nullptr)
-    {
-      const Eigen::Vector2d n = g / gn;
-      const double c = l / gn;
-      sum_inv_g += c;
-      h.noalias() -= c * n * n.transpose();
-    }
+    const double inv_gn = 1.0 / gn;
+    const double nx = gx * inv_gn;
+    const double nz = gz * inv_gn;
+    const double seg_psi = gn + 0.5 * g2 * inv_ea;
+    psi += l * seg_psi;
+    scale += l * gn;
+    const double c = l * inv_gn;
+    span_x += c * gx;
+    span_z += c * gz;
+    h_xx += c * (1.0 - nx * nx);
+    h_xz -= c * nx * nz;
+    h_zz += c * (1.0 - nz * nz);
+    elastic_sum += g2;
+    const double mx = nx + gx * inv_ea;
+    const double mz = nz + gz * inv_ea;
+    rise += l * mz;
+    weighted_rise += (j + 1 < segments_ ? 1.0 : 0.5) * rise;
+    const double p_xz = -nx * nz * inv_gn;
+    const double p_zz = (1.0 - nz * nz) * inv_gn + inv_ea;
+    psi_l += seg_psi * inv_n + l * k * mz;
+    psi_fl_x -= mx * inv_n + l * k * p_xz;
+    psi_fl_z -= mz * inv_n + l * k * p_zz;
+    psi_ll += 2.0 * k * mz * inv_n + l * k * k * p_zz;
   }
-  *scale += std::abs(f.dot(d));
-  if (grad != nullptr)
-  {
-    // The elastic part of the span is linear in the segment forces: summed in closed form.
-    const double s_mid_sum = 0.5 * free_length_m_ * free_length_m_;  // sum_j l * s_j
-    const Eigen::Vector2d elastic(-f.x() * free_length_m_,
-                                  -f.y() * free_length_m_ + w_n_per_m_ * s_mid_sum);
-    span += elastic / ea_n_;
-    *grad = d - span;
-  }
-  if (hess != nullptr)
-  {
-    h.diagonal().array() += sum_inv_g + free_length_m_ / ea_n_;
-    *hess = h;
-  }
-  return psi;
+  out->psi = psi;
+  out->scale = scale + std::abs(f.dot(d));
+  // The elastic part of the span is linear in the segment forces: summed in closed form.
+  const double s_mid_sum = 0.5 * free_length_m_ * free_length_m_;  // sum_j l * s_j
+  span_x += -f.x() * free_length_m_ * inv_ea;
+  span_z += (-f.y() * free_length_m_ + w_n_per_m_ * s_mid_sum) * inv_ea;
+  out->grad = Eigen::Vector2d(d.x() - span_x, d.y() - span_z);
+  const double diag = free_length_m_ * inv_ea;
+  out->hess << h_xx + diag, h_xz, h_xz, h_zz + diag;
+  out->elastic_j = 0.5 * l * elastic_sum * inv_ea;
+  out->weighted_rise_m = weighted_rise;
+  out->psi_l = psi_l;
+  out->psi_ll = psi_ll;
+  out->psi_fl = Eigen::Vector2d(psi_fl_x, psi_fl_z);
 }
+
+namespace
+{
+// x = A^-1 v for a symmetric positive definite 2x2 A (Psi's Hessian).
+Eigen::Vector2d solveSpd2(const Eigen::Matrix2d& a, const Eigen::Vector2d& v)
+{
+  const double det = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
+  return Eigen::Vector2d(a(1, 1) * v.x() - a(0, 1) * v.y(), a(0, 0) * v.y() - a(1, 0) * v.x()) /
+         det;
+}
+}  // namespace
 
 Eigen::Vector2d CableChain::coldStart(const Eigen::Vector2d& d) const
 {
@@ -87,39 +127,40 @@ Eigen::Vector2d CableChain::coldStart(const Eigen::Vector2d& d) const
   return chord > 0.0 ? Eigen::Vector2d(-tension * d / chord) : Eigen::Vector2d(0.0, -tension);
 }
 
-bool CableChain::newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, Eigen::Vector2d* grad_out,
+bool CableChain::newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, DualEval* eval,
                         int* iterations) const
 {
   Eigen::Vector2d f = *f_io;
-  Eigen::Vector2d grad;
-  Eigen::Matrix2d hess;
-  double scale = 0.0;
-  double psi = dual(f, d, &grad, &hess, &scale);
+  DualEval cur;
+  dual(f, d, &cur);
   bool converged = false;
   int it = 0;
   for (; it < kMaxNewtonIterations; ++it)
   {
-    const double res = grad.norm();
+    const double res = cur.grad.norm();
     if (res < kClosureTolerance)
     {
       converged = true;
       break;
     }
-    const Eigen::Vector2d step = -hess.ldlt().solve(grad);
+    const Eigen::Vector2d step = -solveSpd2(cur.hess, cur.grad);
+    if (!step.allFinite())
+    {
+      break;
+    }
     double t = 1.0;
+    DualEval trial;
     Eigen::Vector2d f_new;
-    Eigen::Vector2d grad_new;
     bool accepted = false;
     for (int ls = 0; ls < 60; ++ls)
     {
       f_new = f + t * step;
-      double scale_new = 0.0;
-      const double psi_new = dual(f_new, d, &grad_new, nullptr, &scale_new);
+      dual(f_new, d, &trial);
       // Armijo on Psi; near the solution Psi's decrease drowns in rounding (Psi is a sum of
       // terms of size `scale`), then a smaller closure residual decides.
-      const double rounding = 1e-12 * (scale + scale_new);
-      if (psi_new <= psi + 1e-4 * t * grad.dot(step) ||
-          (psi_new <= psi + rounding && grad_new.norm() < 0.5 * res))
+      const double rounding = 1e-12 * (cur.scale + trial.scale);
+      if (trial.psi <= cur.psi + 1e-4 * t * cur.grad.dot(step) ||
+          (trial.psi <= cur.psi + rounding && trial.grad.norm() < 0.5 * res))
       {
         accepted = true;
         break;
@@ -131,12 +172,12 @@ bool CableChain::newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, Eigen::
       break;
     }
     f = f_new;
-    psi = dual(f, d, &grad, &hess, &scale);
+    cur = trial;
   }
   *iterations = it;
-  *grad_out = grad;
+  *eval = cur;
   *f_io = f;
-  return converged || grad.norm() < 1e-10;
+  return converged || cur.grad.norm() < 1e-10;
 }
 
 bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, double free_length_m,
@@ -146,6 +187,7 @@ bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, doubl
   {
     return false;
   }
+  const double previous_length_m = free_length_m_;
   free_length_m_ = free_length_m;
   const Eigen::Vector3d dvec = u - b;
   Eigen::Vector3d h(b.x() - u.x(), b.y() - u.y(), 0.0);
@@ -161,22 +203,26 @@ bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, doubl
   }
   const Eigen::Vector2d d(dvec.dot(plane_dir_), dvec.z());
 
-  Eigen::Vector2d f = force_;
   bool converged = false;
   int iterations = 0;
-  Eigen::Vector2d grad = Eigen::Vector2d::Zero();
-  // Warm start first; if that fails (a far trial point of the outer minimisation), again
-  // from the straight-line estimate.
-  for (int attempt = (have_solution_ && f.allFinite()) ? 0 : 1; attempt < 2 && !converged;
-       ++attempt)
+  DualEval eval;
+  Eigen::Vector2d f = force_;
+  // Starts, best first: the last solution moved to first order to the new ends and length
+  // (the implicit function of closure: Psi_FF dF = -(dd + Psi_FL dL0)), the last solution
+  // itself, the straight-line estimate (a far trial point of the outer minimisation).
+  const bool warm = have_solution_ && force_.allFinite();
+  Eigen::Vector2d predicted = force_;
+  if (warm)
   {
-    if (attempt == 1)
-    {
-      f = coldStart(d);
-    }
-    converged = newton(d, &f, &grad, &iterations);
+    predicted = force_ - solveSpd2(psi_ff_, (d - d_plane_) + psi_fl_ * (free_length_m - previous_length_m));
   }
-  residual_m_ = grad.norm();
+  const bool use_prediction = warm && predicted.allFinite();
+  for (int attempt = use_prediction ? 0 : (warm ? 1 : 2); attempt < 3 && !converged; ++attempt)
+  {
+    f = attempt == 0 ? predicted : (attempt == 1 ? force_ : coldStart(d));
+    converged = newton(d, &f, &eval, &iterations);
+  }
+  residual_m_ = eval.grad.norm();
   iterations_ = iterations;
   if (!converged)
   {
@@ -185,32 +231,25 @@ bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, doubl
   }
   force_ = f;
   have_solution_ = true;
+  d_plane_ = d;
+  b_ = b;
+  psi_ff_ = eval.hess;
+  psi_fl_ = eval.psi_fl;
 
   u_height_rel_m_ = u.z() - reference_height_m;
+  d_energy_dl0_ = w_n_per_m_ * u_height_rel_m_ - eval.psi_l;
+  d2_energy_dl0_ = -eval.psi_ll + psi_fl_.dot(solveSpd2(psi_ff_, psi_fl_));
 
-  // Node positions (from B) and minimum potential energy.
+  // Minimum potential energy: elastic + the node weights w l at their heights (B and U count
+  // half).
   const double l = free_length_m_ / segments_;
-  nodes_[0] = b;
-  double elastic = 0.0;
   const double b_height = b.z() - reference_height_m;
-  double node_height_sum = 0.5 * b_height;
-  double rise = 0.0;  // node height above B
-  for (int j = 0; j < segments_; ++j)
-  {
-    const Eigen::Vector2d g(-f.x(), -f.y() + w_n_per_m_ * (j + 0.5) * l);
-    const double g2 = g.squaredNorm();
-    const double gn = std::sqrt(g2 + kTensionEpsilonSq);
-    const Eigen::Vector2d step = l * (g / gn + g / ea_n_);
-    nodes_[j + 1] = nodes_[j] + step.x() * plane_dir_ + step.y() * kUp();
-    elastic += 0.5 * l * g2 / ea_n_;
-    rise += step.y();
-    node_height_sum += (j + 1 < segments_ ? 1.0 : 0.5) * (b_height + rise);
-  }
-  energy_j_ = elastic + w_n_per_m_ * l * node_height_sum;
+  energy_j_ = eval.elastic_j + w_n_per_m_ * l * (segments_ * b_height + eval.weighted_rise_m);
   // The chain closes on U only to ~1e-12 m; with ~400 N at the ends that is ~1e-10 J, more
   // than the energy differences L-BFGS must resolve near the minimum. First-order correction
   // to the exact end: E(U) = E(U + r) - R . r, R = w L0 e_z - F the force holding the U end.
-  const Eigen::Vector3d closure = nodes_[segments_] - u;
+  const Eigen::Vector2d span = d - eval.grad;
+  const Eigen::Vector3d closure = b + span.x() * plane_dir_ + span.y() * kUp() - u;
   const Eigen::Vector3d hold_u = -forceWorld() + w_n_per_m_ * free_length_m_ * kUp();
   energy_j_ -= hold_u.dot(closure);
   return true;
@@ -218,35 +257,24 @@ bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, doubl
 
 void CableChain::lengthDerivatives(double* first_j_per_m, double* second_n_per_m) const
 {
-  // Psi(F, L0) = F.d + sum_j l (|G_j| + |G_j|^2 / 2 EA), l = L0 / N,
-  // G_j = -F + k_j L0 e_z with k_j = w (j + 1/2) / N. With m_j = dpsi/dG = G/|G| + G/EA and
-  // P_j = d2psi/dG2 = (I - n n') / |G| + I / EA:
-  //   Psi_L  = sum (|G_j| + |G_j|^2/2EA) / N + l k_j m_j,z
-  //   Psi_FL = -sum m_j / N + l k_j P_j e_z,  Psi_LL = sum 2 k_j m_j,z / N + l k_j^2 P_j,zz
-  //   Psi_FF = sum l P_j.
-  const double n_seg = static_cast<double>(segments_);
-  const double l = free_length_m_ / n_seg;
-  double psi_l = 0.0;
-  double psi_ll = 0.0;
-  Eigen::Vector2d psi_fl = Eigen::Vector2d::Zero();
-  Eigen::Matrix2d psi_ff = Eigen::Matrix2d::Zero();
-  for (int j = 0; j < segments_; ++j)
+  // By the envelope theorem on Psi (cable_chain.h), from the sums of the last solve.
+  *first_j_per_m = d_energy_dl0_;
+  *second_n_per_m = d2_energy_dl0_;
+}
+
+Eigen::Vector3d CableChain::node(int k) const
+{
+  const int last = std::min(std::max(k, 0), segments_);
+  const double l = free_length_m_ / segments_;
+  Eigen::Vector3d p = b_;
+  for (int j = 0; j < last; ++j)
   {
-    const double k = w_n_per_m_ * (j + 0.5) / n_seg;
-    const Eigen::Vector2d g(-force_.x(), -force_.y() + k * free_length_m_);
-    const double g2 = g.squaredNorm();
-    const double gn = std::sqrt(g2 + kTensionEpsilonSq);
-    const Eigen::Vector2d n = g / gn;
-    const Eigen::Vector2d m = n + g / ea_n_;
-    Eigen::Matrix2d p = (Eigen::Matrix2d::Identity() - n * n.transpose()) / gn;
-    p.diagonal().array() += 1.0 / ea_n_;
-    psi_l += (gn + 0.5 * g2 / ea_n_) / n_seg + l * k * m.y();
-    psi_fl -= m / n_seg + l * k * p.col(1);
-    psi_ll += 2.0 * k * m.y() / n_seg + l * k * k * p(1, 1);
-    psi_ff += l * p;
+    const Eigen::Vector2d g(-force_.x(), -force_.y() + w_n_per_m_ * (j + 0.5) * l);
+    const double gn = std::sqrt(g.squaredNorm() + kTensionEpsilonSq);
+    const Eigen::Vector2d step = l * (g / gn + g / ea_n_);
+    p += step.x() * plane_dir_ + step.y() * kUp();
   }
-  *first_j_per_m = w_n_per_m_ * u_height_rel_m_ - psi_l;
-  *second_n_per_m = -psi_ll + psi_fl.dot(psi_ff.ldlt().solve(psi_fl));
+  return p;
 }
 
 double CableChain::tensionAtU() const
@@ -280,7 +308,9 @@ CablePoint CableChain::pointAt(double s_from_b_m) const
   const double x = l > 0.0 ? s / l : 0.0;
   const int k = std::min(static_cast<int>(x), segments_ - 1);
   const double t = x - k;
-  p.position = nodes_[k] + t * (nodes_[k + 1] - nodes_[k]);
+  const Eigen::Vector3d node_k = node(k);
+  const Eigen::Vector3d node_k1 = node(k + 1);
+  p.position = node_k + t * (node_k1 - node_k);
   const Eigen::Vector2d g(-force_.x(), -force_.y() + w_n_per_m_ * s);
   p.tension_n = g.norm();
   if (p.tension_n > 1e-12)
@@ -289,7 +319,7 @@ CablePoint CableChain::pointAt(double s_from_b_m) const
   }
   else
   {
-    const Eigen::Vector3d seg = nodes_[k + 1] - nodes_[k];
+    const Eigen::Vector3d seg = node_k1 - node_k;
     p.tangent = seg.norm() > 0.0 ? Eigen::Vector3d(seg.normalized()) : Eigen::Vector3d::UnitZ();
   }
   return p;

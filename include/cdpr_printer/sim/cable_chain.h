@@ -21,7 +21,6 @@
 
 #include <Eigen/Core>
 
-#include <array>
 
 namespace cdpr_printer
 {
@@ -84,8 +83,9 @@ public:
   double residual() const { return residual_m_; }
   int newtonIterations() const { return iterations_; }
 
-  /// Node k (k = 0 at B, k = segments() at U), world frame.
-  const Eigen::Vector3d& node(int k) const { return nodes_[k]; }
+  /// Node k (k = 0 at B, k = segments() at U), world frame. Summed from B on each call
+  /// (O(k)): the equilibrium itself never needs the nodes.
+  Eigen::Vector3d node(int k) const;
   /// Horizontal unit vector from U towards B (the cable plane).
   const Eigen::Vector3d& planeDirection() const { return plane_dir_; }
   double freeLength() const { return free_length_m_; }
@@ -98,13 +98,27 @@ public:
 
 private:
   static Eigen::Vector3d kUp() { return Eigen::Vector3d::UnitZ(); }
-  // Psi(F), and optionally its gradient (-closure residual) and Hessian.
-  // `scale`: sum of the magnitudes of its terms (for rounding-aware comparisons).
-  double dual(const Eigen::Vector2d& f, const Eigen::Vector2d& d, Eigen::Vector2d* grad,
-              Eigen::Matrix2d* hess, double* scale) const;
+  // Everything one pass over the segments gives at a force F: Psi, its gradient
+  // (-closure residual) and Hessian Psi_FF, and what solve() keeps of the accepted point
+  // (elastic energy, node heights, the derivatives with respect to L0).
+  struct DualEval
+  {
+    double psi = 0.0;
+    // Sum of the magnitudes of Psi's terms (for rounding-aware comparisons).
+    double scale = 0.0;
+    Eigen::Vector2d grad = Eigen::Vector2d::Zero();
+    Eigen::Matrix2d hess = Eigen::Matrix2d::Zero();
+    double elastic_j = 0.0;
+    // sum over the interior nodes (weight 1) and U (weight 1/2) of the height above B.
+    double weighted_rise_m = 0.0;
+    double psi_l = 0.0;
+    double psi_ll = 0.0;
+    Eigen::Vector2d psi_fl = Eigen::Vector2d::Zero();
+  };
+  void dual(const Eigen::Vector2d& f, const Eigen::Vector2d& d, DualEval* out) const;
   Eigen::Vector2d coldStart(const Eigen::Vector2d& d) const;
-  // Damped Newton on Psi from *f_io; true when the chain closes.
-  bool newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, Eigen::Vector2d* grad_out,
+  // Damped Newton on Psi from *f_io; true when the chain closes. *eval: the last point.
+  bool newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, DualEval* eval,
               int* iterations) const;
 
   double ea_n_ = 1.0;
@@ -119,7 +133,15 @@ private:
   double u_height_rel_m_ = 0.0;
   double residual_m_ = 0.0;
   int iterations_ = 0;
-  std::array<Eigen::Vector3d, kMaxChainSegments + 1> nodes_;
+  // Of the last solve: plane coordinates of U - B, Psi_FF and Psi_FL (the first-order
+  // prediction of the next solve's force), dE/dL0 and d2E/dL0^2.
+  Eigen::Vector2d d_plane_ = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d psi_ff_ = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d psi_fl_ = Eigen::Vector2d::Zero();
+  double d_energy_dl0_ = 0.0;
+  double d2_energy_dl0_ = 0.0;
+  // B of the last solve (node 0).
+  Eigen::Vector3d b_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace sim
