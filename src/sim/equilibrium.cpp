@@ -68,6 +68,7 @@ void EquilibriumSolver::setSegments(int segments)
 {
   config_.segments = std::min(std::max(segments, 2), kMaxChainSegments);
   extrapolate_alpha_ = false;
+  have_last_stiffness_ = false;
   for (auto& chain : chains_)
   {
     chain.setSegments(config_.segments);
@@ -78,6 +79,7 @@ void EquilibriumSolver::resetWarmStart()
 {
   have_solution_ = false;
   extrapolate_alpha_ = false;
+  have_last_stiffness_ = false;
   for (auto& chain : chains_)
   {
     chain.resetWarmStart();
@@ -435,8 +437,10 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
   bool points_ok = true;
   nlopt_result nlopt_status = NLOPT_SUCCESS;
   Eigen::Vector3d grad = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero();
-  bool have_stiffness = false;
+  // A warm solve near the last solution starts from its stiffness.
+  const bool warm_stiffness = have_solution_ && have_last_stiffness_;
+  Eigen::Matrix3d stiffness = warm_stiffness ? last_stiffness_ : Eigen::Matrix3d::Zero();
+  bool have_stiffness = warm_stiffness;
   // Net force (N) at which the Newton polish stops: far below force_tolerance_n.
   const double polish_target_n = 1e-3 * config_.force_tolerance_n;
   int round = 0;
@@ -460,10 +464,11 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
     // Energies relative to the start height: differences of ~1e-12 J stay resolvable.
     reference_height_m_ = b.z();
     bool need_minimisation = true;
-    if (round > 0)
+    if (round > 0 || warm_stiffness)
     {
-      // U moved by less than a few um since the last round: Newton steps (with the stiffness
-      // of the previous round if there is one) replace a fresh minimisation.
+      // U moved by less than a few um since the last round, or B is near the last solution:
+      // Newton steps (with the stiffness of the previous round or solve if there is one)
+      // replace a fresh minimisation.
       points_ok = netForce(b, &grad);
       points_ok = points_ok && polish(&b, &grad, &stiffness, &have_stiffness, polish_target_n);
       need_minimisation = !(points_ok && grad.norm() <= polish_target_n);
@@ -508,6 +513,8 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
   // The chains are at b (last call of netForce); judge that point.
   chain_failed_ = !points_ok;
   extrapolate_alpha_ = mode == Mode::kPayout && pulley_converged && points_ok;
+  last_stiffness_ = stiffness;
+  have_last_stiffness_ = have_stiffness && points_ok;
   pose_ = b;
   have_solution_ = true;
   updateCableStates();

@@ -407,3 +407,95 @@ TEST(SimEquilibrium, PayoutSplitWithFourTautCables)
     EXPECT_NEAR(other.nonFreeLength(i, c.exit_angle_rad, t), hand, 2e-8) << i;
   }
 }
+
+// The chain's warm start (the last force moved to first order to the new ends and length)
+// changes where Newton starts, never where it ends: along a path that takes one span from
+// taut to 30 cm slack and back, a warm chain agrees with a cold one at every point, force,
+// energy and length derivatives included.
+TEST(SimCableChain, WarmStartGivesTheColdSolution)
+{
+  const double ea = cdpr_printer::test::referenceGeometry().cable.axial_stiffness_n;
+  const double w = cdpr_printer::test::referenceGeometry().cable.weight_per_length_n_per_m;
+  const Eigen::Vector3d u(2.4, 2.9, 4.2);
+  const Eigen::Vector3d b0(0.3, 0.5, 1.0);
+  const double chord = (u - b0).norm();
+  CableChain warm(ea, w, 20);
+  for (int k = 0; k <= 60; ++k)
+  {
+    const double phase = 2.0 * M_PI * k / 60.0;
+    const Eigen::Vector3d b = b0 + 0.02 * Eigen::Vector3d(std::sin(phase), std::cos(phase), 0.0);
+    // From 1 mm short of the chord to 30 cm longer and back.
+    const double l0 = chord - 1e-3 + 0.15 * (1.0 - std::cos(phase));
+    ASSERT_TRUE(warm.solve(u, b, l0, Eigen::Vector3d::UnitX(), 0.7)) << k;
+    CableChain cold(ea, w, 20);
+    ASSERT_TRUE(cold.solve(u, b, l0, Eigen::Vector3d::UnitX(), 0.7)) << k;
+    const double t = cold.tensionAtB();
+    EXPECT_NEAR(warm.forcePlane().x(), cold.forcePlane().x(), 1e-9 * (1.0 + t)) << k;
+    EXPECT_NEAR(warm.forcePlane().y(), cold.forcePlane().y(), 1e-9 * (1.0 + t)) << k;
+    EXPECT_NEAR(warm.energy(), cold.energy(), 1e-9 * (1.0 + std::abs(cold.energy()))) << k;
+    double d1w = 0.0, d2w = 0.0, d1c = 0.0, d2c = 0.0;
+    warm.lengthDerivatives(&d1w, &d2w);
+    cold.lengthDerivatives(&d1c, &d2c);
+    EXPECT_NEAR(d1w, d1c, 1e-9 * (1.0 + std::abs(d1c))) << k;
+    EXPECT_NEAR(d2w, d2c, 1e-6 * (1.0 + std::abs(d2c))) << k;
+    EXPECT_LT(warm.residual(), 1e-10) << k;
+    EXPECT_LT((warm.node(20) - u).norm(), 1e-9) << k;
+    EXPECT_LT((warm.node(0) - b).norm(), 1e-15) << k;
+  }
+}
+
+// Successive pay-out solves of a moving plant start with Newton steps on the stiffness of the
+// last solution instead of a minimisation; the answer is the one a solver without any warm
+// start finds, also when a cable goes slack and taut again on the way and after a jump of
+// 5 mm of pay-out (where the old stiffness no longer fits).
+TEST(SimEquilibrium, WarmPayoutSolvesGiveTheColdSolution)
+{
+  const auto& g = cdpr_printer::test::referenceGeometry();
+  EquilibriumSolver start(g, chainConfig(20));
+  const Eigen::Vector3d pose(0.5, 0.3, 1.0);
+  CableArray l0{};
+  for (int i = 0; i < 4; ++i)
+  {
+    const Eigen::Vector3d d = pose - g.cables[i].pulley_axis_point;
+    const double alpha = std::atan2(std::hypot(d.x(), d.y()), -d.z());
+    l0[i] = (pose - start.exitPoint(i, pose, alpha, nullptr)).norm() - (i == 3 ? -2e-3 : 1e-3);
+  }
+  const double mass = 60.0;
+  const auto r0 = start.solveFreeSpans(l0, mass, pose);
+  ASSERT_TRUE(r0.ok()) << r0.message;
+  CableArray p0{};
+  for (int i = 0; i < 4; ++i)
+  {
+    p0[i] = start.cable(i).payout_m;
+  }
+  EquilibriumSolver warm(g, chainConfig(20));
+  ASSERT_TRUE(warm.solvePayouts(p0, mass, r0.pose).ok());
+  int slack_changes = 0;
+  bool was_slack = warm.cable(3).slack;
+  for (int k = 1; k <= 80; ++k)
+  {
+    // Cable 3 (~40 N) is paid out by up to 4 mm (slack) and in again, cable 1 the other way;
+    // then it jumps to 5 mm paid in (taut).
+    const double s = 2e-3 * (1.0 - std::cos(2.0 * M_PI * k / 40.0)) - (k >= 40 ? 5e-3 : 0.0);
+    CableArray p = p0;
+    p[3] += s;
+    p[1] -= 0.5 * s;
+    const auto rw = warm.solvePayouts(p, mass, warm.pose());
+    ASSERT_TRUE(rw.ok()) << k << " " << rw.message;
+    EquilibriumSolver cold(g, chainConfig(20));
+    const auto rc = cold.solvePayouts(p, mass, r0.pose);
+    ASSERT_TRUE(rc.ok()) << k << " " << rc.message;
+    EXPECT_LT((rw.pose - rc.pose).norm(), 1e-9) << k;
+    for (int i = 0; i < 4; ++i)
+    {
+      EXPECT_NEAR(warm.cable(i).tension_at_b_n, cold.cable(i).tension_at_b_n, 1e-4) << k;
+      // The split follows U, which both settle to pulley_tolerance_m (1e-7 m): 1e-6 m as in
+      // PayoutModeIsConsistentWithFreeSpanMode.
+      EXPECT_NEAR(warm.cable(i).free_length_m, cold.cable(i).free_length_m, 1e-6) << k;
+    }
+    slack_changes += warm.cable(3).slack != was_slack ? 1 : 0;
+    was_slack = warm.cable(3).slack;
+  }
+  // The path really crosses the slack threshold (both ways).
+  EXPECT_GE(slack_changes, 2);
+}

@@ -173,6 +173,11 @@ private:
   // Exit angles of the solve before the last one, and whether to extrapolate from them.
   std::array<double, kNumCables> alpha_before_{};
   bool extrapolate_alpha_ = false;
+  // Stiffness d(net force)/dB of the last solution: warm solves start with Newton steps on
+  // it (B moves ~0.3 mm per plant step, the stiffness hardly changes) and only minimise
+  // when they do not converge.
+  Eigen::Matrix3d last_stiffness_ = Eigen::Matrix3d::Zero();
+  bool have_last_stiffness_ = false;
   // Pay-out mode: pay-outs, pulley-side chemical potential per cable (heights from A_i; the
   // warm start of the split), wrap length and height of U above A_i during one minimisation.
   Mode mode_ = Mode::kFreeSpan;
