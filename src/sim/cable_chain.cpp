@@ -214,7 +214,9 @@ bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, doubl
   Eigen::Vector2d predicted = force_;
   if (warm)
   {
-    predicted = force_ - solveSpd2(psi_ff_, (d - d_plane_) + psi_fl_ * (free_length_m - previous_length_m));
+    const Eigen::Vector2d closure_change =
+        (d - d_plane_) + psi_fl_ * (free_length_m - previous_length_m);
+    predicted = force_ - solveSpd2(psi_ff_, closure_change);
   }
   const bool use_prediction = warm && predicted.allFinite();
   for (int attempt = use_prediction ? 0 : (warm ? 1 : 2); attempt < 3 && !converged; ++attempt)

@@ -47,8 +47,9 @@ public:
 
   /// Solves the chain of unstrained length `free_length_m` from `u` (pulley exit) to `b`.
   /// `fallback_plane_dir` (horizontal unit) is used when B is vertically below U.
-  /// Warm-starts from the previous solution. Returns false on bad input or no convergence
-  /// (the previous solution is then kept only if the input was bad).
+  /// Warm-starts from the previous solution moved to first order to the new ends and length
+  /// (then from the previous solution itself, then cold). Returns false on bad input or no
+  /// convergence (the previous solution is then kept only if the input was bad).
   /// `reference_height_m` only shifts the gravity energy by a constant (heights measured from
   /// it), which keeps energy differences exact to rounding in the outer minimisation.
   bool solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, double free_length_m,

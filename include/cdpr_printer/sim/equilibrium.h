@@ -5,6 +5,8 @@
 // from the previous solution, then polished by Newton steps on the net force with a
 // finite-difference stiffness (L-BFGS stalls at ~1e-4 N, where the energy decrease of a step
 // is lost in the ~1e-13 J rounding of the chain energies; the force is smooth to ~1e-10 N).
+// A warm solve (the plant's next step) first tries those Newton steps alone, with the
+// stiffness of the last solution, and minimises only if they do not reach the polish target.
 // This code shares nothing with the controller's Irvine/Newton
 // kinematics; it only follows the conventions of DESIGN.md ("Kinematics conventions").
 //
