@@ -5,6 +5,8 @@
 // from the previous solution, then polished by Newton steps on the net force with a
 // finite-difference stiffness (L-BFGS stalls at ~1e-4 N, where the energy decrease of a step
 // is lost in the ~1e-13 J rounding of the chain energies; the force is smooth to ~1e-10 N).
+// A warm solve (the plant's next step) first tries those Newton steps alone, with the
+// stiffness of the last solution, and minimises only if they do not reach the polish target.
 // This code shares nothing with the controller's Irvine/Newton
 // kinematics; it only follows the conventions of DESIGN.md ("Kinematics conventions").
 //
@@ -173,6 +175,11 @@ private:
   // Exit angles of the solve before the last one, and whether to extrapolate from them.
   std::array<double, kNumCables> alpha_before_{};
   bool extrapolate_alpha_ = false;
+  // Stiffness d(net force)/dB of the last solution: warm solves start with Newton steps on
+  // it (B moves ~0.3 mm per plant step, the stiffness hardly changes) and only minimise
+  // when they do not converge.
+  Eigen::Matrix3d last_stiffness_ = Eigen::Matrix3d::Zero();
+  bool have_last_stiffness_ = false;
   // Pay-out mode: pay-outs, pulley-side chemical potential per cable (heights from A_i; the
   // warm start of the split), wrap length and height of U above A_i during one minimisation.
   Mode mode_ = Mode::kFreeSpan;
