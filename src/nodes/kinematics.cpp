@@ -63,8 +63,7 @@ public:
     diag_timer_ = pnh.createTimer(::ros::Duration(1.0),
                                   [this](const ::ros::TimerEvent&) { updater_.update(); });
     const est::StateEstimatorConfig& c = estimator_.config();
-    ROS_INFO("kinematics: initial drum radius %.4f m (%s), load %.1f kg; waiting for the first "
-             "lidar fix",
+    ROS_INFO("kinematics: initial drum radius %.4f m (%s), load %.1f kg; waiting for a lidar fix",
              c.radius.initial_radius_m, c.estimate_radius ? "estimated" : "constant",
              estimator_.loadMass());
   }
@@ -185,9 +184,8 @@ private:
               : s.status == est::StateStatus::kDegraded ? DiagnosticStatus::WARN
                                                         : DiagnosticStatus::ERROR,
               s.text.data());
-    d.add("B", std::to_string(s.robot.b_m.x()) + " " + std::to_string(s.robot.b_m.y()) + " " +
-                   std::to_string(s.robot.b_m.z()));
-    d.add("sigma B (m)", std::sqrt(s.b_covariance_m2.trace()));
+    d.addf("B, sigma (m)", "%.4f %.4f %.4f, %.4f", s.robot.b_m.x(), s.robot.b_m.y(),
+           s.robot.b_m.z(), std::sqrt(s.b_covariance_m2.trace()));
     d.add("slack cable", s.slack_cable);
     d.add("slack from accelerometers", s.slack_from_accelerometers);
     for (int k = 0; k < core::kNumCables; ++k)
@@ -207,8 +205,8 @@ private:
                                          std::to_string(c.fixes_too_old));
     d.add("re-anchors", c.reanchors);
     d.add("slack answers inconsistent with the pose", c.slack_inconsistent);
-    d.add("update time mean (us)", c.update_time_sum_us / std::max(1L, c.winch_states));
-    d.add("update time max (us)", c.update_time_max_us);
+    d.addf("update time mean / max (us)", "%.1f / %.1f",
+           c.update_time_sum_us / std::max(1L, c.winch_states), c.update_time_max_us);
     d.add("FK time last (us)", s.fk_time_us);
     d.add("bad input messages", bad_inputs_);
     d.add("winch state stamp lateness (s)", clock_.lastLateness());

@@ -58,8 +58,7 @@ public:
     timer_ = nh.createTimer(::ros::Duration(0.005), &VelocityControllerNode::onTimer, this);
     diagnostics_.setHardwareID("cdpr velocity controller");
     diagnostics_.add("controller", this, &VelocityControllerNode::diagnose);
-    std::string why;
-    if (cros::boolParam(pnh, "auto_start", true) && !controller_.supervisor().start(&why))
+    if (std::string why; cros::boolParam(pnh, "auto_start", true) && !sup.start(&why))
     {
       ROS_WARN("velocity_controller: auto start: %s", why.c_str());
     }
@@ -210,9 +209,8 @@ private:
                   "%s%s%s", control::toString(s.phase), stopped ? ": " : "",
                   stopped ? controller_.supervisor().stopText().c_str() : "");
     stat.add("layer", s.layer);
-    stat.add("stops", last_.stops);
+    stat.add("stops, last", std::to_string(last_.stops) + ", " + control::toString(s.last_stop_reason));
     cros::addTimingDiagnostics(timing_, stat);  // wall clock, over the last timing_window
-    stat.add("last stop", control::toString(s.last_stop_reason));
   }
 
   core::Geometry geometry_;
@@ -242,11 +240,11 @@ int main(int argc, char** argv)
     ::ros::AsyncSpinner spinner(2);
     spinner.start();
     ::ros::waitForShutdown();
-    return 0;
   }
   catch (const std::exception& e)
   {
     ROS_FATAL("velocity_controller: %s", e.what());
     return 1;
   }
+  return 0;
 }

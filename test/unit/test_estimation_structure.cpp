@@ -1,6 +1,7 @@
 // The structure model: vertical scans placed in the world with the state at their time,
 // cropped, voxel-filtered, one PCD file per layer.
 #include "cdpr_printer/estimation/height_estimator.h"
+#include "cdpr_printer/estimation/height_session.h"
 #include "cdpr_printer/estimation/structure_model.h"
 #include "cdpr_printer/sim/deposition.h"
 
@@ -158,4 +159,19 @@ TEST(StructureModel, TheLaidTrackWidensWithItsLayers)
   model.addDrumPosition(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0);
   model.addDrumPosition(1000.0, 50.0, 0.0);  // outside the area: ignored
   EXPECT_EQ(model.maxPasses(), 4);
+}
+
+TEST(HeightSession, LayersEndWhenTheControllerFinishesThem)
+{
+  HeightSession session(test::referenceGeometry(), test::shippedEstimationConfig());
+  EXPECT_EQ(session.layersToEnd(0, false), 0);  // before the first layer
+  EXPECT_EQ(session.layersToEnd(1, false), 0);
+  EXPECT_EQ(session.layersToEnd(2, false), 1);
+  EXPECT_EQ(session.layersToEnd(3, false), 2);  // a status missed: both end
+  session.model().nextLayer();
+  EXPECT_EQ(session.model().layer(), 2);
+  EXPECT_EQ(session.layersToEnd(2, false), 0);
+  EXPECT_EQ(session.layersToEnd(2, true), 1);  // the last layer, the print finished
+  session.model().nextLayer();
+  EXPECT_EQ(session.layersToEnd(2, true), 0);
 }
