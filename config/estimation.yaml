@@ -13,6 +13,8 @@ lidar:                          # what the lidar estimators assume about the RPL
   tilt_correction: true         # false: scans taken as level, the IMU ignored (an ablation only)
   level_at_start: 2.0           # s: the IMU levelled at rest over its first samples (the drum
                                 # hangs plumb: removes the accelerometer's bias); 0: off
+  level_time_constant: 600.0    # s: then the mean gravity over this time is the drum axis (the
+                                # bias walks ~1 mrad in 2 h; the drum is plumb on average); 0: once
 
 wall_localizer:
   yaw_range_deg: [-15.0, 15.0]  # G: yaws with which a NORTH-lidar line may be the NORTH wall
@@ -46,7 +48,7 @@ wall_localizer:
 height_estimator:
   cone_half_angle_deg: 20.0     # floor returns: rays within this of the drum axis
   floor_support_fraction: 0.15  # the floor: lowest level holding this share of the cone's returns
-  min_floor_points: 8
+  min_floor_points: 20          # a fix on fewer floor returns is refused
   floor_inlier_sigma: 3.0       # floor: from this many noise sigmas below the floor line ...
   floor_upper_sigma: 1.5        # ... to this many above it (a heap's flank only rises)
   floor_z: 0.0                  # m, world z of the floor
@@ -56,7 +58,8 @@ height_estimator:
   min_structure_points: 3
   use_known_structure: true     # cone returns on or beside the laid track are left out of the
                                 # floor while enough others remain
-  wide_cone_half_angle_deg: 50.0  # else (the cone along the track) the floor beside it within this
+  wide_cone_half_angle_deg: 50.0  # fewer than min_cone_floor_points returns off the track (the
+  min_cone_floor_points: 24     # cone along or across it): the floor beside it within this
 
 structure:
   period: 2.0                   # s between the full scans added to the model

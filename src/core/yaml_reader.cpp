@@ -149,6 +149,18 @@ YamlReader YamlReader::derived(YAML::Node node, const std::string& path) const
   return YamlReader(std::move(node), file_, path, asked_);
 }
 
+YamlReader& YamlReader::operator=(const YamlReader& other)
+{
+  if (this != &other)
+  {
+    node_.reset(other.node_);
+    file_ = other.file_;
+    path_ = other.path_;
+    asked_ = other.asked_;
+  }
+  return *this;
+}
+
 YamlReader YamlReader::fromFile(const std::string& path)
 {
   std::error_code error;

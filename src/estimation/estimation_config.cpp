@@ -96,6 +96,8 @@ LidarModelConfig loadLidarModelConfig(const YamlReader& root)
   c.max_tilt_deg = r.has("max_tilt_deg") ? r.inRange("max_tilt_deg", 0.1, 60.0) : c.max_tilt_deg;
   c.tilt_correction = r.boolean("tilt_correction", c.tilt_correction);
   c.level_at_start_s = r.inRange("level_at_start", 0.0, 600.0, c.level_at_start_s);
+  c.level_time_constant_s =
+      r.inRange("level_time_constant", 0.0, 86400.0, c.level_time_constant_s);
   r.rejectUnknownKeys();
   return c;
 }
@@ -172,6 +174,8 @@ HeightEstimatorConfig loadHeightEstimatorConfig(const YamlReader& root)
   c.use_known_structure = r.boolean("use_known_structure", c.use_known_structure);
   c.wide_cone_half_angle_rad =
       degreesOr(r, "wide_cone_half_angle_deg", 1.0, 80.0, c.wide_cone_half_angle_rad);
+  c.min_cone_floor_points =
+      static_cast<int>(r.integer("min_cone_floor_points", 0, 10000, c.min_cone_floor_points));
   if (c.wide_cone_half_angle_rad < c.cone_half_angle_rad)
   {
     r.fail("wide_cone_half_angle_deg", "must not be narrower than cone_half_angle_deg");

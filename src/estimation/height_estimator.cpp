@@ -87,8 +87,9 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     return result;
   }
   // Returns on or beside the laid track are left out: a ridge as low as the noise still pulls
-  // the floor up. When the cone lies along the track too few remain, and the floor is looked
-  // for beside the track out to a wider cone.
+  // the floor up. When the cone lies along or across the track few remain (a fix on a dozen
+  // returns has twice the noise), and the floor is looked for beside the track out to a wider
+  // cone, whose returns have about the same vertical noise (the range's, times cos).
   auto select_cone = [&](double half_angle_rad) {
     cone_.clear();
     excluded_.clear();
@@ -116,7 +117,8 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
                      " returns within the cone (need " + std::to_string(support) + ")";
     return result;
   }
-  if (static_cast<int>(cone_.size()) - near_track < support)
+  if (static_cast<int>(cone_.size()) - near_track <
+      std::max(support, config_.min_cone_floor_points))
   {
     result.wide_cone = true;
     near_track = select_cone(config_.wide_cone_half_angle_rad);

@@ -10,7 +10,7 @@ HeightSession::HeightSession(const core::Geometry& geometry, const LidarEstimati
   , tilt_correction_(config.lidar.tilt_correction)
   , use_known_structure_(config.height_estimator.use_known_structure)
 {
-  gravity_.levelAtStart(config.lidar.level_at_start_s);
+  gravity_.levelAtStart(config.lidar.level_at_start_s, config.lidar.level_time_constant_s);
 }
 
 const HeightResult& HeightSession::addScan(const LaserScan& scan, double scan_time_s)

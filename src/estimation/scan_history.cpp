@@ -40,12 +40,21 @@ bool GravityHistory::add(double t_s, const Eigen::Vector3d& gravity_drum)
     }
     else
     {
-      const Eigen::Vector3d axis_down = level_sum_.normalized();
-      levelling_ = Eigen::Quaterniond::FromTwoVectors(axis_down, -Eigen::Vector3d::UnitZ())
-                       .toRotationMatrix();
-      levelled_tilt_rad_ = std::acos(std::min(1.0, std::max(-1.0, -axis_down.z())));
+      level_sum_.normalize();
       levelled_ = true;
     }
+  }
+  else if (levelled_ && level_time_constant_s_ > 0.0)
+  {
+    const double k = std::min(1.0, std::max(0.0, t_s - level_last_s_) / level_time_constant_s_);
+    level_sum_ = (level_sum_ + k * (unit - level_sum_)).normalized();
+  }
+  if (levelled_)
+  {
+    level_last_s_ = t_s;
+    levelling_ = Eigen::Quaterniond::FromTwoVectors(level_sum_, -Eigen::Vector3d::UnitZ())
+                     .toRotationMatrix();
+    levelled_tilt_rad_ = std::acos(std::min(1.0, std::max(-1.0, -level_sum_.z())));
   }
   const std::size_t slot = (head_ + count_) % t_.size();
   t_[slot] = t_s;
@@ -61,9 +70,10 @@ bool GravityHistory::add(double t_s, const Eigen::Vector3d& gravity_drum)
   return true;
 }
 
-void GravityHistory::levelAtStart(double duration_s)
+void GravityHistory::levelAtStart(double duration_s, double time_constant_s)
 {
   level_duration_s_ = std::isfinite(duration_s) ? std::max(0.0, duration_s) : 0.0;
+  level_time_constant_s_ = std::isfinite(time_constant_s) ? std::max(0.0, time_constant_s) : 0.0;
   level_sum_.setZero();
   level_samples_ = 0;
   levelled_ = false;

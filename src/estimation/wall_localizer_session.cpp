@@ -12,7 +12,7 @@ LocalizationSession::LocalizationSession(const core::Geometry& geometry,
                                          const WallLocalizerConfig& config)
   : config_(config), localizer_(geometry, lidar, config), tilt_correction_(lidar.tilt_correction)
 {
-  gravity_.levelAtStart(lidar.level_at_start_s);
+  gravity_.levelAtStart(lidar.level_at_start_s, lidar.level_time_constant_s);
 }
 
 void LocalizationSession::setUnattended(bool has_x, double x, bool has_y, double y)

@@ -336,6 +336,21 @@ TEST(YamlReader, IntegerAndDefaults)
   EXPECT_EQ(formatNumber(1e20), "1e+20");
 }
 
+TEST(YamlReader, AssigningAReaderRebindsItAndLeavesTheFileAlone)
+{
+  // YAML::Node's assignment writes through to the node it refers to; a reader's must not:
+  // `section = root.child(...)` once turned the file's root into that section.
+  const YamlReader root = YamlReader::fromString("a: {x: 1}\nb: {y: 2}\n", "t.yaml");
+  YamlReader section = root;
+  section = root.child("a");
+  EXPECT_DOUBLE_EQ(section.number("x"), 1.0);
+  ASSERT_TRUE(root.has("b"));
+  section = root.child("b");
+  EXPECT_DOUBLE_EQ(section.number("y"), 2.0);
+  EXPECT_TRUE(root.has("a"));
+  EXPECT_EQ(section.keyPath("y"), "b.y");
+}
+
 }  // namespace
 }  // namespace core
 }  // namespace cdpr_printer

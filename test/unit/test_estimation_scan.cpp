@@ -166,6 +166,36 @@ TEST(EstimationConfig, ShippedFileLoads)
   EXPECT_DOUBLE_EQ(other.structure.period_s, 2.0);
 }
 
+TEST(EstimationConfig, EverySectionOfTheFileIsRead)
+{
+  // Reading one section must not replace the file's root with it: the shipped file's values
+  // that differ from the defaults are read, and a bad value in a later section is refused.
+  // (Before, every section after `lidar` was silently left at its defaults.)
+  const LidarEstimationConfig& c = test::shippedEstimationConfig();
+  EXPECT_EQ(c.height_estimator.min_floor_points, 20);
+  EXPECT_NE(c.height_estimator.min_floor_points, HeightEstimatorConfig().min_floor_points);
+  EXPECT_DOUBLE_EQ(c.structure.z_range_m[0], -0.03);
+  EXPECT_NE(c.structure.z_range_m[0], StructureConfig().z_range_m[0]);
+  const LidarEstimationConfig read = loadLidarEstimationConfigString(
+      "lidar: {range_sigma_abs: 0.003}\nwall_localizer: {scans_per_fix: 5}\n"
+      "height_estimator: {min_floor_points: 12}\nstructure: {period: 4.0}\n",
+      "e.yaml");
+  EXPECT_DOUBLE_EQ(read.lidar.range_sigma_abs_m, 0.003);
+  EXPECT_EQ(read.wall_localizer.scans_per_fix, 5);
+  EXPECT_EQ(read.height_estimator.min_floor_points, 12);
+  EXPECT_DOUBLE_EQ(read.structure.period_s, 4.0);
+  try
+  {
+    loadLidarEstimationConfigString(
+        "lidar: {range_sigma_abs: 0.003}\nstructure: {voxel_size: 0}\n", "e.yaml");
+    ADD_FAILURE() << "a bad value in the second section was accepted";
+  }
+  catch (const core::ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "structure.voxel_size") << e.what();
+  }
+}
+
 TEST(EstimationConfig, BadValuesNameFileKeyValueAndReason)
 {
   struct Case
@@ -192,6 +222,8 @@ TEST(EstimationConfig, BadValuesNameFileKeyValueAndReason)
        "must be in [1,"},
       {"height_estimator: {min_floor_points: 2.5}", "height_estimator.min_floor_points", "2.5",
        "integer"},
+      {"height_estimator: {min_floor_points: 1}", "height_estimator.min_floor_points", "1",
+       "integer in [2,"},
       {"structure: {voxel_size: 0}", "structure.voxel_size", "0", "must be in [0.001,"},
       {"structure: {track_revisit_time: 0}", "structure.track_revisit_time", "0", "must be in [1,"},
       {"height_estimator: {wide_cone_half_angle_deg: 10}",
@@ -281,6 +313,34 @@ TEST(ScanHistory, LevellingAtRestRemovesTheAccelerometersBias)
   ASSERT_TRUE(raw.mean(4.0, 6.0, &g));
   EXPECT_FALSE(raw.levelled());
   EXPECT_NEAR((g - bias_dir).norm(), 0.0, 1e-12);
+}
+
+TEST(ScanHistory, LevellingFollowsAWalkingBias)
+{
+  // The accelerometer's bias walks 2 mrad in an hour; the drum stays plumb. Levelled once, the
+  // drum reads 2 mrad tilted at the end; following the mean over 600 s, a small lag only.
+  for (const double tau : {0.0, 600.0})
+  {
+    GravityHistory h(64);
+    h.levelAtStart(2.0, tau);
+    Vector3d g;
+    for (int k = 0; k <= 36000; ++k)
+    {
+      const double t = 0.1 * k;
+      const double bias = 0.002 * t / 3600.0;
+      ASSERT_TRUE(h.add(t, Vector3d(bias, 0.0, -1.0)));
+    }
+    ASSERT_TRUE(h.mean(3599.0, 3600.0, &g));
+    const double tilt = std::atan2(std::hypot(g.x(), g.y()), -g.z());
+    if (tau == 0.0)
+    {
+      EXPECT_NEAR(tilt, 0.002, 1e-4);
+    }
+    else
+    {
+      EXPECT_LT(tilt, 0.0004);  // the lag: bias rate x tau = 0.33 mrad
+    }
+  }
 }
 
 TEST(ScanHistory, MotionInterpolatesWithinItsSpan)

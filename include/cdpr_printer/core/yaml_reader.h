@@ -26,6 +26,11 @@ class YamlReader
 {
 public:
   YamlReader(YAML::Node node, std::string file, std::string path = "");
+  YamlReader(const YamlReader&) = default;
+  /// Rebinds this reader to other's node. (YAML::Node's own assignment writes other's content
+  /// into the node this reader refers to: `section = root.child(...)` would overwrite the
+  /// file's root with one of its sections.)
+  YamlReader& operator=(const YamlReader& other);
 
   /// Parses a file / a string (ConfigError on I/O or syntax errors, a directory, duplicate
   /// keys in a map).

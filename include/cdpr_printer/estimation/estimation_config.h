@@ -37,6 +37,8 @@ struct LidarModelConfig
   /// The IMU is levelled over its first level_at_start_s of samples, the machine at rest
   /// (GravityHistory::levelAtStart); 0: the accelerometer is taken as it reads.
   double level_at_start_s = 2.0;
+  /// ... then follows the mean gravity direction over this time (s; 0: levelled once).
+  double level_time_constant_s = 600.0;
 
   double sigma(double range_m) const;
 };
@@ -124,8 +126,10 @@ struct HeightEstimatorConfig
   /// Cone returns on or beside the laid track are left out of the floor while enough others
   /// remain (a ridge as low as the noise still pulls the floor up); false: all are used.
   bool use_known_structure = true;
-  /// When the cone lies along the track, the floor beside it within this of the axis (rad).
+  /// When fewer than min_cone_floor_points of the cone's returns are off the track, the floor
+  /// beside it within this of the axis (rad).
   double wide_cone_half_angle_rad = 50.0 * M_PI / 180.0;
+  int min_cone_floor_points = 24;
 };
 
 struct StructureConfig

@@ -32,7 +32,10 @@ public:
   /// the mean direction of the samples of the first duration_s is the drum axis, whatever the
   /// accelerometer's bias and mounting error; every later sample is turned by the rotation
   /// that maps that mean onto -z. Samples before that are kept as measured. 0: never.
-  void levelAtStart(double duration_s);
+  /// time_constant_s > 0: afterwards the drum axis follows the running mean of the samples
+  /// over that time (the accelerometer's bias walks: ~1 mrad in 2 h), the drum plumb on
+  /// average; 0: levelled once.
+  void levelAtStart(double duration_s, double time_constant_s = 0.0);
   bool levelled() const { return levelled_; }
   /// The levelling rotation (identity until levelled) and the tilt it removed (rad).
   const Eigen::Matrix3d& levelling() const { return levelling_; }
@@ -43,6 +46,7 @@ private:
   std::vector<Eigen::Vector3d> g_;
   std::size_t head_ = 0, count_ = 0;
   double level_duration_s_ = 0.0, level_start_s_ = 0.0, levelled_tilt_rad_ = 0.0;
+  double level_time_constant_s_ = 0.0, level_last_s_ = 0.0;
   Eigen::Vector3d level_sum_ = Eigen::Vector3d::Zero();
   int level_samples_ = 0;
   bool levelled_ = false;
