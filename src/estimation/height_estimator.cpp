@@ -78,6 +78,24 @@ void HeightEstimator::markFlanks(double a, double b, bool active)
 HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vector3d& gravity_drum,
                                        const NearKnownStructure& near_structure)
 {
+  HeightResult result = estimateInCone(scan, gravity_drum, near_structure, false);
+  // Too few floor returns near the floor level in the cone (a heap over much of it): the
+  // floor within the wide cone, whose returns have about the same vertical noise.
+  if (!result.ok && !result.wide_cone && result.floor_points_short)
+  {
+    const HeightResult wide = estimateInCone(scan, gravity_drum, near_structure, true);
+    if (wide.ok)
+    {
+      return wide;
+    }
+  }
+  return result;
+}
+
+HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
+                                             const Eigen::Vector3d& gravity_drum,
+                                             const NearKnownStructure& near_structure, bool wide)
+{
   HeightResult result;
   result.time_s = scan.stamp_s;
   std::string why;
@@ -106,7 +124,8 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     }
     return near_track;
   };
-  int near_track = select_cone(config_.cone_half_angle_rad);
+  int near_track = select_cone(wide ? config_.wide_cone_half_angle_rad : config_.cone_half_angle_rad);
+  result.wide_cone = wide;
   result.cone_points = static_cast<int>(cone_.size());
   const int support =
       std::max(config_.min_floor_points,
@@ -117,8 +136,8 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
                      " returns within the cone (need " + std::to_string(support) + ")";
     return result;
   }
-  if (static_cast<int>(cone_.size()) - near_track <
-      std::max(support, config_.min_cone_floor_points))
+  if (!wide && static_cast<int>(cone_.size()) - near_track <
+                   std::max(support, config_.min_cone_floor_points))
   {
     result.wide_cone = true;
     near_track = select_cone(config_.wide_cone_half_angle_rad);
@@ -229,6 +248,7 @@ HeightResult HeightEstimator::estimate(const LaserScan& scan, const Eigen::Vecto
     }
     if (used < config_.min_floor_points)
     {
+      result.floor_points_short = true;
       result.message = "floor not found: " + std::to_string(used) + " returns near the floor level";
       return result;
     }

@@ -39,6 +39,8 @@ struct HeightResult
   /// the wide cone.
   int excluded_points = 0;
   bool wide_cone = false;
+  /// The fit failed for too few returns near the floor level (fewer than min_floor_points).
+  bool floor_points_short = false;
   /// The floor line z = floor_level_m + floor_slope x in the levelled frame (origin B).
   double floor_level_m = 0.0;
   /// Slope of the floor line in the levelled scan plane (dz/dx): a residual tilt.
@@ -74,6 +76,9 @@ public:
   const HeightEstimatorConfig& config() const { return config_; }
 
 private:
+  /// The floor in the cone, or in the wide cone (`wide`).
+  HeightResult estimateInCone(const LaserScan& scan, const Eigen::Vector3d& gravity_drum,
+                              const NearKnownStructure& near_structure, bool wide);
   /// Flags the cone's returns on a heap's flank (runs standing above the floor line).
   void markFlanks(double a, double b, bool active);
 
