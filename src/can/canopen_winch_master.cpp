@@ -335,7 +335,7 @@ void CanopenWinchMaster::buildRpdos(int64_t now_ns, FrameBatch& out, bool from_s
     all_enabled = all_enabled && d.node.link() == DriveLink::kOperational &&
                   d.profile.state() == cia::State::kOperationEnabled;
   }
-  const bool command_valid = have_command_ && command_ns_ >= recovered_ns_ &&
+  const bool command_valid = have_command_ && command_ns_ >= commands_valid_from_ns_ &&
                              now_ns - command_ns_ <= toNs(commandTimeoutS());
   rpdo_command_valid_ = command_valid;
   const double limit = config_.max_speed_rpm * 2.0 * cia::kPi / 60.0;
@@ -838,6 +838,9 @@ ServiceResult CanopenWinchMaster::enable()
     }
   }
   enable_requested_ = true;
+  // Motion needs a command sent after the enable: one still fresh from before it does not
+  // count (a controller's last command before a stop or a pause).
+  commands_valid_from_ns_ = nowNs();
   return {true, "enabling: drives go to operation enabled"};
 }
 
@@ -911,7 +914,7 @@ ServiceResult CanopenWinchMaster::recover()
     clearText(stop_reason_);
     clearText(bus_text_);
     bus_error_passive_ = false;
-    recovered_ns_ = now;  // commands sent before the recover do not count
+    commands_valid_from_ns_ = now;  // commands sent before the recover do not count
     message = was_latched ? "recovered" : "nothing to recover";
     if (!resetting.empty())
       message += "; fault reset of drives" + resetting;

@@ -129,7 +129,8 @@ private:
   int64_t command_ns_ = 0;
   bool have_command_ = false;
   bool enable_requested_ = false;
-  int64_t recovered_ns_ = 0;
+  /// Commands older than this are not obeyed (set at a recover and at an enable).
+  int64_t commands_valid_from_ns_ = 0;
 
   uint64_t rejected_commands_ = 0;
   std::array<char, 128> last_rejection_{};
