@@ -294,12 +294,10 @@ TEST(WinchSimGraph, PublishesEveryTopicAtItsRateMovesBAndInjectsFaults)
   EXPECT_TRUE(waitFor([] { return g_barrier; }, 5.0));
   EXPECT_TRUE(waitFor([] { return !g_barrier; }, 10.0));
   ASSERT_TRUE(injectFault("lidar_blackout", "north", 0.0));
-  const uint32_t seq = []
-  {
-    std::lock_guard<std::mutex> lock(g_mutex);
-    return g_north.header.seq;
-  }();
-  ASSERT_TRUE(waitFor([seq] { return g_north.header.seq >= seq + 2; }, 10.0));
+  // A scan begun after the fault is dark. (Counting scans from the latest received one is
+  // not enough on a loaded machine: scans from before the fault may still be queued.)
+  const double t_fault = ::ros::Time::now().toSec();
+  ASSERT_TRUE(waitFor([t_fault] { return g_north.header.stamp.toSec() > t_fault + 0.05; }, 10.0));
   {
     std::lock_guard<std::mutex> lock(g_mutex);
     int finite = 0;
