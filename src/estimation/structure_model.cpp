@@ -54,7 +54,7 @@ StructureModel::StructureModel(const core::Geometry& geometry, const StructureCo
   cells_x_ = static_cast<int>(std::ceil((x_range_[1] - x_range_[0]) / config.track_cell_m));
   cells_y_ = static_cast<int>(std::ceil((y_range_[1] - y_range_[0]) / config.track_cell_m));
   passes_.assign(static_cast<std::size_t>(cells_x_) * cells_y_, 0);
-  last_pass_s_.assign(passes_.size(), -std::numeric_limits<float>::infinity());
+  last_pass_s_.assign(passes_.size(), -std::numeric_limits<double>::infinity());
 }
 
 int StructureModel::cellOf(double x_m, double y_m) const
@@ -81,7 +81,7 @@ void StructureModel::addDrumPosition(double t_s, double x_m, double y_m)
     ++passes_[cell];
     max_passes_ = std::max(max_passes_, static_cast<int>(passes_[cell]));
   }
-  last_pass_s_[cell] = static_cast<float>(t_s);
+  last_pass_s_[cell] = t_s;
 }
 
 bool StructureModel::nearLaidTrack(double x_m, double y_m) const

@@ -156,6 +156,13 @@ TEST(StructureModel, TheLaidTrackWidensWithItsLayers)
   std::string path, error;
   ASSERT_TRUE(model.endLayer(::testing::TempDir(), &path, &error)) << error;
   EXPECT_TRUE(model.nearLaidTrack(0.2, reach4 - 0.012));
+  // Stamps of the ROS graph are wall-clock epoch seconds: 20 s over a cell is one pass there.
+  StructureModel epoch(g, config);
+  epoch.addDrumPosition(1.8e9 + 50.0, 0.0, 0.0);
+  epoch.addDrumPosition(1.8e9 + 70.0, 0.0, 0.0);
+  EXPECT_EQ(epoch.maxPasses(), 1);
+  epoch.addDrumPosition(1.8e9 + 200.0, 0.0, 0.0);
+  EXPECT_EQ(epoch.maxPasses(), 2);
   model.addDrumPosition(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0);
   model.addDrumPosition(1000.0, 50.0, 0.0);  // outside the area: ignored
   EXPECT_EQ(model.maxPasses(), 4);

@@ -76,7 +76,7 @@ private:
   int scans_ = 0;
   int cells_x_ = 0, cells_y_ = 0;
   std::vector<std::uint16_t> passes_;
-  std::vector<float> last_pass_s_;
+  std::vector<double> last_pass_s_;
   int max_passes_ = 0;
 };
 
