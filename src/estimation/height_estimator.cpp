@@ -60,7 +60,7 @@ void HeightEstimator::markFlanks(double a, double b, bool active)
   {
     const SpacePoint& pt = points_[cone_[m]];
     const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
-    normalised_[m] = (points_[cone_[m]].p.z() - (a + b * pt.p.x())) / sz;
+    normalised_[m] = (pt.p.z() - (a + b * pt.p.x())) / sz;
   }
   for (int m = 0; m < n; ++m)
   {
@@ -216,7 +216,7 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
     {
       const SpacePoint& pt = points_[cone_[m]];
       const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
-      const double r = points_[cone_[m]].p.z() - (a + b * pt.p.x());
+      const double r = pt.p.z() - (a + b * pt.p.x());
       if (!excluded_[m] && r < 0.0 && r >= -lo * sz)
       {
         below_sq += (r / sz) * (r / sz);
@@ -233,7 +233,7 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
       const SpacePoint& pt = points_[cone_[m]];
       // Vertical component of the range noise.
       const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
-      const double r = points_[cone_[m]].p.z() - (a + b * pt.p.x());
+      const double r = pt.p.z() - (a + b * pt.p.x());
       if (excluded_[m] || !inlier(r, sz) || flank_[m])
       {
         continue;
@@ -241,7 +241,7 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
       const double w = 1.0 / (sz * sz);
       const Eigen::Vector2d j(1.0, pt.p.x());
       h += w * j * j.transpose();
-      g += w * (points_[cone_[m]].p.z() - c * kappa * sz) * j;
+      g += w * (pt.p.z() - c * kappa * sz) * j;
       x_min = std::min(x_min, pt.p.x());
       x_max = std::max(x_max, pt.p.x());
       ++used;
@@ -278,7 +278,7 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
   {
     const SpacePoint& pt = points_[cone_[m]];
     const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
-    const double r = points_[cone_[m]].p.z() - (a + b * pt.p.x());
+    const double r = pt.p.z() - (a + b * pt.p.x());
     if (!excluded_[m] && inlier(r, sz) && !flank_[m])
     {
       chi2 += (r - c * kappa * sz) * (r - c * kappa * sz) / (sz * sz);
@@ -289,7 +289,6 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
   result.time_s = timed > 0 ? time_sum / timed : scan.stamp_s;
   const Eigen::Matrix2d cov = h.inverse() * std::max(1.0, chi2 / std::max(1, used - 2));
   result.floor_points = used;
-  result.floor_level_m = a;
   result.floor_slope = b;
   // Under B (x = 0 of the levelled frame) the floor is at z = a below B.
   result.z_m = config_.floor_z_m - a;

@@ -41,8 +41,6 @@ struct HeightResult
   bool wide_cone = false;
   /// The fit failed for too few returns near the floor level (fewer than min_floor_points).
   bool floor_points_short = false;
-  /// The floor line z = floor_level_m + floor_slope x in the levelled frame (origin B).
-  double floor_level_m = 0.0;
   /// Slope of the floor line in the levelled scan plane (dz/dx): a residual tilt.
   double floor_slope = 0.0;
   /// Height above the floor of the structure near B's vertical projection (0: none seen).
