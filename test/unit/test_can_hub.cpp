@@ -50,6 +50,9 @@ protected:
   {
     return bus.receive(f, timeout_ns).ok();
   }
+  // Declared before hub_: destroyed after it (the hub's log callback writes here).
+  std::vector<std::string> log_;
+  std::mutex log_mutex_;
   std::string path_;
   std::unique_ptr<CanHub> hub_;
   std::thread thread_;
@@ -181,13 +184,16 @@ int rawPeer(const std::string& path)
 
 TEST_F(HubTest, RelaysOnlyWellFormedClassicFramesFromPeers)
 {
-  std::vector<std::string> log;
-  std::mutex log_mutex;
+  // The log lives in the fixture: the hub runs on until TearDown and logs the peers leaving
+  // there (a log local to the test was written after its destruction: the binary aborted at
+  // exit about every other run, free(): invalid pointer).
+  std::vector<std::string>& log = log_;
+  std::mutex& log_mutex = log_mutex_;
   hub_->setLog(
-      [&](const std::string& line)
+      [this](const std::string& line)
       {
-        std::lock_guard<std::mutex> lock(log_mutex);
-        log.push_back(line);
+        std::lock_guard<std::mutex> lock(log_mutex_);
+        log_.push_back(line);
       });
   const int fd = rawPeer(path_);
   ASSERT_GE(fd, 0);
