@@ -44,6 +44,9 @@ wall_localizer:
   max_jump: 0.15                # m: a tracked fix this far from the prediction is refused
   max_yaw_jump_deg: 3.0
   confirm_max_distance: 0.10    # m: an operator's measurement farther from every candidate is refused
+  relocalize_after_failures: 2  # tracking failures in a row before the start-up search runs again ...
+  relocalize_max_distance: 0.5  # m: ... taking the candidate nearest to the last fix within this ...
+  relocalize_max_rms: 0.02      # m: ... whose residuals' RMS is at most this (a 3 cm/s drum smears one scan by ~1 cm RMS)
 
 height_estimator:
   cone_half_angle_deg: 20.0     # floor returns: rays within this of the drum axis

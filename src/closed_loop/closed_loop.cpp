@@ -398,7 +398,7 @@ void ClosedLoop::onCycle(const can::CycleState& cycle)
     observer_->onWinchState(cycle, t);
   }
   // velocity_controller: the driver's state, and the enable once the drives are ready.
-  controller_->setDriverStopped(cycle.safety == can::SafetyState::kStopped);
+  controller_->setDriver(cycle.safety == can::SafetyState::kStopped, cycle.safety == can::SafetyState::kEnabled);
   if (cycle.safety == can::SafetyState::kReady && !enable_sent_)
   {
     enable_sent_ = true;

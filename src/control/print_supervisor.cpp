@@ -74,10 +74,16 @@ PrintSupervisor::PrintSupervisor(const SupervisorConfig& config, const core::Geo
   , powder_kg_(initial_powder_kg)
 {
   stop_text_.reserve(160);
+  safety_text_.reserve(160);
+  blocking_text_.reserve(160);
 }
 
 bool PrintSupervisor::start(std::string* why)
 {
+  if (phase_ == PrintPhase::kStopped && resume_phase_ == PrintPhase::kWaitingForPose)
+  {
+    return resume(why);  // stopped before the print began: a start is a resume
+  }
   if (phase_ != PrintPhase::kIdle)
   {
     *why = std::string("already started (") + toString(phase_) + ")";
@@ -89,10 +95,9 @@ bool PrintSupervisor::start(std::string* why)
 
 bool PrintSupervisor::pause(std::string* why)
 {
-  if (phase_ != PrintPhase::kMovingToStart && phase_ != PrintPhase::kPrinting &&
-      phase_ != PrintPhase::kBetweenLayers && phase_ != PrintPhase::kRefilling)
+  if (!isPausable(phase_) || stop_requested_)
   {
-    *why = std::string("nothing to pause (") + toString(phase_) + ")";
+    *why = std::string("nothing to pause (") + (stop_requested_ ? "a stop is pending" : toString(phase_)) + ")";
     return false;
   }
   pause_requested_ = true;
@@ -104,6 +109,11 @@ bool PrintSupervisor::resume(std::string* why)
   if (phase_ != PrintPhase::kPaused && phase_ != PrintPhase::kStopped)
   {
     *why = std::string("nothing to resume (") + toString(phase_) + ")";
+    return false;
+  }
+  if (phase_ == PrintPhase::kStopped && blocking_reason_ != StopReason::kNone)
+  {
+    *why = "refused: " + blocking_text_;
     return false;
   }
   resume_requested_ = true;
@@ -203,6 +213,12 @@ StopReason PrintSupervisor::checkSafety(const SupervisorInput& in)
     reason = StopReason::kDriver;
     std::snprintf(text, sizeof(text), "the winch driver stopped the drives");
   }
+  else if (!in.driver_enabled)
+  {
+    reason = StopReason::kDriver;
+    std::snprintf(text, sizeof(text),
+                  "the winch driver's drives are not enabled (/winch/disable?): enable them, then resume");
+  }
   else if (!in.have_state || in.now_s - in.state_stamp_s > config_.stale_state_s)
   {
     reason = StopReason::kStaleState;
@@ -253,7 +269,7 @@ StopReason PrintSupervisor::checkSafety(const SupervisorInput& in)
   }
   if (reason != StopReason::kNone)
   {
-    stop_text_.assign(text);
+    safety_text_.assign(text);
   }
   return reason;
 }
@@ -264,83 +280,149 @@ SupervisorOutput PrintSupervisor::step(const SupervisorInput& in)
   const double dt = have_time_ ? std::max(0.0, now - last_now_s_) : 0.0;
   last_now_s_ = now;
   have_time_ = true;
-  SupervisorOutput out;
 
-  const bool active = phase_ == PrintPhase::kMovingToStart || phase_ == PrintPhase::kPrinting ||
-                      phase_ == PrintPhase::kBetweenLayers || phase_ == PrintPhase::kRefilling ||
-                      phase_ == PrintPhase::kPaused;
-  if (stop_requested_)
-  {
-    stop_requested_ = false;
-    if (active || phase_ == PrintPhase::kStopped)
-    {
-      stop_text_.assign("stopped by the operator");
-      enterStop(StopReason::kOperator, now);
-    }
-  }
-  if (active)
+  // Order matters: the operator's stop first (it wins over every other request of the same
+  // period), then the safety checks, then what the phase that results allows. A pause or a
+  // resume never undoes a stop taken in the same period.
+  applyOperatorStop(now);
+  if (isActive(phase_))
   {
     const StopReason reason = checkSafety(in);
     if (reason != StopReason::kNone)
     {
+      stop_text_.assign(safety_text_);
       enterStop(reason, now);
     }
   }
   if (phase_ == PrintPhase::kStopped)
   {
-    const StopReason still = checkSafety(in);
-    // Every cause of this stop must be satisfied: the barrier clear for its hold, the state
-    // good for its hold, the operator's resume; an operator's resume overrides the holds.
-    if (in.light_barrier_interrupted || barrierSilent(in))
-    {
-      barrier_clear_since_s_ = -1.0;
-    }
-    else if (barrier_clear_since_s_ < 0.0)
-    {
-      barrier_clear_since_s_ = now;
-    }
-    if (still != StopReason::kNone)
-    {
-      state_good_since_s_ = -1.0;
-    }
-    else if (state_good_since_s_ < 0.0)
-    {
-      state_good_since_s_ = now;
-    }
-    const bool barrier_held = !needs_barrier_hold_ || (barrier_clear_since_s_ >= 0.0 &&
-                                                       now - barrier_clear_since_s_ >= config_.light_barrier_hold_s);
-    const bool state_held = !needs_state_hold_ || (state_good_since_s_ >= 0.0 &&
-                                                   now - state_good_since_s_ >= config_.state_fault_hold_s);
-    const bool go = resume_requested_ || (!needs_operator_ && barrier_held && state_held);
-    if (go && still == StopReason::kNone)
-    {
-      resume_requested_ = false;
-      stop_reason_ = StopReason::kNone;
-      enter(resume_phase_, now);
-    }
-    else if (still != StopReason::kNone && still != stop_reason_ &&
-             stop_reason_ != StopReason::kOperator)
-    {
-      // Keep the newest cause, so that the status says what is still wrong.
-      require(still);
-      stop_reason_ = still;
-      last_stop_reason_ = still;
-    }
-    if (resume_requested_ && still != StopReason::kNone)
-    {
-      resume_requested_ = false;  // refused: the text says why
-    }
+    stepStopped(in);
+  }
+  else
+  {
+    blocking_reason_ = StopReason::kNone;
   }
   if (pause_requested_)
   {
     pause_requested_ = false;
-    if (active && phase_ != PrintPhase::kPaused)
+    if (isPausable(phase_))
     {
       resume_phase_ = phase_;
       enter(PrintPhase::kPaused, now);
     }
   }
+  SupervisorOutput out = stepPhase(in, dt);
+  out.phase = phase_;
+  out.layer = layer_;
+  out.layer_progress_m = layer_progress_m_;
+  out.stop_reason = stop_reason_;
+  out.last_stop_reason = last_stop_reason_;
+  out.powder_kg = powder_kg_;
+  // A transition in this period takes effect in this period's command.
+  if (phase_ != PrintPhase::kPrinting)
+  {
+    out.valve_opening = 0.0;
+  }
+  if (phase_ != PrintPhase::kPrinting && phase_ != PrintPhase::kMovingToStart)
+  {
+    out.speed_m_s = 0.0;
+  }
+  if (phase_ == PrintPhase::kStopped || phase_ == PrintPhase::kFinished)
+  {
+    out.move = false;
+  }
+  return out;
+}
 
+bool PrintSupervisor::isActive(PrintPhase phase)
+{
+  return isPausable(phase) || phase == PrintPhase::kPaused;
+}
+
+bool PrintSupervisor::isPausable(PrintPhase phase)
+{
+  return phase == PrintPhase::kMovingToStart || phase == PrintPhase::kPrinting ||
+         phase == PrintPhase::kBetweenLayers || phase == PrintPhase::kRefilling;
+}
+
+void PrintSupervisor::applyOperatorStop(double now_s)
+{
+  if (!stop_requested_)
+  {
+    return;
+  }
+  stop_requested_ = false;
+  // Requests of the same period that the stop overrides.
+  pause_requested_ = false;
+  resume_requested_ = false;
+  start_requested_ = false;
+  if (phase_ != PrintPhase::kIdle && phase_ != PrintPhase::kFinished)
+  {
+    stop_text_.assign("stopped by the operator");
+    enterStop(StopReason::kOperator, now_s);
+  }
+}
+
+void PrintSupervisor::stepStopped(const SupervisorInput& in)
+{
+  const double now = in.now_s;
+  // Stopped before the print began (waiting for the pose): nothing moved, so only the
+  // operator's resume or start is needed; the pose wait checks the state itself.
+  const bool before_print = resume_phase_ == PrintPhase::kWaitingForPose;
+  const StopReason still = before_print ? StopReason::kNone : checkSafety(in);
+  blocking_reason_ = still;
+  if (still != StopReason::kNone)
+  {
+    blocking_text_.assign(safety_text_);
+  }
+  // Every cause of this stop must be satisfied: the barrier clear for its hold, the state
+  // good for its hold, the operator's resume; an operator's resume overrides the holds.
+  if (in.light_barrier_interrupted || barrierSilent(in))
+  {
+    barrier_clear_since_s_ = -1.0;
+  }
+  else if (barrier_clear_since_s_ < 0.0)
+  {
+    barrier_clear_since_s_ = now;
+  }
+  if (still != StopReason::kNone)
+  {
+    state_good_since_s_ = -1.0;
+  }
+  else if (state_good_since_s_ < 0.0)
+  {
+    state_good_since_s_ = now;
+  }
+  const bool barrier_held = !needs_barrier_hold_ || (barrier_clear_since_s_ >= 0.0 &&
+                                                     now - barrier_clear_since_s_ >= config_.light_barrier_hold_s);
+  const bool state_held = !needs_state_hold_ || (state_good_since_s_ >= 0.0 &&
+                                                 now - state_good_since_s_ >= config_.state_fault_hold_s);
+  const bool go = resume_requested_ || (!before_print && !needs_operator_ && barrier_held && state_held);
+  if (go && still == StopReason::kNone)
+  {
+    resume_requested_ = false;
+    stop_reason_ = StopReason::kNone;
+    enter(resume_phase_, now);
+    return;
+  }
+  if (still != StopReason::kNone && stop_reason_ != StopReason::kOperator)
+  {
+    // Keep the newest cause, so that the status says what is still wrong.
+    stop_text_.assign(safety_text_);
+    if (still != stop_reason_)
+    {
+      require(still);
+      stop_reason_ = still;
+      last_stop_reason_ = still;
+    }
+  }
+  resume_requested_ = false;  // refused while a cause remains: resume() said why
+}
+
+SupervisorOutput PrintSupervisor::stepPhase(const SupervisorInput& in, double dt)
+{
+  const double now = in.now_s;
+  SupervisorOutput out;
   const double height = trajectory_.layerHeight_m(std::max(1, layer_)) + in.fictive_height_m;
   out.height_m = height;
   switch (phase_)
@@ -353,14 +435,14 @@ SupervisorOutput PrintSupervisor::step(const SupervisorInput& in)
       }
       break;
     case PrintPhase::kWaitingForPose:
-      if (in.pose_confirmed && in.have_state && in.state_valid && in.fk_certified)
+      if (in.pose_confirmed && in.have_state && in.state_valid && in.fk_certified && in.driver_enabled &&
+          !in.driver_stopped)
       {
         layer_ = 1;
         enter(PrintPhase::kMovingToStart, now);
       }
       break;
     case PrintPhase::kMovingToStart:
-    {
       out.move = true;
       out.follow_curve = false;
       out.target_m = Eigen::Vector3d(start_xy_.x(), start_xy_.y(), height);
@@ -373,24 +455,8 @@ SupervisorOutput PrintSupervisor::step(const SupervisorInput& in)
         enter(PrintPhase::kPrinting, now);
       }
       break;
-    }
     case PrintPhase::kPrinting:
-      out.move = true;
-      out.follow_curve = true;
-      out.speed_m_s = ramped(trajectory_.speed_m_s, now);
-      out.valve_opening = 1.0;
-      powder_kg_ = std::max(0.0, powder_kg_ - config_.powder_flow_kg_s * dt);
-      layer_progress_m_ = in.s_m - layer_start_s_m_;
-      if (layer_progress_m_ >= curve_length_m_)
-      {
-        enter(layer_ >= layers_ ? PrintPhase::kFinished : PrintPhase::kBetweenLayers, now);
-      }
-      else if (powder_kg_ < config_.refill_below_kg)
-      {
-        out.request_refill = true;
-        refill_done_ = false;
-        enter(PrintPhase::kRefilling, now);
-      }
+      stepPrinting(in, dt, out);
       break;
     case PrintPhase::kBetweenLayers:
       out.move = true;
@@ -426,26 +492,28 @@ SupervisorOutput PrintSupervisor::step(const SupervisorInput& in)
     case PrintPhase::kFinished:
       break;
   }
-  out.phase = phase_;
-  out.layer = layer_;
-  out.layer_progress_m = layer_progress_m_;
-  out.stop_reason = stop_reason_;
-  out.last_stop_reason = last_stop_reason_;
-  out.powder_kg = powder_kg_;
-  // A transition in this period takes effect in this period's command.
-  if (phase_ != PrintPhase::kPrinting)
-  {
-    out.valve_opening = 0.0;
-  }
-  if (phase_ != PrintPhase::kPrinting && phase_ != PrintPhase::kMovingToStart)
-  {
-    out.speed_m_s = 0.0;
-  }
-  if (phase_ == PrintPhase::kStopped || phase_ == PrintPhase::kFinished)
-  {
-    out.move = false;
-  }
   return out;
+}
+
+void PrintSupervisor::stepPrinting(const SupervisorInput& in, double dt, SupervisorOutput& out)
+{
+  const double now = in.now_s;
+  out.move = true;
+  out.follow_curve = true;
+  out.speed_m_s = ramped(trajectory_.speed_m_s, now);
+  out.valve_opening = 1.0;
+  powder_kg_ = std::max(0.0, powder_kg_ - config_.powder_flow_kg_s * dt);
+  layer_progress_m_ = in.s_m - layer_start_s_m_;
+  if (layer_progress_m_ >= curve_length_m_)
+  {
+    enter(layer_ >= layers_ ? PrintPhase::kFinished : PrintPhase::kBetweenLayers, now);
+  }
+  else if (powder_kg_ < config_.refill_below_kg)
+  {
+    out.request_refill = true;
+    refill_done_ = false;
+    enter(PrintPhase::kRefilling, now);
+  }
 }
 
 }  // namespace control

@@ -147,6 +147,10 @@ WallLocalizerConfig loadWallLocalizerConfig(const YamlReader& root)
   c.max_jump_m = positiveOr(r, "max_jump", c.max_jump_m);
   c.max_yaw_jump_rad = degreesOr(r, "max_yaw_jump_deg", 0.01, 180.0, c.max_yaw_jump_rad);
   c.confirm_max_distance_m = positiveOr(r, "confirm_max_distance", c.confirm_max_distance_m);
+  c.relocalize_after_failures =
+      static_cast<int>(r.integer("relocalize_after_failures", 1, 1000, c.relocalize_after_failures));
+  c.relocalize_max_distance_m = positiveOr(r, "relocalize_max_distance", c.relocalize_max_distance_m);
+  c.relocalize_max_rms_m = positiveOr(r, "relocalize_max_rms", c.relocalize_max_rms_m);
   r.rejectUnknownKeys();
   return c;
 }

@@ -125,7 +125,12 @@ bool MotionHistory::add(double t_s, const Eigen::Vector3d& b_world)
   }
   if (count_ > 0 && t_s <= t_[index(count_ - 1)])
   {
-    return false;
+    if (t_[index(count_ - 1)] - t_s <= kTimelineReset_s)
+    {
+      return false;
+    }
+    clear();
+    ++resets_;
   }
   t_[index(count_ < t_.size() ? count_ : 0)] = t_s;
   b_[index(count_ < t_.size() ? count_ : 0)] = b_world;

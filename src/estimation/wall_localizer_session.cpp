@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace cdpr_printer
 {
@@ -104,30 +105,42 @@ LocalizationSession::Event LocalizationSession::addScan(LaserScan scan, double s
     {
       return Event::kNone;
     }
-    const LocalizeResult r = localizer_.localize(inputs, o);
-    stats_ = r.stats;
-    message_ = r.message;
-    candidates_ = r.candidates;
-    candidates_t_ = r.reference_time_s;
-    if (!r.ok || !unattended_)
-    {
-      return Event::kCandidates;
-    }
-    std::string why = "unattended start on the best candidate";
-    double distance = 0.0;
-    int index = 0;
-    if (has_ux_ || has_uy_)
-    {
-      index = localizer_.choose(candidates_, ux_, uy_, has_ux_, has_uy_, &distance, &why);
-    }
-    if (index < 0)
-    {
-      message_ = "unattended start: " + why;
-      return Event::kCandidates;
-    }
-    choose(index, "unattended start: " + why);
-    return Event::kConfirmed;
+    return startUp(inputs, o);
   }
+  return trackScans(inputs, o, t_ref);
+}
+
+LocalizationSession::Event LocalizationSession::startUp(const std::vector<ScanInput>& inputs,
+                                                        const LocalizeOptions& o)
+{
+  const LocalizeResult r = localizer_.localize(inputs, o);
+  stats_ = r.stats;
+  message_ = r.message;
+  candidates_ = r.candidates;
+  candidates_t_ = r.reference_time_s;
+  if (!r.ok || !unattended_)
+  {
+    return Event::kCandidates;
+  }
+  std::string why = "unattended start on the best candidate";
+  double distance = 0.0;
+  int index = 0;
+  if (has_ux_ || has_uy_)
+  {
+    index = localizer_.choose(candidates_, ux_, uy_, has_ux_, has_uy_, &distance, &why);
+  }
+  if (index < 0)
+  {
+    message_ = "unattended start: " + why;
+    return Event::kCandidates;
+  }
+  choose(index, "unattended start: " + why);
+  return Event::kConfirmed;
+}
+
+LocalizationSession::Event LocalizationSession::trackScans(const std::vector<ScanInput>& inputs,
+                                                           const LocalizeOptions& o, double t_ref)
+{
   // Prediction: the last fix moved by what the state says B did since.
   PlanarPose predicted = last_fix_;
   DrumMotionSample then, now;
@@ -143,15 +156,101 @@ LocalizationSession::Event LocalizationSession::addScan(LaserScan scan, double s
   if (!fix.ok)
   {
     ++failures_;
+    if (failures_ >= config_.relocalize_after_failures && relocalize(inputs, o, predicted))
+    {
+      return Event::kFix;
+    }
     return Event::kNoFix;
   }
+  accept(fix.pose, fix.covariance, fix.yaw_rate, fix.reference_time_s);
+  return Event::kFix;
+}
+
+void LocalizationSession::accept(const PlanarPose& pose, const Eigen::Matrix3d& covariance,
+                                 double yaw_rate, double t_s)
+{
   failures_ = 0;
   ++fixes_;
-  last_fix_ = fix.pose;
-  last_covariance_ = fix.covariance;
-  last_rate_ = fix.yaw_rate;
-  last_fix_t_ = fix.reference_time_s;
-  return Event::kFix;
+  last_fix_ = pose;
+  last_covariance_ = covariance;
+  last_rate_ = yaw_rate;
+  last_fix_t_ = t_s;
+}
+
+bool LocalizationSession::relocalize(const std::vector<ScanInput>& inputs, const LocalizeOptions& options,
+                                     const PlanarPose& predicted)
+{
+  // The prediction comes from the state, which may be what is wrong: the start-up search
+  // needs no prior. Its de-skew still uses the state's motion when there is one; without it
+  // the scans are taken as static (a second try, when the motion itself misleads).
+  const std::string failure = message_;
+  for (const bool with_motion : {true, false})
+  {
+    if (with_motion && options.motion == nullptr)
+    {
+      continue;
+    }
+    LocalizeOptions o = options;
+    if (!with_motion)
+    {
+      o.motion = nullptr;
+    }
+    // The newest scan of each lidar: the older ones smear a moving drum when the motion is
+    // wrong, and they were all taken while the track was failing.
+    std::vector<ScanInput> newest;
+    for (int l = 0; l < 2; ++l)
+    {
+      const ScanInput* last = nullptr;
+      for (const ScanInput& in : inputs)
+      {
+        const bool south = in.scan->lidar == LidarId::kSouth;
+        if ((l == 1) == south && (!last || in.scan->stamp_s > last->scan->stamp_s))
+        {
+          last = &in;
+        }
+      }
+      if (last)
+      {
+        newest.push_back(*last);
+      }
+    }
+    const LocalizeResult r = localizer_.localize(with_motion ? inputs : newest, o);
+    int best = -1;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < r.candidates.size(); ++k)
+    {
+      const Candidate& c = r.candidates[k];
+      // The fix's residuals are the judge: a pose that explains the walls poorly is no fix.
+      if (!c.plausible || !(c.rms_m <= config_.relocalize_max_rms_m))
+      {
+        continue;
+      }
+      const double d = std::min(std::hypot(c.pose.x - last_fix_.x, c.pose.y - last_fix_.y),
+                                std::hypot(c.pose.x - predicted.x, c.pose.y - predicted.y));
+      if (d <= config_.relocalize_max_distance_m && d < best_d)
+      {
+        best = static_cast<int>(k);
+        best_d = d;
+      }
+    }
+    if (best >= 0)
+    {
+      const Candidate& c = r.candidates[best];
+      accept(c.pose, c.covariance, c.yaw_rate, r.reference_time_s);
+      ++relocalisations_;
+      char text[200];
+      std::snprintf(text, sizeof(text),
+                    "re-localised after %s: candidate %d of %zu, %.3f m from the last fix, "
+                    "residuals %.1f mm RMS%s",
+                    failure.c_str(), best, r.candidates.size(), best_d, 1e3 * c.rms_m,
+                    with_motion ? "" : " (scans taken as static)");
+      message_ = text;
+      return true;
+    }
+  }
+  message_ = failure + "; re-localisation: no candidate within " +
+             std::to_string(config_.relocalize_max_distance_m) + " m of the last fix";
+  return false;
 }
 
 bool LocalizationSession::confirm(double x, double y, bool has_x, bool has_y, std::string* message)

@@ -12,6 +12,7 @@
 
 #include <filesystem>
 
+#include "cdpr_printer/ros/single_publisher.h"
 #include "cdpr_printer/estimation/height_session.h"
 #include "cdpr_printer/ros/estimation_conversions.h"
 #include "cdpr_printer/ros/parameters.h"
@@ -43,12 +44,16 @@ public:
         session_.addGravity(m->header.stamp.toSec(), gd);
       }
     }));
-    subs_.push_back(nh.subscribe<cdpr_printer::CdprState>("cdpr/state", 1000, [this](const auto& m) {
-      if (m->valid)
+    state_guard_.expect(cros::stringParam(pnh, "state_publisher", ""));
+    using StateEvent = ::ros::MessageEvent<const cdpr_printer::CdprState>;
+    subs_.push_back(nh.subscribe<const StateEvent&>(
+        "cdpr/state", 1000, boost::function<void(const StateEvent&)>([this](const StateEvent& e) {
+      const cdpr_printer::CdprState::ConstPtr& m = e.getMessage();
+      if (state_guard_.accept(e.getPublisherName()) && m->valid)
       {
         session_.addState(m->header.stamp.toSec(), Eigen::Vector3d(m->b.x, m->b.y, m->b.z));
       }
-    }));
+    })));
     subs_.push_back(nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
         "cdpr/lidar_pose", 5, [this](const auto& m) { session_.setYaw(cros::fromPoseMsg(*m).yaw); }));
     // The controller says when a layer is done; ~end_layer does it by hand.
@@ -158,6 +163,7 @@ private:
     d.add("dropped: on the drum", last.drops.on_drum);
     d.add("layer", session_.model().layer());
     d.add("structure points", session_.model().cloud().size());
+    cros::addPublisherDiagnostics(state_guard_, "/cdpr/state", d);
   }
 
   est::HeightSession session_;
@@ -167,6 +173,7 @@ private:
   std::vector<::ros::Subscriber> subs_;
   ::ros::ServiceServer end_layer_srv_;
   diagnostic_updater::Updater updater_;
+  cros::SinglePublisher state_guard_;
   ::ros::Timer diag_timer_;
 };
 }  // namespace

@@ -11,6 +11,7 @@
 #include <limits>
 #include <string>
 
+#include "cdpr_printer/ros/single_publisher.h"
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/ros/parameters.h"
 #include "cdpr_printer/ros/state_conversions.h"
@@ -33,6 +34,7 @@ public:
     slack_pub_ = nh.advertise<cdpr_printer::SlackState>("cdpr/slack", 20);
     const auto fast = ::ros::TransportHints().tcpNoDelay();
     accel_sub_ = nh.subscribe("drum/cable_accel", 20, &SlackDetectorNode::onAccel, this, fast);
+    state_guard_.expect(cros::stringParam(pnh, "state_publisher", ""));
     state_sub_ = nh.subscribe("cdpr/state", 5, &SlackDetectorNode::onState, this, fast);
     temperature_sub_ = nh.subscribe("drum/temperature", 2, &SlackDetectorNode::onTemperature, this);
     humidity_sub_ = nh.subscribe("drum/humidity", 2, &SlackDetectorNode::onHumidity, this);
@@ -68,8 +70,13 @@ private:
     }
   }
 
-  void onState(const cdpr_printer::CdprState::ConstPtr& msg)
+  void onState(const ::ros::MessageEvent<const cdpr_printer::CdprState>& event)
   {
+    if (!state_guard_.accept(event.getPublisherName()))
+    {
+      return;
+    }
+    const cdpr_printer::CdprState::ConstPtr& msg = event.getMessage();
     const cros::RobotStateForSlack s = cros::fromMsg(*msg);
     detector_.setRobotState(s.stamp_s, s.b, s.mass_kg, s.tension_n, s.valid);
   }
@@ -109,6 +116,7 @@ private:
     }
     d.add("temperature (C)", temperature_c_);
     d.add("humidity (%)", humidity_percent_);
+    cros::addPublisherDiagnostics(state_guard_, "/cdpr/state", d);
   }
 
   core::Geometry geometry_;
@@ -116,6 +124,7 @@ private:
   ::ros::Publisher slack_pub_;
   ::ros::Subscriber accel_sub_, state_sub_, temperature_sub_, humidity_sub_;
   diagnostic_updater::Updater updater_;
+  cros::SinglePublisher state_guard_;
   ::ros::Timer diag_timer_;
   cdpr_printer::SlackState slack_msg_;
   double temperature_c_ = std::numeric_limits<double>::quiet_NaN();

@@ -16,6 +16,7 @@
 #include <functional>
 #include <mutex>
 
+#include "cdpr_printer/ros/single_publisher.h"
 #include "cdpr_printer/control/print_controller.h"
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/ros/control_conversions.h"
@@ -38,6 +39,7 @@ public:
     , timing_(cros::controllerTimingParams(pnh))
   {
     refill_service_ = cros::stringParam(pnh, "refill_service", "");
+    state_guard_.expect(cros::stringParam(pnh, "state_publisher", ""));
     const auto fast = ::ros::TransportHints().tcpNoDelay();
     command_pub_ = nh.advertise<WinchCommand>("winch/command", 10);
     valve_pub_ = nh.advertise<std_msgs::Float64>("drum/valve/command", 10, true);
@@ -131,8 +133,13 @@ private:
     cros::callTriggerAsync(refill_service_, done);
   }
 
-  void onState(const CdprState::ConstPtr& msg)
+  void onState(const ::ros::MessageEvent<const CdprState>& event)
   {
+    if (!state_guard_.accept(event.getPublisherName()))
+    {
+      return;  // another node's /cdpr/state never steers (diagnostics report it)
+    }
+    const CdprState::ConstPtr& msg = event.getMessage();
     std::lock_guard<std::mutex> lock(mutex_);
     publish(controller_.onState(cros::fromMessage(*msg), ::ros::Time::now().toSec()),
             static_cast<int64_t>(msg->sequence));
@@ -141,7 +148,7 @@ private:
   {
     std::lock_guard<std::mutex> lock(mutex_);
     timing_.winchStateReceived(msg->sync_sequence, ::ros::WallTime::now().toSec());
-    controller_.setDriverStopped(msg->safety == WinchState::SAFETY_STOPPED);
+    controller_.setDriver(msg->safety == WinchState::SAFETY_STOPPED, msg->safety == WinchState::SAFETY_ENABLED);
     if (msg->safety == WinchState::SAFETY_READY && !enable_sent_)
     {
       enable_sent_ = true;
@@ -191,12 +198,15 @@ private:
   {
     using Trigger = std_srvs::Trigger;
     services_.push_back(pnh.advertiseService<Trigger::Request, Trigger::Response>(
-        name, [this, action](Trigger::Request&, Trigger::Response& res)
+        name, [this, name, action](Trigger::Request&, Trigger::Response& res)
         {
           std::lock_guard<std::mutex> lock(mutex_);
           std::string why;
           res.success = action(&why);
-          res.message = res.success ? std::string("ok: ") + control::toString(controller_.supervisor().phase()) : why;
+          // Applied at the next period: the answer says what was asked, from which phase.
+          res.message = res.success ? "ok: " + name + " requested (phase " +
+                                          control::toString(controller_.supervisor().phase()) + ")"
+                                    : why;
           return true;
         }));
   }
@@ -211,6 +221,7 @@ private:
     stat.add("layer", s.layer);
     stat.add("stops, last", std::to_string(last_.stops) + ", " + control::toString(s.last_stop_reason));
     cros::addTimingDiagnostics(timing_, stat);  // wall clock, over the last timing_window
+    cros::addPublisherDiagnostics(state_guard_, "/cdpr/state", stat);
   }
 
   core::Geometry geometry_;
@@ -221,6 +232,7 @@ private:
   std::vector<::ros::ServiceServer> services_;
   ::ros::Timer timer_;
   diagnostic_updater::Updater diagnostics_;
+  cros::SinglePublisher state_guard_;
   std::string refill_service_;
   control::ControllerCommand last_;
   double last_valve_ = -1.0;

@@ -10,6 +10,7 @@
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <ros/ros.h>
 
+#include "cdpr_printer/ros/single_publisher.h"
 #include "cdpr_printer/estimation/wall_localizer_session.h"
 #include "cdpr_printer/ros/estimation_conversions.h"
 #include "cdpr_printer/ros/parameters.h"
@@ -58,14 +59,18 @@ public:
         session_.addGravity(m->header.stamp.toSec(), g);
       }
     }));
-    subs_.push_back(nh.subscribe<cdpr_printer::CdprState>("cdpr/state", 1000, [this](const auto& m) {
-      if (m->valid)
+    state_guard_.expect(cros::stringParam(pnh, "state_publisher", ""));
+    using StateEvent = ::ros::MessageEvent<const cdpr_printer::CdprState>;
+    subs_.push_back(nh.subscribe<const StateEvent&>(
+        "cdpr/state", 1000, boost::function<void(const StateEvent&)>([this](const StateEvent& e) {
+      const cdpr_printer::CdprState::ConstPtr& m = e.getMessage();
+      if (state_guard_.accept(e.getPublisherName()) && m->valid)
       {
         session_.addState(m->header.stamp.toSec(), Eigen::Vector3d(m->b.x, m->b.y, m->b.z),
                           Eigen::Vector3d(m->anchor_offset.x, m->anchor_offset.y,
                                           m->anchor_offset.z));
       }
-    }));
+    })));
     subs_.push_back(nh.subscribe<cdpr_printer::HeightEstimate>(
         "cdpr/lidar_height", 5, [this](const auto& m) {
           if (m->valid)
@@ -212,9 +217,12 @@ private:
     d.add("dropped: on the drum", s.drops.on_drum);
     d.add("scans rejected", s.scans_rejected);
     d.add("rays not de-skewed", s.rays_not_deskewed);
+    d.add("re-localisations", session_.relocalisations());
+    cros::addPublisherDiagnostics(state_guard_, "/cdpr/state", d);
   }
 
   est::LocalizationSession session_;
+  cros::SinglePublisher state_guard_;
   bool clockwise_ = true;
   long lists_ = 0;
   ::ros::Publisher pose_pub_, candidates_pub_;

@@ -80,19 +80,11 @@ private:
 
   void onCommand(const cdpr_printer::WinchCommand::ConstPtr& msg)
   {
-    const cros::CommandCheck c =
-        cros::checkCommand(*msg, ::ros::Time::now(), master_.commandTimeoutS());
-    if (!c.valid)
-    {
-      rejected_commands_++;
-      ROS_WARN_THROTTLE(1.0, "winch_driver: command rejected: %s", c.reason);
-      return;
-    }
-    // Age in ROS time (simulated time under a simulator, like the master's clock).
-    const double age_s =
-        msg->header.stamp.isZero() ? 0.0 : (::ros::Time::now() - msg->header.stamp).toSec();
-    const can::CommandResult r =
-        master_.setCommand(c.velocities_rad_s.data(), core::kNumCables, c.enable, age_s);
+    // The master validates (NaN, limits, stamp): a bad command zeroes the drives at once.
+    cros::MotorCommand command;
+    cros::fromMessage(*msg, ::ros::Time::now(), command);
+    const can::CommandResult r = master_.setCommand(command.velocities_rad_s.data(), core::kNumCables,
+                                                    command.enable, command.age_s);
     if (r != can::CommandResult::kAccepted)
     {
       ROS_WARN_THROTTLE(1.0, "winch_driver: command rejected (%s), drives hold zero",
@@ -142,7 +134,7 @@ private:
     d.add("rx error frames", s.rx_error_frames);
     d.add("tx failures", s.tx_failures);
     d.add("command timeout", s.command_timeout);
-    d.add("rejected commands", rejected_commands_.load() + s.rejected_commands);
+    d.add("rejected commands", s.rejected_commands);
     d.add("last rejected command", s.last_rejection.data());
     d.add("malformed frames dropped", s.rx_malformed);
     d.add("master heartbeat", s.master_heartbeat ? "produced" : "stopped (a drive cannot be reached)");
@@ -202,7 +194,6 @@ private:
   diagnostic_updater::Updater updater_;
   cdpr_printer::WinchState state_msg_;
   std::atomic<can::SafetyState> last_safety_{can::SafetyState::kStarting};
-  std::atomic<uint64_t> rejected_commands_{0};
 };
 }  // namespace
 

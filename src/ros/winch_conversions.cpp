@@ -105,26 +105,14 @@ bool fromMessage(const WinchState& msg, can::CycleState& s, std::string* error)
   return true;
 }
 
-CommandCheck checkCommand(const WinchCommand& msg, const ::ros::Time& now, double max_age_s)
+void fromMessage(const WinchCommand& msg, const ::ros::Time& now, MotorCommand& command)
 {
-  CommandCheck c;
   for (int i = 0; i < core::kNumCables; ++i)
   {
-    if (!std::isfinite(msg.motor_velocity_rad_s[i]))
-    {
-      c.reason = "non-finite motor velocity";
-      return c;
-    }
-    c.velocities_rad_s[i] = msg.motor_velocity_rad_s[i];
+    command.velocities_rad_s[i] = msg.motor_velocity_rad_s[i];
   }
-  if (!msg.header.stamp.isZero() && (now - msg.header.stamp).toSec() > max_age_s)
-  {
-    c.reason = "command older than command_timeout";
-    return c;
-  }
-  c.enable = msg.enable;
-  c.valid = true;
-  return c;
+  command.enable = msg.enable;
+  command.age_s = msg.header.stamp.isZero() ? 0.0 : (now - msg.header.stamp).toSec();
 }
 
 can::WinchDriverConfig loadWinchDriverParameters(const ::ros::NodeHandle& nh)

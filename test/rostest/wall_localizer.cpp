@@ -155,6 +155,16 @@ TEST(WallLocalizerGraph, StartUpConfirmationMovingAndBlackout)
     EXPECT_TRUE(g_candidates.confirmed);
   }
 
+  // A second node published wrong states meanwhile: ignored (the fixes stayed right, above),
+  // and reported.
+  EXPECT_TRUE(cdpr_test::waitWall(
+      [] {
+        std::lock_guard<std::mutex> lock(g_mutex);
+        return g_diagnostic.find("second publisher") != std::string::npos;
+      },
+      10.0))
+      << g_diagnostic;
+
   // Moving at 3 cm/s, 0.45 m away.
   std_srvs::Trigger enable;
   ASSERT_TRUE(::ros::service::call("/winch/enable", enable) && enable.response.success)

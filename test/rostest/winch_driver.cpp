@@ -9,6 +9,7 @@
 
 #include <cstdlib>
 #include <functional>
+#include <limits>
 #include <mutex>
 
 #include "cdpr_printer/WinchCommand.h"
@@ -29,6 +30,7 @@ WinchState g_state;
 int g_states = 0;
 bool g_diagnostics = false;
 uint64_t g_rejected_commands = 0;
+std::string g_last_rejection;
 
 void onState(const WinchState::ConstPtr& msg)
 {
@@ -46,8 +48,12 @@ void onDiagnostics(const diagnostic_msgs::DiagnosticArray::ConstPtr& msg)
       g_diagnostics = true;
     if (s.name.find("bus") != std::string::npos)
       for (const auto& kv : s.values)
+      {
         if (kv.key == "rejected commands")
           g_rejected_commands = std::strtoull(kv.value.c_str(), nullptr, 10);
+        if (kv.key == "last rejected command")
+          g_last_rejection = kv.value;
+      }
   }
 }
 
@@ -188,7 +194,29 @@ TEST(WinchDriverRostest, BootEnableFollowTimeoutFaultRecoverBusOff)
   command(pub, -10.0, 0.3);
   EXPECT_NEAR(state().drives[3].motor_velocity_rad_s, -10.0, 0.3);
 
-  // 7. A nonsense speed is rejected whole: the drives hold zero, the count is published.
+  // 7. A NaN command reaches the master's validator (not dropped on the way, which would
+  // leave the previous speed in force until the command timeout): zero at once.
+  {
+    WinchCommand nan_command;
+    for (auto& x : nan_command.motor_velocity_rad_s)
+      x = 30.0;
+    nan_command.motor_velocity_rad_s[2] = std::numeric_limits<double>::quiet_NaN();
+    nan_command.enable = true;
+    nan_command.header.stamp = ros::Time::now();
+    pub.publish(nan_command);
+  }
+  ASSERT_TRUE(waitFor(
+      []
+      {
+        std::lock_guard<std::mutex> l(g_mutex);
+        return g_last_rejection.find("nan") != std::string::npos;
+      },
+      3.0))
+      << g_last_rejection;
+  ASSERT_TRUE(waitFor([] { return std::abs(state().drives[2].commanded_velocity_rad_s) < 1e-9; }, 0.5));
+  EXPECT_EQ(state().safety, WinchState::SAFETY_ENABLED);
+
+  // 8. A nonsense speed is rejected whole: the drives hold zero, the count is published.
   command(pub, 1e6, 0.2);
   EXPECT_NEAR(state().drives[0].motor_velocity_rad_s, 0.0, 0.1);
   EXPECT_EQ(state().safety, WinchState::SAFETY_ENABLED);
@@ -200,7 +228,7 @@ TEST(WinchDriverRostest, BootEnableFollowTimeoutFaultRecoverBusOff)
       },
       3.0));
 
-  // 8. Disable, and diagnostics were published.
+  // 9. Disable, and diagnostics were published.
   EXPECT_TRUE(call("winch/disable"));
   ASSERT_TRUE(waitSafety(WinchState::SAFETY_READY, 1.0));
   ASSERT_TRUE(waitFor(

@@ -50,6 +50,7 @@ TEST(PrintController, ASilentLightBarrierStopsLikeAnInterruptedOne)
   std::string why;
   ASSERT_TRUE(c.supervisor().start(&why));
   c.setPoseConfirmed(true);
+  c.setDriver(false, true);
   double t = 10.0;
   // No barrier message yet: no motion.
   control::ControllerCommand cmd;
@@ -103,6 +104,7 @@ TEST(PrintController, StopsAreZeroSpeedAtOnceAndCountedOncePerCause)
   std::string why;
   ASSERT_TRUE(c.supervisor().start(&why));
   c.setPoseConfirmed(true);
+  c.setDriver(false, true);
   double t = 10.0;
   control::ControllerCommand cmd;
   for (int k = 0; k < 50; ++k, t += 0.01)
@@ -158,7 +160,7 @@ TEST(PrintController, StopsAreZeroSpeedAtOnceAndCountedOncePerCause)
   EXPECT_EQ(cmd.stops, 2u);
   EXPECT_EQ(cmd.status.stop_reason, control::StopReason::kInvalidState);
   // The driver's latch while stopped for the state: the reason changes, which is reported.
-  c.setDriverStopped(true);
+  c.setDriver(true, false);
   cmd = c.onState(bad, t + 0.002);
   EXPECT_EQ(cmd.status.stop_reason, control::StopReason::kDriver);
   EXPECT_TRUE(cmd.new_stop);

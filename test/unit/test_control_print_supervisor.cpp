@@ -43,6 +43,7 @@ struct Fixture
     in.have_state = true;
     in.state_valid = true;
     in.fk_certified = true;
+    in.driver_enabled = true;
     in.b_m = Eigen::Vector3d(0.0, 0.0, 1.0);
     in.free_length_m.fill(3.0);
   }
@@ -273,9 +274,10 @@ TEST(PrintSupervisor, EverySafetyCheckStopsWithItsReason)
     EXPECT_EQ(out.stop_reason, c.reason) << c.name;
     EXPECT_FALSE(out.move) << c.name;
     EXPECT_NE(s.stopText().find(c.text), std::string::npos) << c.name << ": " << s.stopText();
-    // Resume is refused while the cause is still there.
+    // Resume is refused while the cause is still there, and says why.
     std::string why;
-    EXPECT_TRUE(s.resume(&why));
+    EXPECT_FALSE(s.resume(&why)) << c.name;
+    EXPECT_NE(why.find(c.text), std::string::npos) << c.name << ": " << why;
     EXPECT_EQ(f.at(s, 2.01).phase, PrintPhase::kStopped) << c.name;
   }
 }
@@ -291,9 +293,10 @@ TEST(PrintSupervisor, StaleStateStops)
   const control::SupervisorOutput out = s.step(f.in);
   EXPECT_EQ(out.stop_reason, StopReason::kStaleState);
   EXPECT_NE(s.stopText().find("0.060 s old"), std::string::npos) << s.stopText();
-  // Fresh again, the operator resumes.
+  // Fresh again (seen by a period), the operator resumes.
+  f.at(s, 2.05);
   std::string why;
-  ASSERT_TRUE(s.resume(&why));
+  ASSERT_TRUE(s.resume(&why)) << why;
   EXPECT_EQ(f.at(s, 2.1).phase, PrintPhase::kPrinting);
 }
 
@@ -347,6 +350,169 @@ TEST(PrintSupervisor, PauseResumeAndOperatorStop)
   ASSERT_TRUE(s.resume(&why));
   EXPECT_EQ(f.at(s, 5.0).phase, PrintPhase::kPrinting);
   EXPECT_FALSE(s.start(&why));
+}
+
+TEST(PrintSupervisor, AStopWinsOverAPauseOfTheSamePeriodInEitherOrder)
+{
+  for (const bool pause_first : {true, false})
+  {
+    Fixture f;
+    control::PrintSupervisor s = f.make();
+    printing(f, s);
+    std::string why;
+    if (pause_first)
+    {
+      EXPECT_TRUE(s.pause(&why));
+      s.stop();
+    }
+    else
+    {
+      s.stop();
+      EXPECT_FALSE(s.pause(&why));  // the pending stop wins
+    }
+    control::SupervisorOutput out = f.at(s, 2.0);
+    EXPECT_EQ(out.phase, PrintPhase::kStopped) << pause_first;
+    EXPECT_EQ(out.stop_reason, StopReason::kOperator) << pause_first;
+    EXPECT_FALSE(out.move) << pause_first;
+    EXPECT_EQ(out.speed_m_s, 0.0);
+    for (double t = 2.01; t < 3.0; t += 0.01)
+    {
+      out = f.at(s, t);
+      ASSERT_EQ(out.phase, PrintPhase::kStopped) << pause_first << " at " << t;
+      ASSERT_FALSE(out.move);
+    }
+    EXPECT_FALSE(s.pause(&why));
+    // A later resume prints again, under the ramp.
+    ASSERT_TRUE(s.resume(&why)) << why;
+    out = f.at(s, 3.0);
+    EXPECT_EQ(out.phase, PrintPhase::kPrinting) << pause_first;
+    out = f.at(s, 3.5);
+    EXPECT_TRUE(out.move);
+    EXPECT_NEAR(out.speed_m_s, 0.015, 1e-9);
+  }
+}
+
+TEST(PrintSupervisor, AResumeOfTheSamePeriodDoesNotUndoAStop)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  std::string why;
+  ASSERT_TRUE(s.pause(&why));
+  f.at(s, 2.0);
+  ASSERT_TRUE(s.resume(&why));
+  s.stop();
+  EXPECT_EQ(f.at(s, 2.01).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 2.5).phase, PrintPhase::kStopped);
+}
+
+TEST(PrintSupervisor, APauseWithTheLightBarrierInTheSamePeriodKeepsTheBarrierStop)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  std::string why;
+  ASSERT_TRUE(s.pause(&why));
+  f.in.light_barrier_interrupted = true;
+  control::SupervisorOutput out = f.at(s, 2.0);
+  EXPECT_EQ(out.phase, PrintPhase::kStopped);
+  EXPECT_EQ(out.stop_reason, StopReason::kLightBarrier);
+  EXPECT_FALSE(out.move);
+  EXPECT_EQ(out.speed_m_s, 0.0);
+  EXPECT_FALSE(s.pause(&why));
+  f.in.light_barrier_interrupted = false;
+  out = f.at(s, 2.5);
+  EXPECT_EQ(out.stop_reason, StopReason::kLightBarrier);  // keeps its reason through the hold
+  EXPECT_NE(s.stopText().find("light barrier"), std::string::npos) << s.stopText();
+  EXPECT_EQ(f.at(s, 5.4).phase, PrintPhase::kStopped);  // 2.9 s of the 3 s hold
+  out = f.at(s, 5.6);
+  EXPECT_EQ(out.phase, PrintPhase::kPrinting);
+  EXPECT_TRUE(out.move);
+}
+
+TEST(PrintSupervisor, AResumeWhileTheBarrierIsInterruptedIsRefusedWithTheReason)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  f.in.light_barrier_interrupted = true;
+  f.at(s, 2.0);
+  std::string why;
+  EXPECT_FALSE(s.resume(&why));
+  EXPECT_NE(why.find("light barrier interrupted"), std::string::npos) << why;
+  // An operator's stop on top: still refused while the barrier is interrupted.
+  s.stop();
+  f.at(s, 2.1);
+  EXPECT_FALSE(s.resume(&why));
+  f.in.light_barrier_interrupted = false;
+  f.at(s, 2.2);
+  EXPECT_TRUE(s.resume(&why)) << why;
+  EXPECT_EQ(f.at(s, 2.3).phase, PrintPhase::kPrinting);
+}
+
+TEST(PrintSupervisor, AStopWhileWaitingForThePoseHoldsUntilAResumeOrAStart)
+{
+  for (const bool by_start : {false, true})
+  {
+    Fixture f;
+    control::PrintSupervisor s = f.make();
+    std::string why;
+    ASSERT_TRUE(s.start(&why));
+    EXPECT_EQ(f.at(s, 0.0).phase, PrintPhase::kWaitingForPose);
+    s.stop();
+    EXPECT_EQ(f.at(s, 0.01).phase, PrintPhase::kStopped);
+    f.in.pose_confirmed = true;
+    for (double t = 0.02; t < 2.0; t += 0.1)
+    {
+      const control::SupervisorOutput out = f.at(s, t);
+      ASSERT_EQ(out.phase, PrintPhase::kStopped) << t;
+      ASSERT_FALSE(out.move);
+    }
+    ASSERT_TRUE(by_start ? s.start(&why) : s.resume(&why)) << why;
+    // Back to the pose wait, which the confirmed pose passes in the same period.
+    EXPECT_EQ(f.at(s, 2.0).phase, PrintPhase::kMovingToStart);
+  }
+}
+
+TEST(PrintSupervisor, DisabledDrivesStopThePrintAndCloseTheValveUntilAResume)
+{
+  Fixture f;
+  control::PrintSupervisor s = f.make();
+  printing(f, s);
+  EXPECT_EQ(f.at(s, 3.0).valve_opening, 1.0);
+  f.in.driver_enabled = false;  // /winch/disable
+  control::SupervisorOutput out = f.at(s, 3.01);
+  EXPECT_EQ(out.phase, PrintPhase::kStopped);
+  EXPECT_EQ(out.stop_reason, StopReason::kDriver);
+  EXPECT_EQ(out.valve_opening, 0.0);
+  EXPECT_FALSE(out.move);
+  EXPECT_NE(s.stopText().find("not enabled"), std::string::npos) << s.stopText();
+  std::string why;
+  EXPECT_FALSE(s.resume(&why));
+  EXPECT_NE(why.find("not enabled"), std::string::npos) << why;
+  // /winch/enable alone does not move: the stop waits for the operator.
+  f.in.driver_enabled = true;
+  EXPECT_EQ(f.at(s, 10.0).phase, PrintPhase::kStopped);
+  EXPECT_EQ(f.at(s, 20.0).valve_opening, 0.0);
+  ASSERT_TRUE(s.resume(&why)) << why;
+  out = f.at(s, 21.0);
+  EXPECT_EQ(out.phase, PrintPhase::kPrinting);
+  EXPECT_EQ(out.speed_m_s, 0.0);  // the ramp starts from zero
+  EXPECT_NEAR(f.at(s, 21.5).speed_m_s, 0.015, 1e-9);
+}
+
+TEST(PrintSupervisor, ThePrintWaitsForEnabledDrivesBeforeMoving)
+{
+  Fixture f;
+  f.in.driver_enabled = false;
+  control::PrintSupervisor s = f.make();
+  std::string why;
+  ASSERT_TRUE(s.start(&why));
+  f.in.pose_confirmed = true;
+  f.at(s, 0.0);
+  EXPECT_EQ(f.at(s, 1.0).phase, PrintPhase::kWaitingForPose);
+  f.in.driver_enabled = true;
+  EXPECT_EQ(f.at(s, 1.01).phase, PrintPhase::kMovingToStart);
 }
 
 TEST(PrintSupervisor, EmptyDrumPausesForARefill)

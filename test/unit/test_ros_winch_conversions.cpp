@@ -202,14 +202,15 @@ WinchCommand command(double v0, double v1, double v2, double v3, bool enable)
   return c;
 }
 
-TEST(RosWinchConversions, CommandCheckPassesAFreshFiniteCommandUnchanged)
+TEST(RosWinchConversions, ACommandReachesTheMasterAsSentWithItsAge)
 {
   const ::ros::Time now(100.0);
   WinchCommand c = command(1.5, -2.5, 0.0, 300.0, true);
   c.header.stamp = ::ros::Time(99.95);
-  const CommandCheck r = checkCommand(c, now, 0.1);
-  ASSERT_TRUE(r.valid) << r.reason;
+  MotorCommand r;
+  fromMessage(c, now, r);
   EXPECT_TRUE(r.enable);
+  EXPECT_NEAR(r.age_s, 0.05, 1e-9);
   for (int i = 0; i < core::kNumCables; ++i)
   {
     EXPECT_EQ(r.velocities_rad_s[i], c.motor_velocity_rad_s[i]);
@@ -217,36 +218,22 @@ TEST(RosWinchConversions, CommandCheckPassesAFreshFiniteCommandUnchanged)
   // Unstamped commands are not aged.
   c.header.stamp = ::ros::Time();
   c.enable = false;
-  const CommandCheck unstamped = checkCommand(c, now, 0.1);
-  EXPECT_TRUE(unstamped.valid) << unstamped.reason;
-  EXPECT_FALSE(unstamped.enable);
+  fromMessage(c, now, r);
+  EXPECT_EQ(r.age_s, 0.0);
+  EXPECT_FALSE(r.enable);
 }
 
-TEST(RosWinchConversions, CommandCheckRefusesNonFiniteAndOldCommands)
+TEST(RosWinchConversions, NonFiniteAndOldCommandsAreLeftToTheMastersValidator)
 {
   const ::ros::Time now(100.0);
-  for (double bad : {std::numeric_limits<double>::quiet_NaN(),
-                     std::numeric_limits<double>::infinity(),
-                     -std::numeric_limits<double>::infinity()})
-  {
-    for (int i = 0; i < core::kNumCables; ++i)
-    {
-      WinchCommand c = command(1.0, 1.0, 1.0, 1.0, true);
-      c.motor_velocity_rad_s[i] = bad;
-      const CommandCheck r = checkCommand(c, now, 0.1);
-      EXPECT_FALSE(r.valid) << "cable " << i << " " << bad;
-      EXPECT_FALSE(r.enable);
-      EXPECT_STRNE(r.reason, "");
-    }
-  }
-  WinchCommand old = command(1.0, 1.0, 1.0, 1.0, true);
-  old.header.stamp = ::ros::Time(99.85);
-  const CommandCheck r = checkCommand(old, now, 0.1);
-  EXPECT_FALSE(r.valid);
-  EXPECT_FALSE(r.enable);
-  EXPECT_STRNE(r.reason, "");
+  WinchCommand c = command(1.0, std::numeric_limits<double>::quiet_NaN(),
+                           std::numeric_limits<double>::infinity(), 1.0, true);
+  c.header.stamp = ::ros::Time(99.0);  // 1 s old
+  MotorCommand r;
+  fromMessage(c, now, r);
+  EXPECT_TRUE(std::isnan(r.velocities_rad_s[1]));
+  EXPECT_TRUE(std::isinf(r.velocities_rad_s[2]));
+  EXPECT_NEAR(r.age_s, 1.0, 1e-9);
 }
 
-}  // namespace
-}  // namespace ros_io
 }  // namespace cdpr_printer

@@ -79,7 +79,12 @@ public:
     input_.light_barrier_stamp_s = now_s;
   }
   void setPoseConfirmed(bool confirmed) { input_.pose_confirmed = confirmed; }
-  void setDriverStopped(bool stopped) { input_.driver_stopped = stopped; }
+  /// The winch driver's safety state: `stopped` (its latch), `enabled` (commands applied).
+  void setDriver(bool stopped, bool enabled)
+  {
+    input_.driver_stopped = stopped;
+    input_.driver_enabled = enabled;
+  }
 
   /// A new estimated state: one period of the law.
   ControllerCommand onState(const StateSample& state, double now_s);

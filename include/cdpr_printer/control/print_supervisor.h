@@ -96,6 +96,10 @@ struct SupervisorInput
   double light_barrier_stamp_s = -1.0;
   /// The winch driver stopped the drives (its own latch).
   bool driver_stopped = false;
+  /// The winch driver applies motion commands (its drives are enabled). Disabled drives
+  /// hold zero whatever is commanded: the print stops, so that the valve does not pour onto
+  /// one spot and motion restarts only through a resume, under the ramp.
+  bool driver_enabled = false;
   /// Arc length the velocity law tracks (unwrapped, m) and the height of the structure
   /// under the valve (m, 0 when unknown).
   double s_m = 0.0;
@@ -135,7 +139,9 @@ public:
 
   SupervisorOutput step(const SupervisorInput& input);
 
-  /// Operator commands. false (with the reason in `why`) when they do not apply now.
+  /// Operator commands, applied at the next step(). false (with the reason in `why`) when they
+  /// do not apply now: a resume is refused while a cause of the stop remains (as of the last
+  /// step). A stop wins over a pause, a resume or a start of the same period.
   bool start(std::string* why);
   bool pause(std::string* why);
   bool resume(std::string* why);
@@ -149,6 +155,15 @@ public:
   int layersToPrint() const { return layers_; }
 
 private:
+  static bool isActive(PrintPhase phase);
+  static bool isPausable(PrintPhase phase);
+  void applyOperatorStop(double now_s);
+  /// The stopped phase: its causes, their holds and the resume.
+  void stepStopped(const SupervisorInput& input);
+  /// What the phase does this period (and its transitions).
+  SupervisorOutput stepPhase(const SupervisorInput& input, double dt_s);
+  void stepPrinting(const SupervisorInput& input, double dt_s, SupervisorOutput& out);
+  /// The first failed safety check (its text in safety_text_), kNone when all pass.
   StopReason checkSafety(const SupervisorInput& input);
   bool barrierSilent(const SupervisorInput& input) const;
   void enterStop(StopReason reason, double now_s);
@@ -182,6 +197,10 @@ private:
   StopReason stop_reason_ = StopReason::kNone;
   StopReason last_stop_reason_ = StopReason::kNone;
   std::string stop_text_;
+  std::string safety_text_;
+  /// While stopped: the cause still present at the last step (a resume is refused).
+  StopReason blocking_reason_ = StopReason::kNone;
+  std::string blocking_text_;
   int layer_ = 0;
   double layer_start_s_m_ = 0.0;
   double layer_progress_m_ = 0.0;

@@ -98,6 +98,13 @@ struct WallLocalizerConfig
   double max_yaw_jump_rad = 3.0 * M_PI / 180.0;
   /// The operator's measurement must be within this of a candidate (m).
   double confirm_max_distance_m = 0.10;
+  /// Recovery from a wrong prior (a wrong state, a lost track): after this many tracking
+  /// failures in a row, the start-up search runs on the latest scans and takes the candidate
+  /// nearest to the last fix (moved by the encoders when they are known), within
+  /// relocalize_max_distance_m, whose residuals' RMS is at most relocalize_max_rms_m.
+  int relocalize_after_failures = 2;
+  double relocalize_max_distance_m = 0.5;
+  double relocalize_max_rms_m = 0.02;
 };
 
 struct HeightEstimatorConfig

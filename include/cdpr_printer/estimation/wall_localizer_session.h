@@ -67,6 +67,10 @@ public:
   /// Scans with (almost) no return; the lidar's older scans are then dropped.
   long darkScans() const { return dark_scans_; }
   long consecutiveFailures() const { return failures_; }
+  /// Fixes found by the start-up search after tracking failures (a wrong prior recovered).
+  long relocalisations() const { return relocalisations_; }
+  /// Times the state history started anew (a state stamped far ahead of the others).
+  long stateHistoryResets() const { return motion_.resets(); }
   bool tiltCorrected() const { return tilt_corrected_; }
   /// The IMU's levelling at rest (GravityHistory::levelAtStart).
   const GravityHistory& gravity() const { return gravity_; }
@@ -81,6 +85,14 @@ private:
     Eigen::Vector3d gravity;
   };
   void choose(int index, const std::string& message);
+  /// Start-up: the ranked candidates of these scans; the unattended start chooses one.
+  Event startUp(const std::vector<ScanInput>& inputs, const LocalizeOptions& options);
+  /// Tracking: the fix refined from the prediction (or re-localised after failures).
+  Event trackScans(const std::vector<ScanInput>& inputs, const LocalizeOptions& options, double t_ref);
+  void accept(const PlanarPose& pose, const Eigen::Matrix3d& covariance, double yaw_rate, double t_s);
+  /// After tracking failures: the start-up search, the candidate nearest to the last fix.
+  bool relocalize(const std::vector<ScanInput>& inputs, const LocalizeOptions& options,
+                  const PlanarPose& predicted);
 
   WallLocalizerConfig config_;
   WallLocalizer localizer_;
@@ -96,7 +108,7 @@ private:
   Eigen::Matrix3d last_covariance_ = Eigen::Matrix3d::Identity();
   double last_rate_ = 0.0, last_fix_t_ = -std::numeric_limits<double>::infinity();
   double b_height_ = std::numeric_limits<double>::quiet_NaN(), b_height_variance_ = 1e6;
-  long fixes_ = 0, failures_ = 0, dark_scans_ = 0;
+  long fixes_ = 0, failures_ = 0, dark_scans_ = 0, relocalisations_ = 0;
   bool tilt_corrected_ = true;
   bool tilt_correction_ = true;
   std::string message_;

@@ -25,15 +25,17 @@ void toMessage(const can::CycleState& state, const ::ros::Time& stamp, WinchStat
 /// Returns false (with a reason) when the message has more drives than kMaxDrives.
 bool fromMessage(const WinchState& msg, can::CycleState& state, std::string* error = nullptr);
 
-struct CommandCheck
+/// A /winch/command as the master takes it. The velocities are passed as sent, NaN
+/// included: the master's validator is the only one (it zeroes the drives at once on a bad
+/// or stale command, the same in the lockstep run), so nothing is dropped before it sees it.
+struct MotorCommand
 {
-  bool valid = false;
   std::array<double, core::kNumCables> velocities_rad_s{};
   bool enable = false;
-  const char* reason = "";  ///< why not valid (static text)
+  /// Age at `now` in ROS time (simulated time under a simulator); 0 when unstamped.
+  double age_s = 0.0;
 };
-/// Checks a command: finite velocities; when stamped, not older than `max_age_s` at `now`.
-CommandCheck checkCommand(const WinchCommand& msg, const ::ros::Time& now, double max_age_s);
+void fromMessage(const WinchCommand& msg, const ::ros::Time& now, MotorCommand& command);
 
 /// The driver's configuration: ~config (YAML, required) with the machine numbers of
 /// ~geometry (default: the shipped reference geometry), overridden by ~bus and
