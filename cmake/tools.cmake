@@ -73,14 +73,16 @@ foreach(dep pluginlib class_loader rcpputils rcutils ament_index_cpp)
     list(APPEND CDPR_ROSBAG_INCLUDE_DIRS /usr/include/${dep})
   endif()
 endforeach()
-add_executable(cdpr_simulate ${CDPR_TOOLS_DIR}/cdpr_simulate.cpp ${CDPR_TOOLS_DIR}/simulate_bag.cpp)
+add_executable(cdpr_simulate ${CDPR_TOOLS_DIR}/cdpr_simulate.cpp ${CDPR_TOOLS_DIR}/simulate_bag.cpp
+  ${CDPR_TOOLS_DIR}/simulate_summary.cpp)
 target_include_directories(cdpr_simulate SYSTEM PRIVATE ${CDPR_ROSBAG_INCLUDE_DIRS})
-target_link_libraries(cdpr_simulate cdpr_closed_loop cdpr_ros cdpr_tool_options
+target_link_libraries(cdpr_simulate cdpr_closed_loop cdpr_ros cdpr_tool_options nlohmann_json::nlohmann_json
   ${CDPR_ROSBAG_STORAGE_LIBRARY} ${catkin_LIBRARIES})
 add_dependencies(cdpr_simulate ${${PROJECT_NAME}_EXPORTED_TARGETS})
 set_target_properties(cdpr_simulate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CDPR_TOOL_BIN_DIR})
 install(TARGETS cdpr_simulate RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 if(TARGET test_tools_simulate)
   target_compile_definitions(test_tools_simulate PRIVATE CDPR_TOOL_BIN_DIR="${CDPR_TOOL_BIN_DIR}")
+  target_link_libraries(test_tools_simulate nlohmann_json::nlohmann_json)
   add_dependencies(test_tools_simulate cdpr_simulate)
 endif()

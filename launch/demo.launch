@@ -30,5 +30,6 @@
     <param name="trajectory" value="$(arg trajectory)"/>
     <param name="min_self_intersections" value="$(arg min_self_intersections)"/>
     <param name="wall_timeout" value="$(arg wall_timeout)"/>
+    <param name="layers" value="$(arg layers)"/>
   </node>
 </launch>

@@ -1,5 +1,6 @@
 #include "cdpr_printer/closed_loop/closed_loop.h"
 
+#include <algorithm>
 #include <cmath>
 #include <condition_variable>
 #include <filesystem>
@@ -226,6 +227,7 @@ ClosedLoop::ClosedLoop(const ClosedLoopOptions& options, ClosedLoopObserver* obs
   controller_ = std::make_unique<control::PrintController>(controller, geometry_, trajectory_config_);
   trajectory_name_ = trajectory_config_.name;
   layers_requested_ = controller_->supervisor().layersToPrint();
+  scorer_.setLayers(0, layers_requested_);  // a run that ends before the first status too
   std::string why;
   if (!controller_->supervisor().start(&why))
   {
@@ -328,6 +330,7 @@ bool ClosedLoop::step()
   }
   applyPlantRequests();
   maybeCrossLightBarrier();
+  scoreEndedLayers();
   return !over();
 }
 
@@ -432,26 +435,6 @@ void ClosedLoop::onCycle(const can::CycleState& cycle)
   publish(controller_->onState(toStateSample(s), now()));
 }
 
-void ClosedLoop::noteLayerError(const est::EstimatedState& s)
-{
-  if (!printing_ || !have_truth_ || !s.valid() || layer_ <= 0)
-  {
-    return;
-  }
-  if (layer_errors_.empty() || layer_errors_.back().layer != layer_)
-  {
-    layer_errors_.push_back(LayerEstimateError());
-    layer_errors_.back().layer = layer_;
-  }
-  LayerEstimateError& e = layer_errors_.back();
-  const Eigen::Vector3d error = s.robot.b_m - truth_b_;
-  const double d = error.norm();
-  ++e.states;
-  e.mean_m += (d - e.mean_m) / static_cast<double>(e.states);
-  e.mean_error_m += (error - e.mean_error_m) / static_cast<double>(e.states);
-  e.max_m = std::max(e.max_m, d);
-}
-
 void ClosedLoop::publish(const control::ControllerCommand& command)
 {
   const double t = now();
@@ -496,6 +479,7 @@ void ClosedLoop::publish(const control::ControllerCommand& command)
   {
     // sim/refill, then ~refilled.
     pending_refill_ = true;
+    ++refills_;
     controller_->supervisor().refilled(50.0);
   }
   if (observer_)
@@ -504,6 +488,7 @@ void ClosedLoop::publish(const control::ControllerCommand& command)
   }
   // sim_score's view of /cdpr/controller_status.
   const bool printing = s.phase == control::PrintPhase::kPrinting;
+  scorer_.setLayer(s.layer);
   scorer_.setPrinting(printing, printing && s.speed_m_s >= trajectory_config_.speed_m_s * 0.999);
   const std::string stop_reason =
       s.stop_reason == control::StopReason::kNone ? "" : control::toString(s.stop_reason);
@@ -519,6 +504,12 @@ void ClosedLoop::publish(const control::ControllerCommand& command)
   layer_ = s.layer;
   for (int k = height_->layersToEnd(s.layer, done); k > 0; --k)
   {
+    // Its points now (the next layer starts empty), the powder once the plant is idle.
+    ended_layers_.push_back(EndedLayer{height_->model().layer(), {}});
+    for (const pcl::PointXYZ& p : height_->model().cloud())
+    {
+      ended_layers_.back().points.emplace_back(p.x, p.y, p.z);
+    }
     if (options_.pcd_directory.empty())
     {
       height_->model().nextLayer();
@@ -635,6 +626,11 @@ void ClosedLoop::onSensors(const sim::MachineStepResult& r)
   }
   pending_fixes_.clear();
   truth_b_ = truth.b_m;
+  sim::DrumPose pose;
+  pose.b_world = machine_->plant().position();
+  pose.drum_to_world = machine_->plant().drumAttitude();
+  const Eigen::Vector3d valve = sensors.valveTip(pose);
+  truth_powder_m_ = sensors.deposition().heightAt(valve.x(), valve.y());
   have_truth_ = true;
   last_truth_s_ = t;
   if (first_truth_s_ < 0.0)
@@ -716,22 +712,10 @@ void ClosedLoop::onVerticalScan()
     pending_fixes_.push_back(PendingFix{true, ts, 0.0, 0.0, r.z_m});
   }
   controller_->setFictiveHeight(r.fictive_height_m, r.ok);
-}
-
-std::string ClosedLoop::summary(double wall_s) const
-{
-  const double sim_s = first_truth_s_ >= 0.0 ? last_truth_s_ - first_truth_s_ : 0.0;
-  char header[256];
-  std::snprintf(header, sizeof(header),
-                "=== cdpr_printer main job: \"%s\", %d layer(s) on the simulated machine ===\n",
-                trajectory_name_.c_str(), layers_requested_);
-  std::string text = header + scorer_.summary(sim_s, wall_s);
-  if (!finished_)
+  if (r.ok && std::isfinite(r.fictive_height_m))
   {
-    text += "run                         did not finish (" +
-            std::string(control::toString(controller_->supervisor().phase())) + ")\n";
+    fictive_height_m_ = r.fictive_height_m;  // what the controller holds (setFictiveHeight)
   }
-  return text;
 }
 
 control::StateSample toStateSample(const est::EstimatedState& s)

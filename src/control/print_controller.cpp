@@ -71,6 +71,19 @@ PrintController::PrintController(const ControllerConfig& config, const core::Geo
   , model_(core::KinematicsModel::fromGeometry(geometry))
   , ideal_cables_(config.law.ideal_cables)
 {
+  // The layer count may exceed the file's (the loader checked only its own top layer): the
+  // top layer asked for must still be inside the workspace.
+  const int top = supervisor_.layersToPrint();
+  const double z_m = trajectory.layerHeight_m(top);
+  const core::WorkspaceConfig& ws = geometry.workspace;
+  if (!(z_m >= ws.min_m.z() && z_m <= ws.max_m.z()))
+  {
+    throw core::ConfigError("supervisor", "layers", std::to_string(top),
+                            "layer " + std::to_string(top) + " of \"" + trajectory.name +
+                                "\" would be at z = " + core::formatNumber(z_m) +
+                                " m, outside workspace.z [" + core::formatNumber(ws.min_m.z()) +
+                                ", " + core::formatNumber(ws.max_m.z()) + "]");
+  }
 }
 
 Eigen::Matrix<double, core::kNumCables, 3> PrintController::idealInverseJacobian(

@@ -70,7 +70,7 @@ PrintSupervisor::PrintSupervisor(const SupervisorConfig& config, const core::Geo
   , trajectory_(trajectory)
   , curve_length_m_(curve_length_m)
   , start_xy_(start_xy)
-  , layers_(config.layers > 0 ? std::min(config.layers, trajectory.layers) : trajectory.layers)
+  , layers_(config.layers > 0 ? config.layers : trajectory.layers)
   , powder_kg_(initial_powder_kg)
 {
   stop_text_.reserve(160);

@@ -2,6 +2,7 @@
 
 #include "cdpr_printer/core/ik.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -31,6 +32,47 @@ void Statistic::add(double value)
 double Statistic::stddev() const { return n_ > 1 ? std::sqrt(m2_ / (n_ - 1)) : 0.0; }
 
 double Statistic::rms() const { return n_ ? std::sqrt(sum_sq_ / n_) : 0.0; }
+
+QuantileHistogram::QuantileHistogram(double min_value, double max_value)
+  : log_min_(std::log(min_value)), log_step_(std::log(1.01))
+{
+  bins_.assign(static_cast<std::size_t>(std::ceil((std::log(max_value) - log_min_) / log_step_)) + 2, 0);
+}
+
+void QuantileHistogram::add(double value)
+{
+  if (!std::isfinite(value))
+  {
+    return;
+  }
+  const double x = value > 0.0 ? (std::log(value) - log_min_) / log_step_ : -1.0;
+  const long last = static_cast<long>(bins_.size()) - 1;
+  const long bin = x <= 0.0 ? 0 : std::min(last, static_cast<long>(std::ceil(x)));
+  ++bins_[static_cast<std::size_t>(bin)];
+  max_ = n_ == 0 ? value : std::max(max_, value);
+  ++n_;
+}
+
+double QuantileHistogram::quantile(double q) const
+{
+  if (n_ == 0)
+  {
+    return 0.0;
+  }
+  const long rank = std::max(1L, static_cast<long>(std::ceil(std::min(1.0, std::max(0.0, q)) * n_)));
+  long seen = 0;
+  for (std::size_t i = 0; i < bins_.size(); ++i)
+  {
+    seen += bins_[i];
+    if (seen >= rank)
+    {
+      // The last bin holds everything beyond the range: its edge says nothing, the maximum does.
+      return i + 1 == bins_.size() ? max_
+                                   : std::min(max_, std::exp(log_min_ + static_cast<double>(i) * log_step_));
+    }
+  }
+  return max_;
+}
 
 RunScorer::RunScorer(const core::KinematicsModel& model, const Trajectory& trajectory,
                      double speed_m_s, const ScoreGoals& goals)
@@ -93,6 +135,14 @@ void RunScorer::addTruth(const TruthSample& truth)
     worst_at_xy_ = truth.b_m.head<2>();
   }
   tracking_.add(error);
+  if (layer_ >= 1)
+  {
+    if (layer_tracking_.size() < static_cast<std::size_t>(layer_))
+    {
+      layer_tracking_.resize(static_cast<std::size_t>(layer_));  // once per layer
+    }
+    layer_tracking_[static_cast<std::size_t>(layer_ - 1)].add(error);
+  }
   if (full_speed_ && dt > 0.0 && dt < 0.1)
   {
     printed_distance_m_ += ds;
@@ -158,6 +208,7 @@ void RunScorer::addEstimate(const EstimateSample& e)
   ++states_;
   certified_ += e.fk_certified ? 1 : 0;
   fk_time_us_.add(e.fk_time_us);
+  fk_quantiles_us_.add(e.fk_time_us);
   if (!e.valid)
   {
     ++invalid_;
@@ -224,16 +275,63 @@ void RunScorer::setLayers(int printed, int requested)
   layers_requested_ = requested;
 }
 
-bool RunScorer::passed() const
+Statistic RunScorer::layerTracking(int layer) const
 {
-  const double speed = printed_time_s_ > 0.0 ? printed_distance_m_ / printed_time_s_ : 0.0;
-  return tracking_.count() > 0 && std::abs(tracking_.mean()) <= goals_.tracking_mean_m &&
-         tracking_.maxAbs() <= goals_.tracking_max_m &&
-         std::abs(speed - speed_m_s_) <= goals_.speed_tolerance * speed_m_s_ &&
-         estimate_error_.maxAbs() <= goals_.estimate_max_m && slackRate() >= goals_.slack_rate &&
-         localisation_.rms() <= goals_.localisation_rms_m &&
-         localisation_.maxAbs() <= goals_.localisation_max_m &&
-         height_.maxAbs() <= goals_.height_max_m && layers_printed_ >= layers_requested_;
+  return layer >= 1 && static_cast<std::size_t>(layer) <= layer_tracking_.size()
+             ? layer_tracking_[static_cast<std::size_t>(layer - 1)]
+             : Statistic();
+}
+
+double RunScorer::meanSpeed_m_s() const
+{
+  return printed_time_s_ > 0.0 ? printed_distance_m_ / printed_time_s_ : 0.0;
+}
+
+bool RunScorer::passed() const { return missedGoals().empty(); }
+
+std::vector<std::string> RunScorer::missedGoals() const
+{
+  std::vector<std::string> missed;
+  char text[160];
+  auto miss = [&](bool ok, const char* format, double value, double goal)
+  {
+    if (!ok)
+    {
+      std::snprintf(text, sizeof(text), format, value, goal);
+      missed.emplace_back(text);
+    }
+  };
+  if (tracking_.count() == 0)
+  {
+    missed.emplace_back("tracking: nothing printed");
+  }
+  else
+  {
+    miss(std::abs(tracking_.mean()) <= goals_.tracking_mean_m, "tracking mean %.2f mm (|mean| <= %.0f mm)",
+         1e3 * tracking_.mean(), 1e3 * goals_.tracking_mean_m);
+    miss(tracking_.maxAbs() <= goals_.tracking_max_m, "tracking max %.2f mm (<= %.0f mm)",
+         1e3 * tracking_.maxAbs(), 1e3 * goals_.tracking_max_m);
+    const double speed = meanSpeed_m_s();
+    miss(std::abs(speed - speed_m_s_) <= goals_.speed_tolerance * speed_m_s_,
+         "speed %+.2f %% off (within %.1f %%)", 100.0 * (speed - speed_m_s_) / speed_m_s_,
+         100.0 * goals_.speed_tolerance);
+  }
+  miss(estimate_error_.maxAbs() <= goals_.estimate_max_m, "B estimate max %.2f mm (<= %.0f mm)",
+       1e3 * estimate_error_.maxAbs(), 1e3 * goals_.estimate_max_m);
+  miss(slackRate() >= goals_.slack_rate, "slack cable identified %.2f %% (>= %.0f %%)",
+       100.0 * slackRate(), 100.0 * goals_.slack_rate);
+  miss(localisation_.rms() <= goals_.localisation_rms_m, "lidar fix RMS %.2f mm (<= %.0f mm)",
+       1e3 * localisation_.rms(), 1e3 * goals_.localisation_rms_m);
+  miss(localisation_.maxAbs() <= goals_.localisation_max_m, "lidar fix max %.2f mm (<= %.0f mm)",
+       1e3 * localisation_.maxAbs(), 1e3 * goals_.localisation_max_m);
+  miss(height_.maxAbs() <= goals_.height_max_m, "height fix max %.2f mm (<= %.0f mm)",
+       1e3 * height_.maxAbs(), 1e3 * goals_.height_max_m);
+  if (layers_printed_ < layers_requested_)
+  {
+    missed.push_back("layers printed " + std::to_string(layers_printed_) + " of " +
+                     std::to_string(layers_requested_));
+  }
+  return missed;
 }
 
 std::vector<std::pair<std::string, double>> RunScorer::values() const
@@ -275,13 +373,27 @@ std::string RunScorer::summary(double sim_s, double wall_s) const
       wall_s > 0.0 ? sim_s / wall_s : 0.0);
   add("layers printed              %9d of %d (curve %.2f m)", layers_printed_, layers_requested_,
       trajectory_.length_m());
-  add("distance B-curve (truth)    %9.2f mm mean, %.2f mm std, %.2f mm max at s = %.2f m "
-      "(%.2f, %.2f)",
-      1e3 * tracking_.mean(), 1e3 * tracking_.stddev(), 1e3 * tracking_.maxAbs(), worst_at_s_m_,
-      worst_at_xy_.x(), worst_at_xy_.y());
-  add("speed along the curve       %9.3f cm/s mean (%+.2f %%), %.3f cm/s std over 1 s",
-      100.0 * speed, speed_m_s_ > 0 ? 100.0 * (speed - speed_m_s_) / speed_m_s_ : 0.0,
-      100.0 * speed_windows_.stddev());
+  if (tracking_.count() == 0)
+  {
+    add("distance B-curve (truth)    nothing printed (no true B while printing)");
+  }
+  else
+  {
+    add("distance B-curve (truth)    %9.2f mm mean, %.2f mm std, %.2f mm max at s = %.2f m "
+        "(%.2f, %.2f)",
+        1e3 * tracking_.mean(), 1e3 * tracking_.stddev(), 1e3 * tracking_.maxAbs(), worst_at_s_m_,
+        worst_at_xy_.x(), worst_at_xy_.y());
+  }
+  if (printed_time_s_ > 0.0)
+  {
+    add("speed along the curve       %9.3f cm/s mean (%+.2f %%), %.3f cm/s std over 1 s",
+        100.0 * speed, speed_m_s_ > 0 ? 100.0 * (speed - speed_m_s_) / speed_m_s_ : 0.0,
+        100.0 * speed_windows_.stddev());
+  }
+  else
+  {
+    add("speed along the curve       nothing printed at full speed");
+  }
   add("powder laid                 %9.2f kg", deposited_kg_);
   add("B estimate vs truth         %9.2f mm mean, %.2f mm max (%ld states, %ld invalid)",
       1e3 * estimate_error_.mean(), 1e3 * estimate_error_.maxAbs(), states_, invalid_);
@@ -309,8 +421,25 @@ std::string RunScorer::summary(double sim_s, double wall_s) const
     total += s.second;
   }
   add("stops                       %9d %s", total, stops.c_str());
-  add("result                      %s", passed() ? "PASS" : "FAIL");
+  const std::vector<std::string> missed = missedGoals();
+  std::string result = missed.empty() ? "PASS" : "FAIL (missed: ";
+  for (std::size_t i = 0; i < missed.size(); ++i)
+  {
+    result += (i > 0 ? "; " : "") + missed[i];
+  }
+  out += "result                      " + result + (missed.empty() ? "\n" : ")\n");
   return out;
+}
+
+std::string mainJobHeader(const std::string& trajectory_name, int layers, int file_layers)
+{
+  std::string text = "=== cdpr_printer main job: \"" + trajectory_name + "\", " +
+                     std::to_string(layers) + " layer(s)";
+  if (layers != file_layers)
+  {
+    text += " (the trajectory file has " + std::to_string(file_layers) + ")";
+  }
+  return text + " on the simulated machine ===\n";
 }
 
 }  // namespace control

@@ -43,6 +43,10 @@ public:
     subs_.push_back(nh.subscribe("cdpr/controller_status", 200, &SimScore::onStatus, this));
     result_pub_ = pnh.advertise<diagnostic_msgs::DiagnosticStatus>("result", 1, true);
     wall0_ = ::ros::WallTime::now();
+    // The controller's count (its `layers`, else the file's) until its status says it.
+    const int layers = static_cast<int>(cros::doubleParam(pnh, "layers", 0, 0, 100000));
+    layers_ = layers > 0 ? layers : trajectory_config_.layers;
+    scorer_.setLayers(0, layers_);
   }
 
   bool finished() const { return finished_; }
@@ -51,8 +55,9 @@ public:
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const double sim_s = t0_ >= 0.0 ? last_s_ - t0_ : 0.0;
-    std::printf("\n=== cdpr_printer main job: \"%s\", %d layer(s) on the simulated machine ===\n%s",
-                trajectory_config_.name.c_str(), layers_, scorer_.summary(sim_s, (::ros::WallTime::now() - wall0_).toSec()).c_str());
+    std::printf("\n%s%s",
+                control::mainJobHeader(trajectory_config_.name, layers_, trajectory_config_.layers).c_str(),
+                scorer_.summary(sim_s, (::ros::WallTime::now() - wall0_).toSec()).c_str());
     if (!finished_)
     {
       std::printf("run                         did not finish (%s)\n", last_state_.c_str());
@@ -121,6 +126,7 @@ private:
     }
     last_stop_ = msg->stop_reason;
     layers_ = msg->layers;
+    scorer_.setLayer(msg->layer);
     const int done = msg->phase == ControllerStatus::PHASE_FINISHED ? msg->layers : std::max(0, msg->layer - 1);
     scorer_.setLayers(done, msg->layers);
     last_state_ = msg->state;

@@ -100,9 +100,19 @@ std::string ToolOptions::usage() const
   return s.str();
 }
 
+ToolOptions& ToolOptions::oneLineErrors()
+{
+  one_line_errors_ = true;
+  return *this;
+}
+
 int ToolOptions::fail(const std::string& message, std::ostream& err) const
 {
-  err << program_ << ": " << message << "\n" << usage() << std::flush;
+  err << program_ << ": " << message;
+  if (one_line_errors_)
+    err << " (--help lists the options)\n" << std::flush;
+  else
+    err << "\n" << usage() << std::flush;
   return 2;
 }
 

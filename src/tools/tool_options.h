@@ -37,6 +37,8 @@ public:
                      const std::string& help);
   /// --name without a value.
   ToolOptions& flag(const std::string& name, const std::string& help);
+  /// Errors are one line ("program: message (--help lists the options)") without the usage.
+  ToolOptions& oneLineErrors();
 
   enum class Outcome
   {
@@ -60,7 +62,8 @@ public:
   /// Comma-separated distinct integers in [lo, hi], at least one.
   std::vector<long> integerList(const std::string& name, long lo, long hi) const;
 
-  /// Prints "program: message" and the usage on `err`; returns 2 (the exit status).
+  /// Prints "program: message" and the usage (or one line, see oneLineErrors()) on `err`;
+  /// returns 2 (the exit status).
   int fail(const std::string& message, std::ostream& err) const;
   std::string usage() const;
   const std::string& program() const { return program_; }
@@ -70,6 +73,7 @@ private:
   std::string synopsis_;
   boost::program_options::options_description options_;
   boost::program_options::variables_map values_;
+  bool one_line_errors_ = false;
 };
 
 /// Strict conversions (exposed for the other parsers of the tools, e.g. control commands).

@@ -164,3 +164,37 @@ TEST(PrintController, StopsAreZeroSpeedAtOnceAndCountedOncePerCause)
   EXPECT_TRUE(cmd.new_stop);
   EXPECT_EQ(cmd.stops, 3u);
 }
+
+TEST(PrintController, TheLayersAskedForAreTheLayersPrintedEvenAboveTheFiles)
+{
+  // The velocity_controller's `layers` parameter (sim.launch layers:=N) and cdpr_simulate's
+  // --layers: the circle's file says 1 layer; 3 asked for are 3, 0 is the file's.
+  control::TrajectoryChecks checks;
+  checks.min_self_intersections = 0;
+  control::TrajectoryConfig circle = control::loadTrajectoryFile(
+      std::string(CDPR_TEST_DATA_DIR) + "/controller_circle.yaml", test::referenceGeometry(), checks);
+  ASSERT_EQ(circle.layers, 1);
+  for (const auto& [asked, expected] : {std::pair<int, int>{3, 3}, {0, 1}, {1, 1}})
+  {
+    control::ControllerConfig config;
+    config.supervisor.layers = asked;
+    control::PrintController c(config, test::referenceGeometry(), circle);
+    EXPECT_EQ(c.supervisor().layersToPrint(), expected) << asked;
+  }
+  // Above the file's, the top layer must still fit in the workspace (z up to 1.8 m).
+  circle.layer_rise_m = 0.01;
+  control::ControllerConfig config;
+  config.supervisor.layers = 80;  // z = 1.79 m
+  EXPECT_NO_THROW(control::PrintController(config, test::referenceGeometry(), circle));
+  config.supervisor.layers = 82;
+  try
+  {
+    control::PrintController c(config, test::referenceGeometry(), circle);
+    ADD_FAILURE() << "layer 82 at z = 1.81 m accepted";
+  }
+  catch (const core::ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "layers");
+    EXPECT_NE(std::string(e.what()).find("workspace.z"), std::string::npos) << e.what();
+  }
+}

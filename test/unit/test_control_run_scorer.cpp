@@ -105,3 +105,56 @@ TEST(RunScorer, OnTheCurveAtTheSetSpeedPasses)
   scorer.setLayers(0, 1);  // the layer was not finished
   EXPECT_FALSE(scorer.passed());
 }
+
+TEST(RunScorer, QuantilesOfAWholeRunInFixedMemory)
+{
+  control::QuantileHistogram h(0.1, 1e6);
+  EXPECT_EQ(h.quantile(0.999), 0.0);  // empty
+  // 1..10000 us: the p99.9 is 9990 us, within the bins' 1 %; the maximum exact.
+  for (int k = 1; k <= 10000; ++k)
+  {
+    h.add(static_cast<double>(k));
+  }
+  h.add(std::nan(""));
+  EXPECT_EQ(h.count(), 10000);
+  EXPECT_GE(h.quantile(0.999), 9990.0);
+  EXPECT_LE(h.quantile(0.999), 9990.0 * 1.0101);
+  EXPECT_GE(h.quantile(0.5), 5000.0);
+  EXPECT_LE(h.quantile(0.5), 5000.0 * 1.0101);
+  EXPECT_EQ(h.quantile(1.0), 10000.0);
+  h.add(5e7);  // beyond the range: the largest bin, the maximum kept
+  EXPECT_EQ(h.quantile(1.0), 5e7);
+}
+
+TEST(RunScorer, AFailNamesTheGoalsMissed)
+{
+  control::RunScorer scorer(core::KinematicsModel::fromGeometry(test::referenceGeometry()),
+                            curve(), 0.03);
+  scorer.setLayers(0, 2);
+  // Nothing printed: said so, no invented distance.
+  std::string summary = scorer.summary(0.0, 0.0);
+  EXPECT_NE(summary.find("distance B-curve (truth)    nothing printed"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("result                      FAIL (missed: tracking: nothing printed; "
+                         "layers printed 0 of 2)"),
+            std::string::npos)
+      << summary;
+  // 3 mm to the left at 2.97 cm/s, one layer of two.
+  scorer.addTruth(truthAt(0.0, 0.03, 0.0));
+  scorer.setLayer(1);
+  scorer.setPrinting(true, true);
+  for (int k = 1; k <= 3000; ++k)
+  {
+    scorer.addTruth(truthAt(0.01 * k, 0.0297, 0.003));
+  }
+  scorer.setLayers(1, 2);
+  const std::vector<std::string> missed = scorer.missedGoals();
+  ASSERT_EQ(missed.size(), 3u) << summary;
+  EXPECT_EQ(missed[0].rfind("tracking mean ", 0), 0u) << missed[0];
+  EXPECT_NE(missed[0].find(" mm (|mean| <= 2 mm)"), std::string::npos) << missed[0];
+  EXPECT_EQ(missed[1].rfind("speed -", 0), 0u) << missed[1];
+  EXPECT_NE(missed[1].find(" % off (within 0.3 %)"), std::string::npos) << missed[1];
+  EXPECT_EQ(missed[2], "layers printed 1 of 2");
+  EXPECT_EQ(scorer.layerTracking(1).count(), scorer.tracking().count());
+  EXPECT_EQ(scorer.layerTracking(2).count(), 0);
+  EXPECT_FALSE(scorer.passed());
+}

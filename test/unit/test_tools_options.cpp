@@ -113,3 +113,15 @@ TEST(ToolOptions, HelpPrintsUsageAndRoslaunchArgumentsAreSkipped)
   EXPECT_NE(p.out.find("--rate"), std::string::npos);
   EXPECT_TRUE(p.err.empty());
 }
+
+TEST(ToolOptions, OneLineErrorsLeaveTheUsageToHelp)
+{
+  ToolOptions o = makeOptions();
+  o.oneLineErrors();
+  const Parsed p = parse(o, {"--colour", "red"});
+  EXPECT_EQ(p.outcome, ToolOptions::Outcome::kError);
+  EXPECT_EQ(p.err, "tool: unrecognised option '--colour' (--help lists the options)\n");
+  std::ostringstream err;
+  EXPECT_EQ(o.fail("--rate = 2: must be a number in [0, 1]", err), 2);
+  EXPECT_EQ(err.str(), "tool: --rate = 2: must be a number in [0, 1] (--help lists the options)\n");
+}

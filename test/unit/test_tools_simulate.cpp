@@ -5,11 +5,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "program_run.h"
 
@@ -71,7 +74,8 @@ TEST(CdprSimulate, ShortRunPrintsTheSummaryAndWritesABag)
                                     "--seed 3 --no-progress --bag " + bag));
   EXPECT_EQ(r.status, 1) << r.err;  // not finished in 15 s
   for (const char* line : {"distance B-curve (truth)", "B estimate vs truth", "lidar fix vs truth",
-                           "slack cable identified", "lockstep run", "memory (RSS)", "result"})
+                           "slack cable identified", "lockstep run", "memory (RSS)", "result",
+                           "ablation                    none (the method)\n"})
   {
     EXPECT_NE(r.out.find(line), std::string::npos) << line << "\n" << r.out;
   }
@@ -100,4 +104,146 @@ TEST(CdprSimulate, ShortRunPrintsTheSummaryAndWritesABag)
   {
     EXPECT_NE(topics.out.find(topic), std::string::npos) << topic << "\n" << topics.out;
   }
+}
+
+TEST(CdprSimulate, ABadOptionIsOneLine)
+{
+  for (const char* args : {"--no-such-option", "--layers abc", "--seed -1", "--duration-s"})
+  {
+    const ProgramRun r = run(simulate(args));
+    EXPECT_EQ(r.status, 2) << args;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << "\n" << r.err;
+    EXPECT_EQ(r.err.rfind("cdpr_simulate: ", 0), 0u) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+}
+
+TEST(CdprSimulate, TheLayersAskedForArePrintedAndTheHeaderSaysSo)
+{
+  // The circle's file says 1 layer: --layers 3 is 3 (the run ends at once: only the counts).
+  ProgramRun r = run(simulate("--trajectory " + kCircle +
+                              " --min-self-intersections 0 --layers 3 --duration-s 1e-9 --no-progress"));
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.out.find("\"circle (test)\", 3 layer(s) (the trajectory file has 1)"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("layers printed                      0 of 3"), std::string::npos) << r.out;
+  // 0: the file's, and the header says just that.
+  r = run(simulate("--trajectory " + kCircle +
+                   " --min-self-intersections 0 --layers 0 --duration-s 1e-9 --no-progress"));
+  EXPECT_NE(r.out.find("\"circle (test)\", 1 layer(s) on the simulated machine"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("layers printed                      0 of 1"), std::string::npos) << r.out;
+}
+
+TEST(CdprSimulate, ARunThatPrintedNothingSaysSoAndNamesTheGoalsItMissed)
+{
+  const ProgramRun r = run(simulate("--trajectory " + kCircle +
+                                    " --min-self-intersections 0 --duration-s 1e-9 --no-progress "
+                                    "--constant-radius --ideal-cables"));
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(r.out.find("0.00 mm max at s = 0.00 m"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("distance B-curve (truth)    nothing printed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("speed along the curve       nothing printed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("ablation                    constant-radius, ideal-cables\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("result                      FAIL (missed: tracking: nothing printed; "),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("layers printed 0 of 1)\n"), std::string::npos) << r.out;
+}
+
+namespace
+{
+nlohmann::json readJson(const std::string& path)
+{
+  std::ifstream in(path);
+  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  std::remove(path.c_str());
+  return j;
+}
+
+const char* const kSummaryKeys[] = {
+    "result", "finished", "machine_time_s", "wall_time_s", "layers_requested", "layers_printed",
+    "tracking", "speed", "b_estimate", "fk", "stops", "light_barrier_crossings", "refills",
+    "rss_mb", "layers"};
+const char* const kLayerKeys[] = {
+    "layer", "tracking_mean_mm", "tracking_max_mm", "b_estimate_mean_mm", "b_estimate_max_mm",
+    "mean_error_mm", "clearance_error_rms_mm", "clearance_error_max_mm", "structure_rms_mm",
+    "structure_peak_error_mm", "structure_coverage", "rss_mb"};
+}  // namespace
+
+TEST(CdprSimulate, TheJsonSummaryOfAFinishedLayer)
+{
+  // One layer of the circle (3.8 m, ~160 s of machine time): finished, every key, the layer
+  // with its clearance and its structure against the powder.
+  const std::string path = "/tmp/cdpr_simulate_test_" + std::to_string(::getpid()) + ".json";
+  const ProgramRun r = run(simulate("--trajectory " + kCircle +
+                                    " --min-self-intersections 0 --seed 3 --no-progress "
+                                    "--json-summary " + path));
+  const nlohmann::json j = readJson(path);
+  ASSERT_TRUE(j.is_object()) << r.err;
+  for (const char* key : kSummaryKeys)
+  {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["finished"], true);
+  EXPECT_EQ(j["result"], r.status == 0 ? "PASS" : "FAIL") << r.out;
+  EXPECT_EQ(j["layers_requested"], 1);
+  EXPECT_EQ(j["layers_printed"], 1);
+  EXPECT_GT(j["machine_time_s"].get<double>(), 126.0);  // the layer alone: 3.77 m at 3 cm/s
+  for (const char* key : {"mean_mm", "std_mm", "max_mm"})
+  {
+    EXPECT_TRUE(j["tracking"][key].is_number()) << key;
+  }
+  EXPECT_LT(j["tracking"]["max_mm"].get<double>(), 20.0);
+  EXPECT_NEAR(j["speed"]["mean_cm_s"].get<double>(), 3.0, 0.1);
+  EXPECT_TRUE(j["speed"]["error_percent"].is_number());
+  EXPECT_LT(j["b_estimate"]["max_mm"].get<double>(), 15.0);
+  EXPECT_GT(j["fk"]["certified_fraction"].get<double>(), 0.9);
+  EXPECT_GT(j["fk"]["p999_us"].get<double>(), 0.0);
+  EXPECT_LE(j["fk"]["p999_us"].get<double>(), j["fk"]["max_us"].get<double>());
+  EXPECT_TRUE(j["stops"].is_object());
+  EXPECT_EQ(j["light_barrier_crossings"], 0);
+  EXPECT_GT(j["rss_mb"]["peak"].get<double>(), 10.0);
+  ASSERT_EQ(j["layers"].size(), 1u);
+  const nlohmann::json& layer = j["layers"][0];
+  for (const char* key : kLayerKeys)
+  {
+    EXPECT_TRUE(layer.contains(key)) << key;
+  }
+  EXPECT_EQ(layer["layer"], 1);
+  EXPECT_EQ(layer["mean_error_mm"].size(), 3u);
+  EXPECT_TRUE(layer["clearance_error_rms_mm"].is_number()) << layer.dump();
+  // The layer ended: its structure was measured (the powder covers the ridge's cells).
+  EXPECT_GT(layer["structure_cells"].get<long>(), 100) << layer.dump();
+  EXPECT_GE(layer["structure_coverage"].get<double>(), 0.0);
+  EXPECT_LE(layer["structure_coverage"].get<double>(), 1.0);
+}
+
+TEST(CdprSimulate, TheJsonSummaryIsWrittenWhenTheRunIsStoppedOrFails)
+{
+  const std::string path = "/tmp/cdpr_simulate_test_" + std::to_string(::getpid()) + ".json";
+  // SIGTERM in the middle of a long run: the summary says so, the run did not finish.
+  ProgramRun r = run("timeout -s TERM 4 " +
+                     simulate("--trajectory " + kCircle +
+                              " --min-self-intersections 0 --layers 50 --no-progress "
+                              "--json-summary " + path));
+  EXPECT_EQ(r.status, 124) << r.err;  // timeout's status: the program ended on the signal
+  nlohmann::json j = readJson(path);
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["stopped_by"], "SIGTERM");
+  EXPECT_EQ(j["finished"], false);
+  EXPECT_EQ(j["result"], "FAIL");
+  EXPECT_EQ(j["layers_requested"], 50);
+  EXPECT_GT(j["machine_time_s"].get<double>(), 1.0);
+  EXPECT_NE(r.out.find("run stopped by              SIGTERM"), std::string::npos) << r.out;
+  // A file that cannot be loaded: exit 2, the summary names the error.
+  r = run(simulate("--trajectory /nonexistent/circle.yaml --json-summary " + path));
+  EXPECT_EQ(r.status, 2);
+  j = readJson(path);
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["result"], "FAIL");
+  EXPECT_TRUE(j["machine_time_s"].is_null());
+  EXPECT_NE(j["error"].get<std::string>().find("/nonexistent/circle.yaml"), std::string::npos);
 }

@@ -21,6 +21,7 @@
 
 #include "cdpr_printer/can/canopen_winch_master.h"
 #include "cdpr_printer/can/memory_can_bus.h"
+#include "cdpr_printer/closed_loop/structure_score.h"
 #include "cdpr_printer/control/print_controller.h"
 #include "cdpr_printer/control/run_scorer.h"
 #include "cdpr_printer/estimation/height_session.h"
@@ -43,6 +44,10 @@ struct Ablations
   bool no_tilt_correction = false;   // scans taken as level (wall localiser and height)
   bool ideal_cables = false;         // the controller's J^-1 from straight rigid cables
 };
+
+/// The switches in effect as cdpr_simulate names them ("constant-radius, ideal-cables"), or
+/// "none (the method)".
+std::string ablationName(const Ablations& ablations);
 
 struct ClosedLoopOptions
 {
@@ -123,6 +128,12 @@ struct LayerEstimateError
   double max_m = 0.0;
   /// Mean of the signed error per axis (estimate - truth): a drift shows here.
   Eigen::Vector3d mean_error_m = Eigen::Vector3d::Zero();
+  /// B's height above the powder under the valve, estimated (B's z minus the fictive height)
+  /// minus true (B's z minus the deposited powder at the valve's x-y), states while printing.
+  control::Statistic clearance_error_m;
+  /// The structure model's layer against the deposited powder when the layer ended (NaN
+  /// while the layer runs).
+  StructureScore structure;
 };
 
 class ClosedLoop
@@ -155,6 +166,8 @@ public:
   const estimation::StateEstimator& estimator() const { return *estimator_; }
   const sim::MachineSimulator& machine() const { return *machine_; }
   long lightBarrierCrossings() const { return barrier_crossings_; }
+  /// Refills of the drum the controller asked for (each done at once, as sim/refill).
+  long refills() const { return refills_; }
   /// Points of the height estimator's structure model (what /cdpr/structure carries).
   std::size_t structurePoints() const { return height_->model().cloud().size(); }
   /// The confirmed start-up fix against the true B (the drum at rest), m; NaN before it.
@@ -178,6 +191,9 @@ private:
   void publish(const control::ControllerCommand& command);
   void maybeCrossLightBarrier();
   void noteLayerError(const estimation::EstimatedState& s);
+  LayerEstimateError& layerError(int layer);
+  /// The structure of the layers that ended against the powder (with the plant idle).
+  void scoreEndedLayers();
 
   ClosedLoopOptions options_;
   ClosedLoopObserver* observer_ = nullptr;
@@ -220,6 +236,18 @@ private:
   bool printing_ = false;
   int layer_ = 0;
   std::vector<LayerEstimateError> layer_errors_;
+  // The clearance's two sides: the last valid fictive height (the estimator's powder under
+  // the valve) and the deposited powder under the true valve at the truth's time (m).
+  double fictive_height_m_ = std::numeric_limits<double>::quiet_NaN();
+  double truth_powder_m_ = std::numeric_limits<double>::quiet_NaN();
+  // Layers the controller has finished: the model's points then, scored once the plant is idle.
+  struct EndedLayer
+  {
+    int layer;
+    std::vector<Eigen::Vector3f> points;
+  };
+  std::vector<EndedLayer> ended_layers_;
+  long refills_ = 0;
 
   std::mt19937_64 barrier_rng_;
   long barrier_crossings_ = 0;

@@ -75,7 +75,7 @@ struct SupervisorConfig
   double min_free_length_m = 0.3;
   double max_free_length_m = 8.0;
   double workspace_margin_m = 0.0;
-  /// Number of layers to print (<= the trajectory's), 0: the trajectory's.
+  /// Number of layers to print (more or fewer than the trajectory file's), 0: the file's.
   int layers = 0;
 };
 

@@ -35,6 +35,26 @@ private:
   double mean_ = 0.0, m2_ = 0.0, sum_sq_ = 0.0, max_abs_ = 0.0;
 };
 
+/// Quantiles of a positive quantity over a whole run in fixed memory: bins 1 % wide on a log
+/// scale from `min_value` to `max_value` (beyond: the largest bin; the maximum is kept exact).
+class QuantileHistogram
+{
+public:
+  QuantileHistogram(double min_value, double max_value);
+  /// Non-finite values are not counted.
+  void add(double value);
+  long count() const { return n_; }
+  /// The nearest-rank q-quantile (q in [0, 1]), as the upper edge of its bin (at most 1 % over,
+  /// never above the largest value); 0 when empty.
+  double quantile(double q) const;
+
+private:
+  double log_min_, log_step_;
+  std::vector<long> bins_;
+  long n_ = 0;
+  double max_ = 0.0;
+};
+
 struct TruthSample
 {
   double stamp_s = 0.0;
@@ -86,14 +106,33 @@ public:
   void addHeightFix(double stamp_s, double z_m);
   void addStop(const std::string& reason);
   void setLayers(int printed, int requested);
+  /// The layer the controller is on (1-based; 0: none yet): tracking is also kept per layer.
+  void setLayer(int layer) { layer_ = layer; }
 
-  /// The summary, one quantity a line, ending with "result  PASS|FAIL".
+  /// The summary, one quantity a line, ending with "result  PASS" or "result  FAIL (missed:
+  /// the goals missed)".
   std::string summary(double sim_s, double wall_s) const;
   bool passed() const;
+  /// The goals this run misses so far, each as "what = value, goal" (empty: PASS).
+  std::vector<std::string> missedGoals() const;
   /// Key / value pairs of the summary (for a latched diagnostic).
   std::vector<std::pair<std::string, double>> values() const;
 
   const Statistic& tracking() const { return tracking_; }
+  /// Tracking of layer k (1-based) while printing; an empty statistic when not printed.
+  Statistic layerTracking(int layer) const;
+  /// Mean speed along the curve at full speed (m/s; 0 before any).
+  double meanSpeed_m_s() const;
+  double speedSet_m_s() const { return speed_m_s_; }
+  /// FK: states scored, certified ones, time per FK (us).
+  long states() const { return states_; }
+  long certifiedStates() const { return certified_; }
+  const Statistic& fkTime_us() const { return fk_time_us_; }
+  const QuantileHistogram& fkTimeQuantiles_us() const { return fk_quantiles_us_; }
+  /// Stops by reason (a reason counts again once it has cleared).
+  const std::map<std::string, int>& stops() const { return stops_; }
+  int layersPrinted() const { return layers_printed_; }
+  int layersRequested() const { return layers_requested_; }
   const Statistic& estimateError() const { return estimate_error_; }
   /// True extra length of the slack cable over its taut length (m), states while printing
   /// (within 0.3 m: beyond, the IK answered for another branch).
@@ -132,7 +171,14 @@ private:
   double deposited_start_kg_ = -1.0, deposited_kg_ = 0.0;
   std::map<std::string, int> stops_;
   int layers_printed_ = 0, layers_requested_ = 0;
+  int layer_ = 0;
+  std::vector<Statistic> layer_tracking_;
+  QuantileHistogram fk_quantiles_us_{0.1, 1e6};
 };
+
+/// The first line of the main job's summary (sim_score and cdpr_simulate): the curve's name
+/// and the layers to print, with the file's count when the run asks for another.
+std::string mainJobHeader(const std::string& trajectory_name, int layers, int file_layers);
 
 }  // namespace control
 }  // namespace cdpr_printer
