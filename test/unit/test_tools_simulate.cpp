@@ -224,11 +224,12 @@ TEST(CdprSimulate, TheJsonSummaryOfAFinishedLayer)
 TEST(CdprSimulate, TheJsonSummaryIsWrittenWhenTheRunIsStoppedOrFails)
 {
   const std::string path = "/tmp/cdpr_simulate_test_" + std::to_string(::getpid()) + ".json";
-  // SIGTERM in the middle of a long run: the summary says so, the run did not finish.
+  // SIGTERM in the middle of a long run: the summary says so, the run did not finish. The
+  // light barrier crossed about once a second: its stops are counted by their reason.
   ProgramRun r = run("timeout -s TERM 4 " +
                      simulate("--trajectory " + kCircle +
                               " --min-self-intersections 0 --layers 50 --no-progress "
-                              "--json-summary " + path));
+                              "--light-barrier-rate 3600 --json-summary " + path));
   EXPECT_EQ(r.status, 124) << r.err;  // timeout's status: the program ended on the signal
   nlohmann::json j = readJson(path);
   ASSERT_TRUE(j.is_object());
@@ -237,6 +238,8 @@ TEST(CdprSimulate, TheJsonSummaryIsWrittenWhenTheRunIsStoppedOrFails)
   EXPECT_EQ(j["result"], "FAIL");
   EXPECT_EQ(j["layers_requested"], 50);
   EXPECT_GT(j["machine_time_s"].get<double>(), 1.0);
+  EXPECT_GE(j["light_barrier_crossings"].get<long>(), 1);
+  EXPECT_GE(j["stops"].value("light barrier", 0), 1) << j["stops"].dump();
   EXPECT_NE(r.out.find("run stopped by              SIGTERM"), std::string::npos) << r.out;
   // A file that cannot be loaded: exit 2, the summary names the error.
   r = run(simulate("--trajectory /nonexistent/circle.yaml --json-summary " + path));
