@@ -98,7 +98,7 @@ ABLATION_COLUMNS = (
     ("fix RMS", ("lidar_fix", "rms_mm"), 2, False),
     ("height max", ("height_fix", "max_mm"), 2, False),
     ("yaw max (°)", ("yaw_error_max_deg",), 3, False),
-    ("slack identified (%)", ("slack_identified_fraction",), 2, False),
+    ("slack identified (%)", ("slack_identified_fraction",), 3, False),
     ("radius RMS", ("drum_radius_error_rms_mm",), 3, False),
 )
 
