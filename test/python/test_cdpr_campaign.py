@@ -1,5 +1,5 @@
 """cdpr_campaign on a LocalCluster of 2 workers: 2 short trajectories x 2 seeds x 2 variants
-with a few seconds of machine time each, the results and the report; an interrupted campaign
+with 15 s of machine time each, the results and the report; an interrupted campaign
 resumed gives the same table with no case run twice; a worker killed mid-case; bad campaign
 files. Needs cdpr_simulate built (build/devel/lib/cdpr_printer/ or $CDPR_SIMULATE)."""
 import csv
@@ -27,7 +27,7 @@ RUN_COLUMNS = {"wall_time_s", "worker", "sim_wall_time_s", "rss_end_mb", "attemp
                "fk_p999_us", "fk_max_us"}
 
 
-def write_campaign(directory, duration_s=30, **extra):
+def write_campaign(directory, duration_s=15, **extra):
     lines = ["campaign:", '  name: "two short curves"',
              "  trajectories: [%s, %s]" % (os.path.join(DATA, "controller_circle.yaml"),
                                           os.path.join(DATA, "controller_figure_eight.yaml")),
@@ -54,7 +54,7 @@ def case_table(directory):
 
 
 def attempts(directory):
-    db = sqlite3.connect(os.path.join(str(directory), "results.sqlite"))
+    db = sqlite3.connect("file:%s?mode=ro" % os.path.join(str(directory), "results.sqlite"), uri=True)
     rows = db.execute("SELECT case_id, attempt, outcome FROM attempts").fetchall()
     db.close()
     return rows
@@ -79,8 +79,8 @@ def test_a_campaign_runs_every_case_and_writes_results_and_report(full_run):
         (t, s, v) for t in ("controller_circle.yaml", "controller_figure_eight.yaml")
         for s in ("1", "2") for v in ("method", "constant-radius")}
     for r in table:
-        assert r["status"] == "done" and r["result"] == "FAIL"  # 30 s: not finished
-        assert float(r["machine_time_s"]) == pytest.approx(30.0, abs=0.05)
+        assert r["status"] == "done" and r["result"] == "FAIL"  # 15 s: not finished
+        assert float(r["machine_time_s"]) == pytest.approx(15.0, abs=0.05)
         assert r["layers_requested"] == "1"
     db = sqlite3.connect(str(out / "results.sqlite"))
     (count, workers), = db.execute("SELECT COUNT(*), COUNT(DISTINCT worker) FROM cases")
@@ -109,9 +109,11 @@ def test_an_interrupted_campaign_resumed_gives_the_same_table(full_run, tmp_path
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline:  # stop it once some cases are recorded, not all
-        if os.path.exists(str(out / "results.sqlite")) and \
-                sum(1 for a in attempts(out) if a[2] == "done") >= 2:
-            break
+        try:
+            if sum(1 for a in attempts(out) if a[2] == "done") >= 2:
+                break
+        except sqlite3.OperationalError:  # not created yet
+            pass
         time.sleep(0.05)
     process.send_signal(signal.SIGTERM)
     stdout, _ = process.communicate(timeout=120)
@@ -151,7 +153,7 @@ def test_a_case_whose_worker_is_killed_runs_once_more(tmp_path):
     # And on the same cluster: a case that outlives its timeout, twice.
     slow_dir = tmp_path / "slow"
     slow_dir.mkdir()
-    slow = campaign_mod.load_campaign(write_campaign(slow_dir, duration_s=3600, timeout_s=1))
+    slow = campaign_mod.load_campaign(write_campaign(slow_dir, duration_s=3600, timeout_s=3))
     slow.cases = slow.cases[:1]
     slow_store = campaign_mod.Store(str(slow_dir))
     try:
@@ -163,7 +165,7 @@ def test_a_case_whose_worker_is_killed_runs_once_more(tmp_path):
     (timed_out,) = slow_store.rows(slow)
     slow_store.close()
     assert timed_out["status"] == "failed" and timed_out["attempts"] == 2
-    assert timed_out["reason"] == "timed out after 1 s"
+    assert timed_out["reason"] == "timed out after 3 s"
     assert timed_out["summary"]["stopped_by"] == "SIGTERM"  # its summary so far is kept
     rows = store.rows(campaign)
     tries = store.attempts()
@@ -187,7 +189,7 @@ def test_a_case_whose_worker_is_killed_runs_once_more(tmp_path):
     (("  variants: [method, constant-radius]", "  variants: [method, no-such-idea]"),
      'campaign.variants = "no-such-idea": each variant must be one of method'),
     (("  layers: 1", "  layers: 1.5"), "campaign.layers = 1.5: must be an integer"),
-    (("  duration_s: 30", "  duration_s: -1"), "campaign.duration_s = -1"),
+    (("  duration_s: 15", "  duration_s: -1"), "campaign.duration_s = -1"),
     (("  light_barrier_rate: 0\n", ""), "campaign.light_barrier_rate is missing"),
     (("trajectories: [", "trajectories: [/nonexistent/x.yaml, "),
      'campaign.trajectories = "/nonexistent/x.yaml": no such file'),
