@@ -276,6 +276,7 @@ void printReport(const closed_loop::ClosedLoop& loop, const tools::SimulateRunFa
 
 int main(int argc, char** argv)
 {
+  installStopSignals();  // from the start: a signal during the set-up still gets its summary
   tools::ToolOptions options(
       "cdpr_simulate", "[options]",
       "The whole printer on the simulated machine, headless, in lockstep and as fast as it goes:\n"
@@ -330,7 +331,6 @@ int main(int argc, char** argv)
     writeSummary(json_path, nullptr, o, facts);
     return options.fail(e.what(), std::cerr);
   }
-  installStopSignals();
   const auto wall0 = std::chrono::steady_clock::now();
   std::unique_ptr<closed_loop::ClosedLoopObserver> recorder;
   std::unique_ptr<closed_loop::ClosedLoop> loop;
