@@ -1,10 +1,14 @@
 """calibrate: the reference machine measured by a simulated theodolite (1 mm on the distance,
 5" on the angles), turned and shifted, is recovered in the world frame; inconsistent input is
-refused with one line naming what is wrong; the output loads in the C++ core."""
+refused with one line naming what is wrong; the output loads in the C++ core, and the output
+file is replaced only by a geometry the core has read back (its mode kept, symlinks written
+through, anything but a regular file refused)."""
 import copy
 import json
 import math
 import os
+import shutil
+import stat
 import subprocess
 import sys
 
@@ -321,3 +325,124 @@ def test_numbers_in_exponent_form_are_numbers(tmp_path):
     with open(path, "w") as stream:
         stream.write(text)
     assert run_tool(path, "-o", str(tmp_path / "out.yaml")).returncode == 0
+
+
+def tree_without_a_build(tmp_path):
+    """A copy of the tools and their module, as a clone that was never built."""
+    root = tmp_path / "clone"
+    (root / "tools").mkdir(parents=True)
+    shutil.copy(TOOL, str(root / "tools" / "calibrate"))
+    shutil.copytree(os.path.join(ROOT, "python"), str(root / "python"))
+    shutil.copytree(os.path.join(ROOT, "config"), str(root / "config"))
+    return root
+
+
+def test_without_a_build_the_output_is_not_replaced(tmp_path):
+    # The core cannot read the result back: a good geometry must not be overwritten by a file
+    # nobody checked (exit 1, the old file kept, no temporary file beside it).
+    root = tree_without_a_build(tmp_path)
+    out = tmp_path / "geometry.yaml"
+    shutil.copy(REFERENCE, str(out))
+    before = out.read_bytes()
+    run = subprocess.run([sys.executable, str(root / "tools" / "calibrate"), EXAMPLE, "-o", str(out)],
+                         capture_output=True, text=True, timeout=120,
+                         env={k: v for k, v in os.environ.items()
+                              if k not in ("CDPR_BUILD_DIR", "CMAKE_PREFIX_PATH")})
+    assert run.returncode == 1, (run.stdout, run.stderr)
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("calibrate: %s not written: no cdpr_kinematics" % out)
+    assert out.read_bytes() == before
+    assert sorted(os.listdir(str(tmp_path))) == ["clone", "geometry.yaml"]
+
+
+def test_a_result_the_core_refuses_keeps_the_old_file(tmp_path):
+    core_tool()
+    reference = yaml.safe_load(open(REFERENCE))
+    reference["winch"]["capacity"] = 5.0  # shorter than any cable: the core refuses
+    template_path = str(tmp_path / "template.yaml")
+    with open(template_path, "w") as stream:
+        yaml.safe_dump(reference, stream, default_flow_style=False)
+    out = tmp_path / "geometry.yaml"
+    shutil.copy(REFERENCE, str(out))
+    before = out.read_bytes()
+    run = run_tool(EXAMPLE, "-o", str(out), "--template", template_path)
+    assert run.returncode == 1, (run.stdout, run.stderr)
+    assert "not written: the core refuses the result" in run.stderr and "capacity" in run.stderr
+    assert out.read_bytes() == before
+    assert sorted(os.listdir(str(tmp_path))) == ["geometry.yaml", "template.yaml"]
+
+
+def test_the_replaced_file_keeps_its_mode_and_a_symlink_is_written_through(tmp_path):
+    core_tool()
+    real = tmp_path / "real.yaml"
+    real.write_text("old\n")
+    os.chmod(str(real), 0o644)
+    run = run_tool(EXAMPLE, "-o", str(real))
+    assert run.returncode == 0, run.stderr
+    assert stat.S_IMODE(os.stat(str(real)).st_mode) == 0o644
+    os.chmod(str(real), 0o640)
+    link = tmp_path / "link.yaml"
+    os.symlink("real.yaml", str(link))
+    real.write_text("old\n")
+    run = run_tool(EXAMPLE, "-o", str(link))
+    assert run.returncode == 0, run.stderr
+    assert os.path.islink(str(link)) and os.readlink(str(link)) == "real.yaml"
+    assert real.read_text().startswith("# Geometry of the machine calibrated")
+    assert stat.S_IMODE(os.stat(str(real)).st_mode) == 0o640
+    new = tmp_path / "new.yaml"
+    run = subprocess.run([sys.executable, TOOL, EXAMPLE, "-o", str(new)], capture_output=True,
+                         text=True, timeout=120, preexec_fn=lambda: os.umask(0o027))
+    assert run.returncode == 0, run.stderr
+    assert stat.S_IMODE(os.stat(str(new)).st_mode) == 0o640  # a new file: as the umask says
+    assert sorted(os.listdir(str(tmp_path))) == ["link.yaml", "new.yaml", "real.yaml"]
+
+
+def test_a_directory_or_a_pipe_as_output_is_one_line_and_exit_2(tmp_path):
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    pipe = tmp_path / "pipe"
+    os.mkfifo(str(pipe))
+    loop = tmp_path / "loop.yaml"
+    os.symlink("loop.yaml", str(loop))
+    for target, why in ((folder, "a directory"), (pipe, "a named pipe"), (loop, "a loop")):
+        run = run_tool(EXAMPLE, "-o", str(target))
+        assert run.returncode == 2, (target, run.stdout, run.stderr)
+        lines = run.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("calibrate: -o %s" % target), lines
+        assert why in lines[0], lines[0]
+        assert run.stdout == ""
+    assert stat.S_ISFIFO(os.lstat(str(pipe)).st_mode) and os.path.islink(str(loop))
+    assert sorted(os.listdir(str(tmp_path))) == ["folder", "loop.yaml", "pipe"]
+    assert os.listdir(str(folder)) == []
+
+
+@pytest.mark.parametrize("content, message", [
+    ("theodolite: {height: %s}\ncables: {}\nwalls: {}\n" % ("9" * 400),
+     "theodolite.height = 9999"),
+    ("cables: {}\nwalls: {}\ntheodolite: {height: 1.5}\n".encode("utf-16"),
+     "UTF-16 text (its byte-order mark): save it as UTF-8"),
+    ("description: caf\xe9\ntheodolite: {height: 1.5}\n".encode("latin-1"),
+     "not UTF-8 text (byte 0xe9 at offset 16"),
+    (b"\xfc\x00\x13garbage" * 50, "not UTF-8 text (byte 0xfc at offset 0"),
+], ids=["400-digit integer", "UTF-16", "Latin-1", "random bytes"])
+def test_unreadable_numbers_and_encodings_are_one_line_and_exit_2(tmp_path, content, message):
+    path = tmp_path / "m.yaml"
+    if isinstance(content, str):
+        path.write_text(content)
+    else:
+        path.write_bytes(content)
+    run = run_tool(str(path), "-o", str(tmp_path / "out.yaml"))
+    assert run.returncode == 2, (run.stdout, run.stderr)
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("calibrate: %s: " % path), run.stderr
+    assert message in lines[0] and len(lines[0]) < 300, lines[0]
+    if "9999" in message:
+        assert "not a finite number" in lines[0]
+
+
+def test_a_huge_integer_in_a_point_is_refused(tmp_path):
+    document = measure(10.0, (0.1, 0.1, 1.5), 11)
+    document["cables"]["cable1"]["winch"]["W1"]["position"][0] = 10 ** 400
+    run = run_tool(dump(tmp_path, document), "-o", str(tmp_path / "out.yaml"))
+    assert run.returncode == 2 and len(run.stderr.strip().splitlines()) == 1, run.stderr
+    assert "cables.cable1.winch.W1.position" in run.stderr and "not a finite number" in run.stderr
