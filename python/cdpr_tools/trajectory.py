@@ -7,6 +7,8 @@ import numpy as np
 import yaml
 from scipy.interpolate import CubicSpline
 
+from cdpr_tools.text_input import TextInputError, read_utf8, yaml_problem
+
 REQUIRED_KEYS = ("name", "points", "speed", "layers", "first_layer_height", "layer_rise")
 
 
@@ -110,14 +112,45 @@ def polyline_crossings(closed):
     return crossings
 
 
+def _shown(value, limit=80):
+    """A value in an error message: one line, cut to `limit` characters."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _finite_number(value):
+    """A YAML int or float (not a bool, not text) with a finite double value."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
+def _points(value):
+    """The points of a trajectory file as an N x 2 array: each [x, y], two finite numbers (a
+    quoted number is text, as for the controller's loader)."""
+    if not isinstance(value, list):
+        raise TrajectoryError("must be a list of [x, y] points (m)")
+    if len(value) < 4:
+        raise TrajectoryError("%d point%s: a closed curve needs at least 4 points"
+                              % (len(value), "" if len(value) == 1 else "s"))
+    for i, p in enumerate(value):
+        if not (isinstance(p, list) and len(p) == 2 and all(_finite_number(c) for c in p)):
+            raise TrajectoryError("[%d] = %s: must be [x, y], two finite numbers (m)" % (i, _shown(p)))
+    return np.array(value, dtype=float)
+
+
 def load(path):
     """The `trajectory:` section of a file, validated: a dict with the required keys and a
-    Curve under "curve". Errors name the file, the key, the value and why."""
+    Curve under "curve". Errors (one line) name the file, the key, the value and why."""
     try:
-        with open(path) as stream:
-            document = yaml.safe_load(stream)
-    except (OSError, yaml.YAMLError) as error:
-        raise TrajectoryError("%s: cannot read: %s" % (path, error))
+        document = yaml.safe_load(read_utf8(path))
+    except TextInputError as error:
+        raise TrajectoryError(str(error))
+    except yaml.YAMLError as error:
+        raise TrajectoryError("%s:%s (not YAML)" % (path, yaml_problem(error)))
     if not isinstance(document, dict) or not isinstance(document.get("trajectory"), dict):
         raise TrajectoryError("%s: no 'trajectory:' section" % path)
     section = document["trajectory"]
@@ -126,16 +159,16 @@ def load(path):
             raise TrajectoryError("%s: trajectory.%s is missing" % (path, key))
     for key in ("speed", "first_layer_height", "layer_rise"):
         value = section[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise TrajectoryError("%s: trajectory.%s = %r: not a finite number" % (path, key, value))
+        if not _finite_number(value):
+            raise TrajectoryError("%s: trajectory.%s = %s: not a finite number" % (path, key, _shown(value)))
     if section["speed"] <= 0.0:
         raise TrajectoryError("%s: trajectory.speed = %r: must be > 0" % (path, section["speed"]))
     layers = section["layers"]
     if isinstance(layers, bool) or not isinstance(layers, int) or layers < 1:
-        raise TrajectoryError("%s: trajectory.layers = %r: must be an integer >= 1" % (path, layers))
+        raise TrajectoryError("%s: trajectory.layers = %s: must be an integer >= 1" % (path, _shown(layers)))
     try:
-        curve = Curve(section["points"])
-    except (TrajectoryError, TypeError, ValueError) as error:
+        curve = Curve(_points(section["points"]))
+    except TrajectoryError as error:
         raise TrajectoryError("%s: trajectory.points: %s" % (path, error))
     result = dict(section)
     result["curve"] = curve

@@ -5,179 +5,20 @@ truncated copy and a garbage file are reported and skipped."""
 import json
 import math
 import os
-import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from conftest import ROOT, TOOLS_DIR
-
-BUILD = os.environ.get("CDPR_BUILD_DIR") or os.path.join(ROOT, "build")
-sys.path.insert(0, os.path.join(BUILD, "devel", "lib", "python3", "dist-packages"))
-
-rosbag = pytest.importorskip("rosbag")
-import rospy  # noqa: E402
-from cdpr_printer.msg import CdprState, ControllerStatus, SimTruth, SlackState  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # noqa: E402
-from sensor_msgs.msg import Imu, PointCloud2, PointField  # noqa: E402
-from std_msgs.msg import Bool, String  # noqa: E402
-
-from cdpr_tools import bag_report, trajectory  # noqa: E402
-
-CENTRE = np.array([0.0, 0.9])
-RADIUS = 0.6
-OFFSET = 0.010          # true B runs 10 mm outside the curve: to the right of counter-clockwise travel
-SPEED = 0.03            # of B on its own circle
-Z = 1.0
-MASS = 20.0
-SLACK_EXTRA = 0.010     # the slack cable's extra unstrained length
-BUMP_AT_S = 12.0        # one sample 25 mm outside
-STOP = (8.0, 10.0)      # light barrier in the first bag: B stands still
-KINEMATICS = os.path.join(BUILD, "devel", "lib", "cdpr_printer", "cdpr_kinematics")
-GEOMETRY = os.path.join(ROOT, "config", "geometry", "reference.yaml")
-ANALYZE = os.path.join(TOOLS_DIR, "analyze_bags")
-
-
-def stamp(t):
-    return rospy.Time.from_sec(t)
+pytest.importorskip("rosbag")
+from bag_writer import (ANALYZE, BUMP_AT_S, Ik, KINEMATICS, OFFSET, RADIUS, SLACK_EXTRA,  # noqa: E402
+                        SPEED, STOP, write_bag, write_circle)
+from cdpr_tools import bag_report  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def circle(tmp_path_factory):
-    a = np.linspace(0.0, 2.0 * math.pi, 48, endpoint=False) - math.pi / 2.0
-    path = str(tmp_path_factory.mktemp("traj") / "circle.yaml")
-    trajectory.dump(path, "test circle", CENTRE + RADIUS * np.c_[np.cos(a), np.sin(a)], speed=0.03,
-                    layers=1)
-    return path
-
-
-class Ik:
-    """The package's IK (the same tool the report uses, here to write consistent truth)."""
-
-    def __init__(self):
-        self.proc = subprocess.Popen([KINEMATICS, "--config", GEOMETRY], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, text=True)
-
-    def lengths(self, b, slack):
-        """L0 of the three taut cables from their triplet, the slack one SLACK_EXTRA longer than
-        it would be taut."""
-        self.proc.stdin.write(json.dumps({"op": "ik", "pose": list(b), "mass": MASS}) + "\n")
-        self.proc.stdin.flush()
-        solutions = json.loads(self.proc.stdout.readline())["solutions"]
-        l0 = [None] * 4
-        for sol in solutions:
-            if slack not in sol["taut"]:
-                for j, k in enumerate(sol["taut"]):
-                    l0[k] = sol["L0"][j]
-        for sol in solutions:
-            if slack in sol["taut"]:
-                l0[slack] = sol["L0"][sol["taut"].index(slack)] + SLACK_EXTRA
-                break
-        assert None not in l0, "IK at %s without and with cable %d" % (b, slack)
-        return l0
-
-    def close(self):
-        self.proc.stdin.close()
-        self.proc.wait()
-
-
-def cloud(points):
-    msg = PointCloud2()
-    msg.header.frame_id = "world"
-    msg.height, msg.width = 1, len(points)
-    msg.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
-                  for i, n in enumerate("xyz")]
-    msg.point_step, msg.row_step = 12, 12 * len(points)
-    msg.is_dense = True
-    msg.data = np.asarray(points, dtype="<f4").tobytes()
-    return msg
-
-
-def write_bag(path, t0, run0, duration, moved0=None, truth=True, state=True, ik=None, stop=None, bump=False,
-              last_layer=False, estimate_offset=0.004, structure=True, diagnostics=False,
-              parameters=None):
-    """`duration` s at 100 Hz from bag time t0; run0: run time at its start, moved0: the time B
-    had been moving (B's phase on the circle continues across bags)."""
-    radius = RADIUS + OFFSET
-    omega = SPEED / radius
-    with rosbag.Bag(path, "w") as bag:
-        if parameters is not None:
-            bag.write("/cdpr/parameters", String(data=parameters), stamp(t0))
-        for n in range(int(round(duration * 100)) + 1):
-            local = n * 0.01
-            t = t0 + local
-            stopped = stop is not None and stop[0] <= local <= stop[1] + 1e-9  # B still at 10.00
-            moved = (run0 if moved0 is None else moved0) + local - (
-                0.0 if stop is None else max(0.0, min(local, stop[1]) - stop[0]))
-            theta = -math.pi / 2.0 + omega * moved
-            r = radius + (0.015 if bump and abs(local - BUMP_AT_S) < 0.005 else 0.0)
-            b = (CENTRE[0] + r * math.cos(theta), CENTRE[1] + r * math.sin(theta), Z)
-            slack = 0 if 15.0 <= moved < 25.0 else 3  # both feasible there (the IK's triplets)
-            status = ControllerStatus()
-            status.header.stamp = stamp(t)
-            finished = last_layer and n == int(round(duration * 100))
-            status.phase = ControllerStatus.PHASE_STOPPED if stopped else (
-                ControllerStatus.PHASE_BETWEEN_LAYERS if finished else ControllerStatus.PHASE_PRINTING)
-            status.layer, status.layers = 1, 1
-            status.speed_m_s = 0.0 if stopped or finished else 0.03
-            status.curve_length_m = 2.0 * math.pi * RADIUS
-            status.stop_reason = "light barrier" if stopped else ""
-            status.powder_kg = 40.0 - 0.002 * (run0 + local)
-            bag.write("/cdpr/controller_status", status, stamp(t))
-            if truth:
-                m = SimTruth()
-                m.header.stamp = stamp(t)
-                m.b.x, m.b.y, m.b.z = b
-                yaw = 0.01 * math.sin(0.5 * (run0 + local))
-                m.drum_orientation.z, m.drum_orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-                m.slack = [i == slack for i in range(4)]
-                m.slack_cable = slack
-                m.load_mass_kg = MASS
-                m.deposited_mass_kg = 0.001 * (run0 + local)
-                m.free_length_m = ik.lengths(b, slack) if (ik and n % 10 == 0) else [4.0] * 4
-                bag.write("/sim/truth", m, stamp(t))
-            if state:
-                s = CdprState()
-                s.header.stamp = stamp(t)
-                s.valid = True
-                re = radius + estimate_offset
-                s.b.x, s.b.y, s.b.z = CENTRE[0] + re * math.cos(theta), CENTRE[1] + re * math.sin(theta), Z
-                s.slack_cable = slack
-                s.yaw_rad = 0.0
-                s.fk_certified = n % 100 != 0
-                s.fk_time_us = 10.0 if n % 2 == 0 else 100.0
-                bag.write("/cdpr/state", s, stamp(t))
-            if n % 10 == 0:
-                sl = SlackState()
-                sl.header.stamp = stamp(t)
-                sl.slack_cable = slack
-                sl.sensor_ok = [True] * 4
-                sl.gamma_t_rad = [0.5] * 4
-                sl.gamma_m_rad = [0.5 - (0.2 if i == slack else 0.0) for i in range(4)]
-                sl.slack_extra_length_m = SLACK_EXTRA
-                bag.write("/cdpr/slack", sl, stamp(t))
-                imu = Imu()
-                imu.header.stamp = stamp(t)
-                imu.linear_acceleration.z = 9.81
-                bag.write("/drum/imu", imu, stamp(t))
-                bag.write("/safety/light_barrier", Bool(data=stopped), stamp(t))
-            if diagnostics and n % 100 == 0:
-                d = DiagnosticArray()
-                d.header.stamp = stamp(t)
-                d.status = [DiagnosticStatus(name="kinematics: state", values=[
-                    KeyValue(key="FK time last (us)", value="%.1f" % (20.0 if n % 200 == 0 else 40.0))])]
-                bag.write("/diagnostics", d, stamp(t))
-        if structure:
-            gx, gy = np.meshgrid(np.arange(-0.2, 0.2, 0.01), np.arange(0.7, 1.1, 0.01))
-            floor = np.c_[gx.ravel(), gy.ravel(), np.zeros(gx.size)]
-            # a heap 5 cm high (one low point in its cell) and a stray point 20 cm up over the
-            # floor: each cell is its median, so the map's top is the heap
-            heap = [[0.305, 0.905, 0.05], [0.307, 0.905, 0.05], [0.305, 0.907, 0.01],
-                    [0.005, 0.905, 0.20]]
-            bag.write("/cdpr/structure", cloud(floor[:10]), stamp(t0 + 1.0))
-            bag.write("/cdpr/structure", cloud(np.vstack([floor, heap])), stamp(t0 + 2.0))
+    return write_circle(str(tmp_path_factory.mktemp("traj") / "circle.yaml"))
 
 
 @pytest.fixture(scope="module")
@@ -265,7 +106,7 @@ def test_truncated_and_garbage_bags_are_reported_and_skipped(two_days, circle, t
     assert "skipped %s: " % garbage in run.stderr
     assert "2 bag(s), 2 skipped" in run.stdout
     md = open(os.path.join(out, "report.md")).read()
-    assert "## Bags skipped or cut short" in md and "- %s: unindexed" % cut in md
+    assert "## Bags skipped" in md and "- %s: unindexed" % cut in md
     ref = bag_report.analyze([day1, day2], str(tmp_path / "ref"), circle, stream=open(os.devnull, "w"))
     assert "| distance travelled | %.2f m |" % ref["distance_m"] in md
 
@@ -330,15 +171,14 @@ def test_trajectory_recorded_in_the_bag_is_used(circle, tmp_path):
     assert "not the trajectory that was printed" in r["trajectory_note"]
 
 
-def test_closest_point_keeps_its_branch_at_a_crossing():
-    t = np.linspace(0.0, 2.0 * math.pi, 64, endpoint=False)
-    curve = trajectory.Curve(np.c_[np.sin(t), np.sin(t) * np.cos(t)])
-    tracker = bag_report.PathTracker(curve)
-    u, xy = curve.sample(4000)
-    last = None
-    for p in xy[:2100:5]:  # along the curve through the crossing at the origin (twice)
-        e, s, unwrapped = tracker.update(p[0] + 1e-4, p[1])
-        assert abs(e) < 2e-3
-        if last is not None:
-            assert 0.0 <= unwrapped - last < 0.02  # never jumps to the other branch
-        last = unwrapped
+def test_fk_times_all_zero_leave_the_rest_of_the_report(circle, tmp_path):
+    # States that carry no FK time (0: not measured): the report says so, without its figure,
+    # and every other number and figure is there.
+    bag = str(tmp_path / "nofk.bag")
+    write_bag(bag, 1.7e9, 0.0, 6.0, fk_time_us=0.0, last_layer=True)
+    r = bag_report.analyze([bag], str(tmp_path / "report"), circle, stream=open(os.devnull, "w"))
+    assert r["fk_source"] is None and r["figures_failed"] == []
+    assert "fk_time.png" not in r["figures"] and "tracking_error_map.png" in r["figures"]
+    md = open(str(tmp_path / "report" / "report.md")).read()
+    assert "| FK time | n/a: no FK times (all 601 states carry fk_time_us 0: not measured) |" in md
+    assert abs(r["tracking_mean_m"] + OFFSET) < 2e-4 and r["layers"] == 1

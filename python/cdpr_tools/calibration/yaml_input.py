@@ -6,6 +6,8 @@ import re
 import numpy as np
 import yaml
 
+from cdpr_tools.text_input import TextInputError, read_utf8, yaml_problem
+
 
 class CalibrationError(ValueError):
     """One line naming the input (file, key, marker or wall) and why."""
@@ -42,33 +44,15 @@ MAX_SHOWN_CHARS = 120
 def read_yaml(path):
     """(document, text) of a UTF-8 YAML file; CalibrationError naming the file and why."""
     try:
-        with open(path, "rb") as stream:
-            data = stream.read()
-    except OSError as error:
-        raise CalibrationError("%s: cannot read: %s" % (path, error.strerror or error))
-    text = decode_utf8(path, data)
+        text = read_utf8(path)
+    except TextInputError as error:
+        raise CalibrationError(str(error))
     try:
         return yaml.load(text, Loader=_StrictLoader), text
     except CalibrationError as error:
         raise CalibrationError("%s: %s" % (path, error))
     except yaml.YAMLError as error:
-        where = getattr(error, "problem_mark", None)
-        line = " line %d:" % (where.line + 1) if where is not None else ""
-        raise CalibrationError("%s:%s not YAML: %s" % (path, line, getattr(error, "problem", error)))
-
-
-def decode_utf8(path, data):
-    """The text of a file that must be UTF-8 (the core's YAML reader and this one agree on it
-    only then): CalibrationError naming the first bad byte and, for a BOM, the encoding."""
-    for bom, name in ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"),
-                      (b"\xff\xfe", "UTF-16"), (b"\xfe\xff", "UTF-16")):
-        if data.startswith(bom):
-            raise CalibrationError("%s: %s text (its byte-order mark): save it as UTF-8" % (path, name))
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        raise CalibrationError("%s: not UTF-8 text (byte 0x%02x at offset %d; Latin-1?): save it as"
-                               " UTF-8" % (path, data[error.start], error.start))
+        raise CalibrationError("%s:%s (not YAML)" % (path, yaml_problem(error)))
 
 
 def finite(value):
