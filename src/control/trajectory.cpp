@@ -388,8 +388,8 @@ TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geomet
   TrajectoryConfig c;
   c.source = root.file();
   c.name = t.text("name");
-  c.speed_m_s = t.inRange("speed", 1e-3, 0.2);
-  c.layers = static_cast<int>(t.integer("layers", 1, 100000));
+  c.speed_m_s = t.inRange("speed", checks.min_speed_m_s, checks.max_speed_m_s);
+  c.layers = static_cast<int>(t.integer("layers", 1, checks.max_layers));
   c.first_layer_height_m = t.number("first_layer_height");
   c.layer_rise_m = t.inRange("layer_rise", 0.0, 0.1);
 
@@ -446,7 +446,8 @@ TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geomet
     }
   }
   const double r_min = curve.minRadiusOfCurvature_m();
-  if (r_min < checks.min_radius_of_curvature_m || curve.minParametricSpeed() < 0.05)
+  if (r_min < checks.min_radius_of_curvature_m ||
+      curve.minParametricSpeed() < checks.min_parametric_speed)
   {
     throw core::ConfigError(root.file(), points_key, "minimum radius of curvature " +
                                                          core::formatNumber(r_min) + " m",

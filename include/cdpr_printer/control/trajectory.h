@@ -5,6 +5,7 @@
 #ifndef CDPR_PRINTER_CONTROL_TRAJECTORY_H
 #define CDPR_PRINTER_CONTROL_TRAJECTORY_H
 
+#include "cdpr_printer/control/trajectory_limits.h"
 #include "cdpr_printer/core/config.h"
 
 #include <Eigen/Core>
@@ -120,13 +121,18 @@ struct TrajectoryConfig
   }
 };
 
-/// How strict the load is. The defaults are the artist's constraints.
+/// How strict the load is. The defaults are the artist's constraints, from
+/// config/trajectory_limits.yaml (shared with tools/design_trajectories).
 struct TrajectoryChecks
 {
-  double workspace_margin_m = 0.05;
-  int min_self_intersections = 2;
+  double workspace_margin_m = trajectoryLimits().workspace_margin_m;
+  int min_self_intersections = trajectoryLimits().min_self_intersections;
   /// Tighter turns than this are a cusp for a drum hanging on cables.
-  double min_radius_of_curvature_m = 0.10;
+  double min_radius_of_curvature_m = trajectoryLimits().min_radius_of_curvature_m;
+  double min_parametric_speed = trajectoryLimits().min_parametric_speed;
+  double min_speed_m_s = trajectoryLimits().min_speed_m_s;
+  double max_speed_m_s = trajectoryLimits().max_speed_m_s;
+  long max_layers = trajectoryLimits().max_layers;
 };
 
 /// Reads `trajectory:` (name, points, speed, layers, first_layer_height, layer_rise) and
