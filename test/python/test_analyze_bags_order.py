@@ -153,3 +153,36 @@ def test_an_unreadable_trajectory_is_one_line(reference, tmp_path):
         lines = run.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("analyze_bags: trajectory %s: " % path), lines
         assert why in lines[0], lines[0]
+
+
+def test_bags_one_after_the_other_are_open_one_at_a_time(reference, tmp_path, monkeypatch):
+    # A bag's index is in memory while it is open: bags that do not overlap are read one
+    # after the other (a week of hourly bags never holds every index at once).
+    import rosbag
+
+    circle, bag, ref = reference
+    entries = messages(bag)
+    paths = []
+    for k in range(4):
+        path = str(tmp_path / ("hour%d.bag" % k))
+        end = T0 + (5.0 * (k + 1) if k < 3 else 30.0)
+        rewrite(path, [e for e in entries if T0 + 5.0 * k <= e[2].to_sec() < end])
+        paths.append(path)
+    counts = {"open": 0, "most": 0}
+
+    class Counted(rosbag.Bag):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            counts["open"] += 1
+            counts["most"] = max(counts["most"], counts["open"])
+
+        def close(self):
+            if self._file is not None:
+                counts["open"] -= 1
+            super().close()
+
+    monkeypatch.setattr(rosbag, "Bag", Counted)
+    r = analyze(paths[::-1], str(tmp_path / "r"), circle)
+    assert counts["most"] == 1 and counts["open"] == 0
+    assert r["bags"] == paths
+    assert r["distance_m"] == pytest.approx(ref["distance_m"], abs=1e-9)

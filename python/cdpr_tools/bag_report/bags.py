@@ -29,6 +29,7 @@ class BagProblems:
     """What a bag's reading met, per bag: read stops, messages out of order, duplicates."""
 
     def __init__(self):
+        self.unreadable = None    # why the bag could not be opened (its index)
         self.read_stopped = None  # why the reading stopped early
         self.read = 0
         self.late = 0          # older than messages already used: not used
@@ -126,31 +127,73 @@ def header_stamp(raw, t):
 
 class BagStream:
     """Iterates (stamp, topic, raw, bag index) over the bags in time order (equal stamps in
-    the order of `topics`); `unordered`
-    topics (e.g. the structure clouds: large, and order-free within a layer) skip the reorder
-    buffer. problems[i] says what bag i met."""
+    the order of `topics`); `unordered` topics (e.g. the structure clouds: large, and
+    order-free within a layer) skip the reorder buffer. A bag is opened (its index read into
+    memory) when the stream reaches its start and closed once read: only bags that overlap
+    are open together. `opened` hands over bags already open (index -> rosbag.Bag), `failed`
+    those known not to open (index -> why). problems[i] says what bag i met."""
 
-    def __init__(self, bags, infos, topics, unordered=(), capacity=None):
-        self.bags = bags  # open rosbag.Bag objects, in the order of infos
-        self.infos = infos
+    def __init__(self, infos, topics, unordered=(), capacity=None, opened=None, failed=None):
+        self.infos = infos  # sorted by start time
+        self.opened = dict(opened or {})
         self.topics = list(topics)
         self.rank = {topic: k for k, topic in enumerate(self.topics)}
         self.unordered = set(unordered)
         self.capacity = REORDER_MESSAGES if capacity is None else capacity
-        self.problems = [BagProblems() for _ in bags]
+        self.problems = [BagProblems() for _ in infos]
+        for index, why in (failed or {}).items():
+            self.problems[index].unreadable = why
         self.last_stamp = None
         self._recent = {}  # topic -> (stamp, {serialized bytes at that stamp})
+
+    def close(self):
+        for bag in self.opened.values():
+            bag.close()
+        self.opened = {}
 
     def _read(self, index):
         """One bag's messages in record-time order; a read error ends that bag, noted."""
         problems = self.problems[index]
+        if problems.unreadable:
+            return
+        bag = self.opened.pop(index, None)
+        if bag is None:
+            import rosbag
+
+            try:
+                bag = rosbag.Bag(self.infos[index].path, "r")  # reads the index: the full check
+            except Exception as error:  # noqa: BLE001 - rosbag raises many kinds for a bad file
+                problems.unreadable = why_unreadable(error)
+                return
         try:
-            for topic, raw, t in self.bags[index].read_messages(topics=self.topics, raw=True):
+            for topic, raw, t in bag.read_messages(topics=self.topics, raw=True):
                 problems.read += 1
                 yield t.to_nsec(), index, topic, raw, t
         except Exception as error:  # noqa: BLE001 - a bad chunk: keep what was read
             problems.read_stopped = "read stopped after %d messages: %s" % (
                 problems.read, why_unreadable(error))
+        finally:
+            bag.close()
+
+    def _merged(self):
+        """The bags' messages by record time."""
+        heap = []
+        waiting = 0  # infos[waiting:] not opened yet
+
+        def push(index, source):
+            item = next(source, None)
+            if item is not None:
+                heapq.heappush(heap, (item[0], index, item, source))
+
+        while heap or waiting < len(self.infos):
+            while waiting < len(self.infos) and (
+                    not heap or 1e9 * self.infos[waiting].start - 1e3 <= heap[0][0]):
+                push(waiting, self._read(waiting))
+                waiting += 1
+            if heap:
+                _, index, item, source = heapq.heappop(heap)
+                yield item
+                push(index, source)
 
     def _fresh(self, stamp, topic, raw, index):
         """False for a message already read (same topic, time and bytes) or older than what
@@ -170,11 +213,9 @@ class BagStream:
         return True
 
     def __iter__(self):
-        merged = heapq.merge(*[self._read(i) for i in range(len(self.bags))],
-                             key=lambda m: (m[0], m[1]))
         held = []
         order = 0
-        for _, index, topic, raw, t in merged:
+        for _, index, topic, raw, t in self._merged():
             stamp = header_stamp(raw, t)
             if topic in self.unordered:
                 yield stamp, topic, raw, index

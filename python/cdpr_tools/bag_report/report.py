@@ -5,7 +5,7 @@ from cdpr_tools.core_tool import find_kinematics_tool
 from cdpr_tools.progress import Progress
 
 from .analysis import Analysis
-from .bags import BagStream, inspect_bags, overlaps, why_unreadable
+from .bags import BagStream, inspect_bags, overlaps
 from .page import write_report
 from .taut_lengths import TautLengths
 from .trajectory_source import ROOT, ReportError, load_trajectory, recorded_or_default
@@ -16,20 +16,6 @@ TOPICS = ("/sim/truth", "/cdpr/state", "/cdpr/controller_status", "/cdpr/slack",
           "/safety/light_barrier", "/cdpr/structure", "/cdpr/fictive_height", "/diagnostics",
           "/cdpr/parameters", "/drum/valve/command")
 STRUCTURE = "/cdpr/structure"
-
-
-def _open(good, bad):
-    """The bags opened with their index (the first full check): (infos, bags)."""
-    import rosbag
-
-    infos, bags = [], []
-    for info in good:
-        try:
-            bags.append(rosbag.Bag(info.path, "r"))
-            infos.append(info)
-        except Exception as error:  # noqa: BLE001 - rosbag raises many kinds for a bad file
-            bad.append((info.path, why_unreadable(error)))
-    return infos, bags
 
 
 def _read(analysis, stream, bar):
@@ -62,45 +48,57 @@ def reading_notes(infos, stream):
         if problems.late:
             notes.append((info.path, "%d messages older than those already read (written out of"
                           " time order, or its clock jumped back): not used" % problems.late))
-    for a, b, common in overlaps(infos):
+    read = [info for info, problems in zip(infos, stream.problems) if not problems.unreadable]
+    for a, b, common in overlaps(read):
         both = stream.problems[infos.index(b)].duplicates + stream.problems[infos.index(a)].duplicates
         notes.append((b.path, "overlaps %s for %.1f s: %d messages in both were read once" %
                       (a.path, common, both)))
     return notes
 
 
+def _trajectory(trajectory_path, infos, out_dir):
+    """(trajectory, its source, bags opened for it, bags that did not open)."""
+    if trajectory_path:
+        return load_trajectory(trajectory_path), "--trajectory %s" % trajectory_path, {}, {}
+    return recorded_or_default(infos, out_dir)
+
+
+def _read_bags(infos, chosen, opened, failed, geometry, stream, use_kinematics, reorder_messages):
+    """The Analysis of the bags and the stream that fed it (its problems)."""
+    truth = all("/sim/truth" in b.counts for b in infos)
+    span = sum(max(0.0, b.end - b.start) for b in infos)
+    tool = find_kinematics_tool() if (use_kinematics and truth) else None
+    taut = TautLengths(tool, geometry) if tool else None
+    analysis = Analysis(infos, chosen["curve"], float(chosen["speed"]), truth, span, taut)
+    merged = BagStream(infos, TOPICS, unordered=(STRUCTURE,), capacity=reorder_messages,
+                       opened=opened, failed=failed)
+    bar = Progress(sum(sum(b.counts.get(t, 0) for t in TOPICS) for b in infos), "reading bags",
+                   stream=stream)
+    try:
+        _read(analysis, merged, bar)
+    finally:
+        bar.close()
+        merged.close()
+        if taut is not None:
+            taut.close()
+    return analysis, merged
+
+
 def analyze(paths, out_dir, trajectory_path=None, geometry=DEFAULT_GEOMETRY, stream=None,
             use_kinematics=True, reorder_messages=None):
     """Reads the bags, writes out_dir/report.md, report.html and the figures. Returns a dict of
     the report's numbers. ReportError when nothing can be reported."""
-    good, bad = inspect_bags(paths, TOPICS)
-    infos, bags = _open(good, bad)
-    if not bags:
+    infos, bad = inspect_bags(paths, TOPICS)
+    if not infos:
         raise ReportError("no readable bag: " + "; ".join("%s: %s" % b for b in bad))
-    try:
-        os.makedirs(out_dir, exist_ok=True)
-        if trajectory_path:
-            chosen = (load_trajectory(trajectory_path), "--trajectory %s" % trajectory_path)
-        else:
-            chosen = recorded_or_default(bags, out_dir)
-        truth = all("/sim/truth" in b.counts for b in infos)
-        span = sum(max(0.0, b.end - b.start) for b in infos)
-        tool = find_kinematics_tool() if (use_kinematics and truth) else None
-        taut = TautLengths(tool, geometry) if tool else None
-        analysis = Analysis(infos, chosen[0]["curve"], float(chosen[0]["speed"]), truth, span, taut)
-        merged = BagStream(bags, infos, TOPICS, unordered=(STRUCTURE,), capacity=reorder_messages)
-        bar = Progress(sum(sum(b.counts.get(t, 0) for t in TOPICS) for b in infos), "reading bags",
-                       stream=stream)
-        try:
-            _read(analysis, merged, bar)
-        finally:
-            bar.close()
-            if taut is not None:
-                taut.close()
-    finally:
-        for bag in bags:
-            bag.close()
-    traj, trajectory_source = chosen
+    os.makedirs(out_dir, exist_ok=True)
+    traj, trajectory_source, opened, failed = _trajectory(trajectory_path, infos, out_dir)
+    analysis, merged = _read_bags(infos, traj, opened, failed, geometry, stream, use_kinematics,
+                                  reorder_messages)
+    read = [info for info, p in zip(infos, merged.problems) if not p.unreadable]
+    bad += [(info.path, p.unreadable) for info, p in zip(infos, merged.problems) if p.unreadable]
+    if not read:
+        raise ReportError("no readable bag: " + "; ".join("%s: %s" % b for b in bad))
     trajectory_note = None
     length = traj["curve"].length()
     if analysis.curve_length_status and abs(analysis.curve_length_status - length) > 0.01:
@@ -110,5 +108,5 @@ def analyze(paths, out_dir, trajectory_path=None, geometry=DEFAULT_GEOMETRY, str
     notes = reading_notes(infos, merged) + analysis.clock.jump_notes()
     notes += [("(all bags)", "%d %s messages could not be decoded: not used" % (n, topic))
               for topic, n in sorted(analysis.undecodable.items())]
-    return write_report(analysis, infos, bad, notes, traj, trajectory_source, trajectory_note,
+    return write_report(analysis, read, bad, notes, traj, trajectory_source, trajectory_note,
                         out_dir)

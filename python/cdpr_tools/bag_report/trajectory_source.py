@@ -34,10 +34,24 @@ def parameters_trajectory(text):
     return None
 
 
-def recorded_or_default(bags, out_dir):
-    """(trajectory, its source): the first one recorded on /cdpr/parameters in the bags (in
-    time order), else the default."""
-    for bag in bags:
+def recorded_or_default(infos, out_dir):
+    """(trajectory, its source, {index: bag opened for it}, {index: why a bag did not open}):
+    the first trajectory recorded on /cdpr/parameters in the bags (in time order), else the
+    default. The bag it was read from stays open for the full read."""
+    import rosbag
+
+    from .bags import why_unreadable
+
+    opened, failed = {}, {}
+    for index, info in enumerate(infos):
+        if "/cdpr/parameters" not in info.counts:
+            continue
+        try:
+            bag = rosbag.Bag(info.path, "r")
+        except Exception as error:  # noqa: BLE001 - rosbag raises many kinds for a bad file
+            failed[index] = why_unreadable(error)
+            continue
+        opened[index] = bag
         try:
             for _, msg, _ in bag.read_messages(topics=["/cdpr/parameters"]):
                 recorded = parameters_trajectory(msg.data)
@@ -46,13 +60,16 @@ def recorded_or_default(bags, out_dir):
                     path = os.path.join(out_dir, "recorded_trajectory.yaml")
                     with open(path, "w") as f:
                         f.write(text)
-                    return (load_trajectory(path),
-                            "the controller's parameters recorded on /cdpr/parameters (%s)" % name)
+                    return (load_trajectory(path), "the controller's parameters recorded on"
+                            " /cdpr/parameters (%s)" % name, opened, failed)
                 break
         except ReportError:
+            for b in opened.values():
+                b.close()
             raise
         except Exception:  # noqa: BLE001 - a bad chunk: reported by the full read
             pass
+        break
     return (load_trajectory(DEFAULT_TRAJECTORY),
             "the default (%s): no --trajectory, no recorded parameters" %
-            os.path.relpath(DEFAULT_TRAJECTORY, ROOT))
+            os.path.relpath(DEFAULT_TRAJECTORY, ROOT), opened, failed)
