@@ -11,7 +11,12 @@
          [drum_env_loader:=PATH] [lidar_north_port:=/dev/...] [lidar_south_port:=/dev/...]
          [lidar_vertical_port:=/dev/...] [lidars:=true|false] [imu:=true|false]
          [imu_pkg:=PKG imu_type:=EXE imu_topic:=TOPIC] [trajectory:=FILE] [layers:=N]
-         [record:=true|false] [bag_prefix:=PATH] [rviz:=true|false] -->
+         [record:=true|false] [bag_prefix:=PATH] [rviz:=true|false]
+         [web:=true|false] [web_bind:=ADDRESS] [web_port:=8080] [web_users:=FILE]
+         [web_public:=false] [web_certificate:=CERT.pem web_key:=KEY.pem]
+     The attendants' page (attendant_web) listens on 127.0.0.1 unless web_bind says otherwise
+     (the gallery's network: web_bind:=0.0.0.0 with a certificate); its users:
+         rosrun cdpr_printer attendant_web add-user --users FILE NAME -->
 <launch>
   <arg name="geometry" default="$(find cdpr_printer)/config/geometry/reference.yaml"/>
   <arg name="trajectory" default="$(find cdpr_printer)/config/trajectories/default.yaml"/>
@@ -42,6 +47,15 @@
   <arg name="imu_type" default="mtnode.py"/>
   <arg name="imu_topic" default="imu/data"/>     <!-- what the driver publishes -->
   <arg name="imu_port" default="/dev/imu"/>
+
+  <!-- The attendants' web page: HTTPS when a certificate is given; actions only after login. -->
+  <arg name="web" default="true"/>
+  <arg name="web_bind" default="127.0.0.1"/>
+  <arg name="web_port" default="8080"/>
+  <arg name="web_users" default="$(env HOME)/.cdpr/attendant_users"/>
+  <arg name="web_public" default="false"/>
+  <arg name="web_certificate" default=""/>
+  <arg name="web_key" default=""/>
 
   <machine name="drum" address="$(arg drum_address)" user="$(arg drum_user)"
            env-loader="$(arg drum_env_loader)" timeout="$(arg drum_timeout)"/>
@@ -88,6 +102,19 @@
   </node>
   <group if="$(arg rviz)">
     <node pkg="rviz" type="rviz" name="rviz" args="-d $(find cdpr_printer)/config/cdpr.rviz"/>
+  </group>
+  <group if="$(arg web)">
+    <node pkg="cdpr_printer" type="attendant_web" name="attendant_web" output="screen" respawn="true">
+      <param name="bind" value="$(arg web_bind)"/>
+      <param name="port" value="$(arg web_port)"/>
+      <param name="users_file" value="$(arg web_users)"/>
+      <param name="public_view" value="$(arg web_public)"/>
+      <param name="certificate" value="$(arg web_certificate)"/>
+      <param name="key" value="$(arg web_key)"/>
+      <param name="geometry" value="$(arg geometry)"/>
+      <param name="trajectory" value="$(arg trajectory)"/>
+      <param name="action_log" value="$(arg bag_prefix)_attendant_actions.log"/>
+    </node>
   </group>
 
   <!-- The drum computer. Frame ids are the drum sensor frames the visualizer broadcasts. -->

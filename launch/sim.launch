@@ -3,7 +3,8 @@
      (wall_localizer, height_estimator, slack_detector, kinematics), the velocity controller and
      the visualizer, on simulated time `speedup` times faster than the wall clock.
      roslaunch cdpr_printer sim.launch [trajectory:=FILE] [layers:=N] [speedup:=5] [seed:=42]
-                                       [rviz:=true|false] [record:=true bag:=PATH] -->
+                                       [rviz:=true|false] [record:=true bag:=PATH]
+                                       [web:=true [web_port:=8080] [web_users:=FILE] [web_public:=true]] -->
 <launch>
   <arg name="trajectory" default="$(find cdpr_printer)/config/trajectories/default.yaml"/>
   <arg name="layers" default="0"/>            <!-- 0: the trajectory file's -->
@@ -15,6 +16,13 @@
   <arg name="record" default="false"/>
   <arg name="bag" default="$(env PWD)/cdpr_sim.bag"/>
   <arg name="geometry" default="$(find cdpr_printer)/config/geometry/reference.yaml"/>
+  <!-- The attendants' page on 127.0.0.1 (see exhibition.launch); in simulation the view is
+       public by default, the actions still need a user of web_users. -->
+  <arg name="web" default="false"/>
+  <arg name="web_port" default="8080"/>
+  <arg name="web_users" default="$(optenv ROS_HOME $(env HOME)/.ros)/attendant_users"/>
+  <arg name="web_public" default="true"/>
+  <arg name="web_action_log" default="$(optenv ROS_HOME $(env HOME)/.ros)/attendant_actions.log"/>
   <arg name="bus_path" default="$(optenv CDPR_SOCKET_DIR /tmp)/cdpr_sim_can.sock"/>
   <arg name="min_self_intersections" default="2"/>
   <!-- false: the launch goes on without the controller (a test kills it). -->
@@ -63,6 +71,17 @@
   </node>
   <group if="$(arg rviz)">
     <node pkg="rviz" type="rviz" name="rviz" args="-d $(find cdpr_printer)/config/cdpr.rviz"/>
+  </group>
+  <group if="$(arg web)">
+    <node pkg="cdpr_printer" type="attendant_web" name="attendant_web" output="screen" required="true">
+      <param name="bind" value="127.0.0.1"/>
+      <param name="port" value="$(arg web_port)"/>
+      <param name="users_file" value="$(arg web_users)"/>
+      <param name="public_view" value="$(arg web_public)"/>
+      <param name="geometry" value="$(arg geometry)"/>
+      <param name="trajectory" value="$(arg trajectory)"/>
+      <param name="action_log" value="$(arg web_action_log)"/>
+    </node>
   </group>
   <group if="$(arg record)">
     <include file="$(find cdpr_printer)/launch/record.launch">

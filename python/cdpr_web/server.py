@@ -17,6 +17,7 @@ No session: 401; a bad or missing CSRF token or a foreign Origin: 403; a malform
 import asyncio
 import json
 import logging
+import math
 import os
 import time
 
@@ -40,6 +41,21 @@ _HEADERS = {
     "Referrer-Policy": "no-referrer",
     "Cache-Control": "no-store",
 }
+
+
+def _finite(value):
+    """The value with every NaN or infinity as None (JSON has neither; a page's JSON.parse fails)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
+def dumps(value):
+    return json.dumps(_finite(value), separators=(",", ":"), ensure_ascii=False)
 
 
 class Server:
@@ -125,7 +141,7 @@ class Server:
     async def snapshot(self, request):
         if not self._may_watch(request):
             return self._error(401, "log in to see the printer")
-        return web.json_response(self.view.snapshot(self.clock()))
+        return web.json_response(self.view.snapshot(self.clock()), dumps=dumps)
 
     async def websocket(self, request):
         if self._foreign_origin(request):
@@ -135,9 +151,9 @@ class Server:
         ws = web.WebSocketResponse(heartbeat=10.0, compress=False, max_msg_size=4096)
         await ws.prepare(request)
         try:
-            await ws.send_str(json.dumps(self.view.plan_message()))
-            await ws.send_str(json.dumps(self.view.map_message()))
-            await ws.send_str(json.dumps(self.view.snapshot(self.clock(), trail_since=1 << 62)))
+            await ws.send_str(dumps(self.view.plan_message()))
+            await ws.send_str(dumps(self.view.map_message()))
+            await ws.send_str(dumps(self.view.snapshot(self.clock(), trail_since=1 << 62)))
         except (ConnectionError, RuntimeError):
             return ws
         self.clients.add(ws)
@@ -174,11 +190,11 @@ class Server:
                 if key != last_key or now - last_push >= self.push_period_s:
                     snap = self.view.snapshot(now, trail_since=last_seq)
                     last_key, last_push, last_seq = key, now, snap["trail_seq"]
-                    await self._send_all(json.dumps(snap))
+                    await self._send_all(dumps(snap))
                 version = self.view.height_map.version
                 if version != last_map and now - last_map_push >= 1.0:
                     last_map, last_map_push = version, now
-                    await self._send_all(json.dumps(self.view.map_message()))
+                    await self._send_all(dumps(self.view.map_message()))
             except asyncio.CancelledError:
                 raise
             except Exception:  # a bad value must not end the page's updates

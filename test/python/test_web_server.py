@@ -280,3 +280,10 @@ def test_a_private_view_needs_a_session(tmp_path):
             await ws.close()
     run(body())
 
+
+
+def test_the_pushed_json_has_no_nan():
+    def refuse(name):
+        raise ValueError("not JSON: " + name)
+    text = server.dumps({"a": float("nan"), "b": [float("inf"), 1.5, (2.0, float("-inf"))], "c": "x"})
+    assert json.loads(text, parse_constant=refuse) == {"a": None, "b": [None, 1.5, [2.0, None]], "c": "x"}

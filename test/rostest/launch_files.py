@@ -22,6 +22,7 @@ RECORDED = [
     "/cdpr/state", "/cdpr/lidar_pose", "/cdpr/slack", "/cdpr/controller_status",
     "/winch/command", "/winch/state", "/drum/cable_accel", "/drum/imu",
     "/lidar_north/scan", "/lidar_south/scan", "/lidar_vertical/scan", "/tf",
+    "/cdpr/attendant_actions",
 ]
 DRUM_TOPICS = {
     "lidar_north": "/lidar_north/scan",
@@ -78,7 +79,8 @@ class LaunchFiles(unittest.TestCase):
         nodes = nodes_by_name(config)
         p = params(config)
         for name in ["winch_driver", "wall_localizer", "height_estimator", "slack_detector",
-                     "kinematics", "velocity_controller", "visualizer", "rviz", "record"]:
+                     "kinematics", "velocity_controller", "visualizer", "rviz", "record",
+                     "attendant_web"]:
             self.assertIn(name, nodes)
             self.assertIsNone(nodes[name].machine_name, name + " runs on the main computer")
         self.assertEqual(p["/winch_driver/bus"], "socketcan://can0")
@@ -89,6 +91,11 @@ class LaunchFiles(unittest.TestCase):
         self.assertFalse(p["/use_sim_time"])
         self.assertEqual(float(p["/velocity_controller/time_scale"]), 1.0)
         self.assertEqual(p["/velocity_controller/refill_service"], "")
+        # The attendants' page: on this computer only unless told, its actions beside the bags.
+        self.assertEqual(p["/attendant_web/bind"], "127.0.0.1")
+        self.assertEqual(p["/attendant_web/certificate"], "")
+        self.assertFalse(p["/attendant_web/public_view"])
+        self.assertTrue(p["/attendant_web/action_log"].endswith("cdpr_exhibition_attendant_actions.log"))
         # Everything of the printer except the drum drivers exists here.
         self.assertExecutablesExist(config, skip_packages=("rplidar_ros", "xsens_driver"))
 
@@ -115,11 +122,31 @@ class LaunchFiles(unittest.TestCase):
         self.assertEqual((nodes["drum_imu"].package, nodes["drum_imu"].type), ("some_imu", "some_imu_node"))
         self.assertIn(["data", "/drum/imu"], [list(r) for r in nodes["drum_imu"].remap_args])
 
+    def test_exhibition_web_page_on_the_gallery_network_over_https(self):
+        config = load("exhibition.launch", "web_bind:=0.0.0.0", "web_port:=8443",
+                      "web_certificate:=/etc/cdpr/web.pem", "web_key:=/etc/cdpr/web.key",
+                      "web_users:=/etc/cdpr/users")
+        p = params(config)
+        self.assertEqual((p["/attendant_web/bind"], int(p["/attendant_web/port"])), ("0.0.0.0", 8443))
+        self.assertEqual(p["/attendant_web/certificate"], "/etc/cdpr/web.pem")
+        self.assertEqual(p["/attendant_web/key"], "/etc/cdpr/web.key")
+        self.assertEqual(p["/attendant_web/users_file"], "/etc/cdpr/users")
+
+    def test_sim_serves_the_web_page_on_request(self):
+        self.assertNotIn("attendant_web", nodes_by_name(load("sim.launch")))
+        config = load("sim.launch", "web:=true", "web_port:=8123")
+        node = nodes_by_name(config)["attendant_web"]
+        self.assertEqual((node.package, node.type), ("cdpr_printer", "attendant_web"))
+        p = params(config)
+        self.assertEqual(p["/attendant_web/bind"], "127.0.0.1")
+        self.assertEqual(int(p["/attendant_web/port"]), 8123)
+        self.assertExecutablesExist(config)
+
     def test_exhibition_without_drum_drivers_recording_or_rviz(self):
         config = load("exhibition.launch", "lidars:=false", "imu:=false", "record:=false",
-                      "rviz:=false")
+                      "rviz:=false", "web:=false")
         nodes = nodes_by_name(config)
-        for name in list(DRUM_TOPICS) + ["record", "rviz"]:
+        for name in list(DRUM_TOPICS) + ["record", "rviz", "attendant_web"]:
             self.assertNotIn(name, nodes)
         self.assertExecutablesExist(config)
 

@@ -14,6 +14,9 @@
   };
 
   function text(id, value) { $(id).textContent = value; }
+  function num(value, digits, unit) {
+    return value === null || value === undefined ? "\u2013" : value.toFixed(digits) + unit;
+  }
 
   function clock(epoch) {
     if (epoch === null || epoch === undefined) return "";
@@ -32,12 +35,12 @@
     text("detail", s.banner.detail);
     if (s.progress) {
       var p = s.progress;
-      $("layer-bar").value = p.layer_percent;
-      $("print-bar").value = p.print_percent;
-      text("layer-pct", p.layer_percent.toFixed(0) + " %");
-      text("print-pct", p.print_percent.toFixed(1) + " %");
+      $("layer-bar").value = p.layer_percent || 0;
+      $("print-bar").value = p.print_percent || 0;
+      text("layer-pct", num(p.layer_percent, 0, " %"));
+      text("print-pct", num(p.print_percent, 1, " %"));
       text("end", p.end_epoch ? clock(p.end_epoch) + " (" + p.end_words + ")" : p.end_words);
-      text("powder", p.powder_kg.toFixed(1) + " kg");
+      text("powder", num(p.powder_kg, 1, " kg"));
       text("refill", p.refill_epoch && p.refill_words !== "now"
         ? p.refill_words + ", about " + clock(p.refill_epoch) : p.refill_words);
     }
@@ -240,11 +243,13 @@
     pending = null;
     if ($("confirm").returnValue !== "ok" || !action) return;
     var answer = $("action-answer");
+    var label = document.querySelector("[data-action=" + action + "]").textContent;
     answer.className = "";
-    answer.textContent = "Sent\u2026";
+    answer.textContent = label + ": sent\u2026";
     post("/api/action/" + action, { confirmed: true }).then(function (r) {
       answer.className = r.success ? "answer-ok" : "answer-bad";
-      answer.textContent = (r.success ? "Done: " : "Refused: ") + r.message;
+      answer.textContent = label + (r.success ? ": done. " : ": refused. ") + "The printer says \u201c" +
+        r.message + "\u201d";
       if (r.status === 401) loggedIn(null, null);
     }).catch(function () {
       answer.className = "answer-bad";

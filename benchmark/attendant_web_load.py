@@ -1,0 +1,158 @@
+#!/usr/bin/python3
+"""Does watching the attendants' page cost the controller anything, and how far behind the
+controller is the page? Runs the simulated printer (sim.launch web:=true, its own master) and
+alternates rounds without and with N WebSocket clients of the page (each reads and parses every
+message, as the page does). Per round: the controller's state -> command latency (its
+ControllerStatus.state_to_command_latency_s while moving: p50, p99, max), the attendant_web
+process's CPU, and with clients how old the status on the page is when it arrives (the
+WebSocket message's status against the same status on /cdpr/controller_status, wall clock).
+
+    benchmark/attendant_web_load.py [--clients 20] [--seconds 40] [--rounds 2] [--speedup 2]
+
+Needs the package built and sourced (build/devel/setup.bash)."""
+import argparse
+import asyncio
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def children(pid):
+    out = []
+    try:
+        for task in os.listdir("/proc/%d/task" % pid):
+            with open("/proc/%d/task/%s/children" % (pid, task)) as stream:
+                for child in stream.read().split():
+                    out.append(int(child))
+                    out.extend(children(int(child)))
+    except OSError:
+        pass
+    return out
+
+
+def cpu_s(pid):
+    with open("/proc/%d/stat" % pid) as stream:
+        fields = stream.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+class Recorder:
+    def __init__(self):
+        import rospy
+        from cdpr_printer.msg import ControllerStatus
+        self.lock = threading.Lock()
+        self.latency = []   # (wall_s, latency_s) while moving
+        self.arrival = {}   # status stamp (s, 6 decimals) -> wall arrival
+        self.phase = None
+        moving = (ControllerStatus.PHASE_MOVING_TO_START, ControllerStatus.PHASE_PRINTING,
+                  ControllerStatus.PHASE_BETWEEN_LAYERS)
+
+        def on_status(msg):
+            now = time.time()
+            with self.lock:
+                self.phase = msg.phase
+                self.arrival[round(msg.header.stamp.to_sec(), 6)] = now
+                if msg.phase in moving and msg.state_to_command_latency_s > 0:
+                    self.latency.append((now, msg.state_to_command_latency_s))
+        rospy.Subscriber("/cdpr/controller_status", ControllerStatus, on_status, queue_size=200,
+                         tcp_nodelay=True)
+
+    def latencies(self, t0, t1):
+        with self.lock:
+            return np.array([v for t, v in self.latency if t0 <= t < t1])
+
+
+async def watch(url, clients, seconds, recorder):
+    """N clients for `seconds`; the lags of client 0's status messages (s)."""
+    import aiohttp
+    lags, stop = [], time.time() + seconds
+
+    async def client(k, session):
+        async with session.ws_connect(url.replace("http", "ws", 1) + "ws") as ws:
+            while time.time() < stop:
+                try:
+                    message = await ws.receive(timeout=max(0.1, stop - time.time()))
+                except asyncio.TimeoutError:
+                    break
+                if message.type != aiohttp.WSMsgType.TEXT:
+                    break
+                data = json.loads(message.data)
+                if k == 0 and data.get("type") == "status" and data.get("status_stamp"):
+                    arrived = time.time()
+                    with recorder.lock:
+                        ros = recorder.arrival.get(round(data["status_stamp"], 6))
+                    if ros is not None:
+                        lags.append(arrived - ros)
+    async with aiohttp.ClientSession() as session:
+        await asyncio.gather(*(client(k, session) for k in range(clients)))
+    return np.array(lags)
+
+
+def stats(values, unit=1e3):
+    if len(values) == 0:
+        return "no samples"
+    return "n %d, p50 %.3f, p99 %.3f, max %.3f ms" % (len(values), unit * np.percentile(values, 50),
+                                                      unit * np.percentile(values, 99), unit * np.max(values))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--clients", type=int, default=20)
+    parser.add_argument("--seconds", type=float, default=40.0)
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--speedup", type=float, default=2.0)
+    args = parser.parse_args()
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:%d" % port)
+    os.environ["ROS_MASTER_URI"] = env["ROS_MASTER_URI"]
+    launch = subprocess.Popen(
+        ["roslaunch", "-p", str(port), "cdpr_printer", "sim.launch", "web:=true", "web_port:=0",
+         "speedup:=%g" % args.speedup, "layers:=20", "min_self_intersections:=0",
+         "trajectory:=%s/test/data/controller_circle.yaml" % HERE],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        import rospy
+        rospy.init_node("attendant_web_load", anonymous=True)
+        recorder = Recorder()
+        deadline = time.time() + 120
+        while recorder.phase != 3 and time.time() < deadline:  # PHASE_PRINTING
+            time.sleep(0.5)
+        url = rospy.get_param("/attendant_web/url")
+        web = [p for p in children(launch.pid) if "attendant_web" in open("/proc/%d/cmdline" % p).read()][0]
+        print("printing; page %s (pid %d); %d rounds of %.0f s, %d clients, speedup %g" % (
+            url, web, args.rounds, args.seconds, args.clients, args.speedup))
+        for r in range(args.rounds):
+            for clients in (0, args.clients):
+                t0, c0 = time.time(), cpu_s(web)
+                if clients:
+                    lags = asyncio.run(watch(url, clients, args.seconds, recorder))
+                else:
+                    time.sleep(args.seconds)
+                t1, c1 = time.time(), cpu_s(web)
+                line = "round %d, %2d clients: controller latency %s; attendant_web CPU %.1f %%" % (
+                    r + 1, clients, stats(recorder.latencies(t0, t1)), 100.0 * (c1 - c0) / (t1 - t0))
+                if clients:
+                    line += "; page behind the topic: %s" % stats(lags)
+                print(line, flush=True)
+    finally:
+        os.killpg(launch.pid, signal.SIGINT)
+        launch.wait(30)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
