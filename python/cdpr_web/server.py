@@ -19,6 +19,7 @@ import json
 import logging
 import math
 import os
+import ssl
 import time
 
 from aiohttp import WSMsgType, web
@@ -297,6 +298,14 @@ class Server:
         entry = self.action_log.record(self.clock(), user, name, success, message, client)
         return web.json_response({"success": entry["success"], "message": entry["message"],
                                   "time": entry["time"]})
+
+
+def tls_context(certificate, key=""):
+    """The server's TLS: the certificate chain (PEM) and its key (PEM; "" when in the same file)."""
+    context = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+    context.minimum_version = ssl.TLSVersion.TLSv1_2
+    context.load_cert_chain(certificate, key or None)
+    return context
 
 
 async def start(server, host, port, ssl_context=None):

@@ -60,7 +60,8 @@ def duration_words(seconds):
         return "%d min %d s" % (s // 60, s % 60) if s < 600 and s % 60 else "%d min" % (s // 60)
     if s < 86400:
         return "%d h %d min" % (s // 3600, (s % 3600) // 60)
-    return "%d days %d h" % (s // 86400, (s % 86400) // 3600)
+    days = s // 86400
+    return "%d day%s %d h" % (days, "" if days == 1 else "s", (s % 86400) // 3600)
 
 
 def reason_words(reason, stop_text=""):

@@ -287,3 +287,30 @@ def test_the_pushed_json_has_no_nan():
         raise ValueError("not JSON: " + name)
     text = server.dumps({"a": float("nan"), "b": [float("inf"), 1.5, (2.0, float("-inf"))], "c": "x"})
     assert json.loads(text, parse_constant=refuse) == {"a": None, "b": [None, 1.5, [2.0, None]], "c": "x"}
+
+
+def test_https_with_a_certificate(tmp_path):
+    cert, key = str(tmp_path / "cert.pem"), str(tmp_path / "key.pem")
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", key, "-out", cert,
+                    "-days", "1", "-subj", "/CN=localhost"], check=True, capture_output=True)
+    site = Site(tmp_path, https=True)
+
+    async def body():
+        import aiohttp
+        runner = await server.start(site.server, "127.0.0.1", 0, server.tls_context(cert, key))
+        port = runner.addresses[0][1]
+        try:
+            async with aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True)) as client:
+                url = "https://127.0.0.1:%d" % port
+                r = await client.post(url + "/api/login", json={"user": "ana", "password": PASSWORD}, ssl=False)
+                assert r.status == 200 and "Secure" in r.headers["Set-Cookie"]
+                assert "Strict-Transport-Security" in r.headers
+                csrf = (await r.json())["csrf"]
+                r = await client.post(url + "/api/action/pause", json={"confirmed": True},
+                                      headers={"X-CSRF-Token": csrf}, ssl=False)
+                assert r.status == 200 and site.backend.calls == ["pause"]
+                with pytest.raises(aiohttp.ClientError):
+                    await client.get("http://127.0.0.1:%d/" % port)
+        finally:
+            await runner.cleanup()
+    run(body())

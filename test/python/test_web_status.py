@@ -100,8 +100,8 @@ def test_other_stops_and_a_silent_controller():
 
 
 def test_durations():
-    assert [words.duration_words(s) for s in (0.4, 59, 61, 600, 3 * 3600 + 20 * 60, 2 * 86400 + 3600)] == \
-        ["0 s", "59 s", "1 min 1 s", "10 min", "3 h 20 min", "2 days 1 h"]
+    assert [words.duration_words(s) for s in (0.4, 59, 61, 600, 3 * 3600 + 20 * 60, 86400 + 7200, 2 * 86400 + 3600)] == \
+        ["0 s", "59 s", "1 min 1 s", "10 min", "3 h 20 min", "1 day 2 h", "2 days 1 h"]
 
 
 def test_progress_and_the_time_left():
