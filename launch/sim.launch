@@ -17,12 +17,13 @@
   <arg name="bag" default="$(env PWD)/cdpr_sim.bag"/>
   <arg name="geometry" default="$(find cdpr_printer)/config/geometry/reference.yaml"/>
   <!-- The attendants' page on 127.0.0.1 (see exhibition.launch); in simulation the view is
-       public by default, the actions still need a user of web_users. -->
+       public by default, the actions still need a user of web_users ("": attendant_users in
+       the ROS home directory; the log likewise attendant_actions.log). -->
   <arg name="web" default="false"/>
   <arg name="web_port" default="8080"/>
-  <arg name="web_users" default="$(optenv ROS_HOME $(env HOME)/.ros)/attendant_users"/>
+  <arg name="web_users" default=""/>
   <arg name="web_public" default="true"/>
-  <arg name="web_action_log" default="$(optenv ROS_HOME $(env HOME)/.ros)/attendant_actions.log"/>
+  <arg name="web_action_log" default=""/>
   <arg name="bus_path" default="$(optenv CDPR_SOCKET_DIR /tmp)/cdpr_sim_can.sock"/>
   <arg name="min_self_intersections" default="2"/>
   <!-- false: the launch goes on without the controller (a test kills it). -->

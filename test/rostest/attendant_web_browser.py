@@ -87,12 +87,24 @@ class AttendantWeb(unittest.TestCase):
         users = rospy.get_param("/attendant_web/users_file")
         subprocess.run([tool, "add-user", "--users", users, USER, "--password-stdin"],
                        input=PASSWORD + "\n", text=True, check=True, capture_output=True)
+        # The browser starts once the printer prints: its start-up load stays out of the
+        # simulated machine's.
+        wait_for(lambda: cls.watch.phase() == ControllerStatus.PHASE_PRINTING, 60.0, 0.1)
         options = webdriver.ChromeOptions()
         options.binary_location = "/usr/bin/chromium"
         for argument in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                         "--window-size=390,844"):
+                         "--window-size=390,844", "--no-first-run", "--disable-extensions",
+                         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                         "--renderer-process-limit=1"):
             options.add_argument(argument)
+        # The browser and its driver yield to the simulated machine (they inherit the niceness).
+        niceness = os.getpriority(os.PRIO_PROCESS, 0)
+        os.setpriority(os.PRIO_PROCESS, 0, niceness + 5)
         cls.browser = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, niceness)
+        except PermissionError:  # not root: this test process stays a little nicer too
+            pass
 
     @classmethod
     def tearDownClass(cls):
@@ -132,7 +144,7 @@ class AttendantWeb(unittest.TestCase):
     def test_the_page(self):
         b = self.browser
         b.get(self.url)
-        self.assertTrue(self.page_shows("headline", "printing", 60.0), "page: " + self.text("headline"))
+        self.assertTrue(self.page_shows("headline", "printing", 10.0), "page: " + self.text("headline"))
         self.assertEqual(self.watch.phase(), ControllerStatus.PHASE_PRINTING)
 
         # A person crosses the light barrier: on the page within 1 s of the barrier's topic.
