@@ -186,6 +186,8 @@ class Server:
             try:
                 if self.poll is not None:
                     self.poll()
+                if not self.clients:
+                    continue  # nobody watches: only the view is kept up to date
                 now = self.clock()
                 key = self.view.change_key()
                 if key != last_key or now - last_push >= self.push_period_s:

@@ -81,7 +81,7 @@ class AttendantWeb(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("attendant_web_browser")
         cls.watch = Watch()
-        cls.url = wait_for(lambda: rospy.get_param("/attendant_web/url", None), 30.0, 0.2)
+        cls.url = wait_for(lambda: rospy.get_param("/attendant_web/url", None), 20.0, 0.2)
         assert cls.url, "attendant_web did not say where it serves"
         tool = os.path.join(rospkg.RosPack().get_path(PKG), "tools", "attendant_web")
         users = rospy.get_param("/attendant_web/users_file")
@@ -89,7 +89,7 @@ class AttendantWeb(unittest.TestCase):
                        input=PASSWORD + "\n", text=True, check=True, capture_output=True)
         # The browser starts once the printer prints: its start-up load stays out of the
         # simulated machine's.
-        wait_for(lambda: cls.watch.phase() == ControllerStatus.PHASE_PRINTING, 60.0, 0.1)
+        wait_for(lambda: cls.watch.phase() == ControllerStatus.PHASE_PRINTING, 45.0, 0.1)
         options = webdriver.ChromeOptions()
         options.binary_location = "/usr/bin/chromium"
         for argument in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
@@ -99,7 +99,7 @@ class AttendantWeb(unittest.TestCase):
             options.add_argument(argument)
         # The browser and its driver yield to the simulated machine (they inherit the niceness).
         niceness = os.getpriority(os.PRIO_PROCESS, 0)
-        os.setpriority(os.PRIO_PROCESS, 0, niceness + 5)
+        os.setpriority(os.PRIO_PROCESS, 0, niceness + 10)
         cls.browser = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
         try:
             os.setpriority(os.PRIO_PROCESS, 0, niceness)
@@ -114,13 +114,31 @@ class AttendantWeb(unittest.TestCase):
         return self.browser.find_element(By.ID, element_id).text
 
     def page_shows(self, element_id, words, timeout_s):
-        """The wall time at which the element's text first contains `words` (None: never)."""
+        """True once the element's text contains `words` (polled 5 times a second)."""
         try:
-            WebDriverWait(self.browser, timeout_s, poll_frequency=0.02).until(
+            WebDriverWait(self.browser, timeout_s, poll_frequency=0.2).until(
                 lambda b: words.lower() in b.find_element(By.ID, element_id).text.lower())
         except Exception:
-            return None
-        return time.time()
+            return False
+        return True
+
+    def observe(self, element_id):
+        """From now on the page notes the wall time (ms) at which each text of the element first appeared."""
+        self.browser.execute_script("""
+            var e = document.getElementById(arguments[0]);
+            window.seen = window.seen || {};
+            var seen = window.seen[arguments[0]] = {};
+            new MutationObserver(function () {
+              if (!(e.textContent in seen)) seen[e.textContent] = Date.now();
+            }).observe(e, {childList: true, characterData: true, subtree: true});""", element_id)
+
+    def shown_at(self, element_id, words, timeout_s):
+        """The wall time (s) at which the element's text first contained `words`, None: not within the timeout."""
+        def first():
+            seen = self.browser.execute_script("return window.seen[arguments[0]]", element_id)
+            times = [t for text, t in seen.items() if words.lower() in text.lower()]
+            return min(times) / 1000.0 if times else None
+        return wait_for(first, timeout_s, 0.2)
 
     def act(self, action):
         self.browser.find_element(By.CSS_SELECTOR, "[data-action=%s]" % action).click()
@@ -143,15 +161,18 @@ class AttendantWeb(unittest.TestCase):
 
     def test_the_page(self):
         b = self.browser
+        self.assertEqual(self.watch.phase(), ControllerStatus.PHASE_PRINTING,
+                         "the simulated printer does not print 45 s after the start")
         b.get(self.url)
         self.assertTrue(self.page_shows("headline", "printing", 10.0), "page: " + self.text("headline"))
         self.assertEqual(self.watch.phase(), ControllerStatus.PHASE_PRINTING)
 
         # A person crosses the light barrier: on the page within 1 s of the barrier's topic.
         inject = rospy.ServiceProxy("/sim/inject_fault", InjectFault)
+        self.observe("barrier")
         start = time.time()
         self.assertTrue(inject(fault="light_barrier", target="", duration_s=0.0, clear=False).success)
-        shown = self.page_shows("barrier", "interrupted", 5.0)
+        shown = self.shown_at("barrier", "interrupted", 5.0)
         topic = self.watch.barrier_change(True, start)
         self.assertIsNotNone(shown, "page: " + self.text("barrier"))
         self.assertIsNotNone(topic)
@@ -159,10 +180,11 @@ class AttendantWeb(unittest.TestCase):
         self.assertTrue(self.page_shows("headline", "light barrier", 2.0), "page: " + self.text("headline"))
         start = time.time()
         self.assertTrue(inject(fault="light_barrier", target="", duration_s=0.0, clear=True).success)
-        shown = self.page_shows("barrier", "clear", 5.0)
+        shown = self.shown_at("barrier", "clear", 5.0)
         topic = self.watch.barrier_change(False, start)
         self.assertIsNotNone(shown)
         self.assertLess(shown - topic, 1.0)
+        rospy.loginfo("attendant_web: the barrier on the page %.0f ms after its topic", 1e3 * (shown - topic))
         self.assertTrue(self.page_shows("headline", "resumes by itself", 2.0), "page: " + self.text("headline"))
         self.assertTrue(self.page_shows("headline", "printing", 15.0), "page: " + self.text("headline"))
 

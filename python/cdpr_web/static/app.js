@@ -47,17 +47,33 @@
     var barrier = $("barrier");
     barrier.textContent = s.barrier.text;
     barrier.className = "barrier-" + s.barrier.state;
-    showList("health", s.health, function (h) {
+    showListOnce("health", s.health, function (h) {
       return [dot(h.level), span("part", h.part + ": "), span("", h.text)];
     });
-    showList("stops", s.stops.length ? s.stops : null, function (e) {
+    showListOnce("stops", s.stops.length ? s.stops : null, function (e) {
       return [span("part", clock(e.time) + " "), span("", e.reason),
         span("muted", " \u2014 " + e.ended + (e.text ? " (" + e.text + ")" : ""))];
     });
     showActions(s.actions);
     view.b = s.b;
     addTrail(s.trail, s.trail_seq);
-    draw();
+    drawSoon();
+  }
+
+  // The lists and the drawing change slowly: rebuilt only when their data changed, the top
+  // view redrawn at most once a second (a phone's battery, the browsers of the tests).
+  var shown = {};
+  function showListOnce(id, items, render) {
+    var key = JSON.stringify(items);
+    if (shown[id] === key) return;
+    shown[id] = key;
+    showList(id, items, render);
+  }
+  var lastDraw = 0, drawTimer = null;
+  function drawSoon() {
+    if (drawTimer) return;
+    drawTimer = setTimeout(function () { drawTimer = null; lastDraw = Date.now(); draw(); },
+      Math.max(0, 1000 - (Date.now() - lastDraw)));
   }
 
   function span(cls, value) {
