@@ -12,7 +12,7 @@ ACTIONS = ("pause", "resume", "stop", "refilled", "recover")
 
 
 class PrinterView:
-    def __init__(self, supervisor, plan, floor, drive_ids=(), winch_stale_s=2.0):
+    def __init__(self, supervisor, plan, floor, drive_ids=(), winch_stale_s=2.0, presence_s=1.0):
         self.supervisor = supervisor
         self.plan = plan
         self.floor = floor
@@ -26,6 +26,8 @@ class PrinterView:
         self.barrier_wall_s = None
         self.winch = None
         self.winch_wall_s = None
+        self.heard = {}  # node id -> (rx frames, wall time they last grew; None: not seen growing yet)
+        self.presence_s = presence_s
         self.health = health.Health()
         self.stops = stops.StopHistory()
         self.trail = topview.Trail()
@@ -47,8 +49,13 @@ class PrinterView:
 
     def on_winch(self, winch, wall_s):
         """`winch`: {"safety", "safety_text", "stop_reason", "drives": [{"node_id",
-        "nmt_state", "fresh", "missed_syncs"}]}."""
+        "nmt_state", "rx_frames"}]}. A drive is present while frames keep coming from it
+        (its heartbeats even when the driver has stopped it)."""
         with self.lock:
+            for d in winch["drives"]:
+                last = self.heard.get(d["node_id"])
+                if last is None or d["rx_frames"] != last[0]:
+                    self.heard[d["node_id"]] = (d["rx_frames"], wall_s if last is not None else None)
             self.winch = winch
             self.winch_wall_s = wall_s
 
@@ -89,8 +96,11 @@ class PrinterView:
         if not self.barrier.clear(self._machine_now(wall_s)):
             return False, ("the light barrier is interrupted" if self.barrier.interrupted
                            else "the light barrier does not report")
-        absent = [d["node_id"] for d in w["drives"]
-                  if d["nmt_state"] == NMT_NOT_HEARD or not d["fresh"] or d["missed_syncs"] > 0]
+        absent = []
+        for d in w["drives"]:
+            _, grew_s = self.heard.get(d["node_id"], (0, None))
+            if d["nmt_state"] == NMT_NOT_HEARD or grew_s is None or wall_s - grew_s > self.presence_s:
+                absent.append(d["node_id"])
         if absent or not w["drives"]:
             return False, "drive %s not answering" % ", ".join(str(i) for i in absent) if absent \
                 else "the driver reports no drive"

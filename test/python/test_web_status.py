@@ -237,21 +237,35 @@ def test_recovery_is_offered_only_with_the_barrier_clear_and_every_drive_present
     plan = settings.PrintPlan("t", 0.03, 1, [[0, 0], [1, 0], [1, 1]], 3.0)
     view = model.PrinterView(SUP, plan, ((-1, 1), (-1, 1)))
     assert view.recovery(10.0) == (False, "no news from the winch driver")
-    drives = [{"node_id": i, "nmt_state": 5, "fresh": True, "missed_syncs": 0} for i in (1, 2, 3, 4)]
+    def winch(safety, frames, wall_s, stop_reason=""):
+        view.on_winch({"safety": safety, "safety_text": "", "stop_reason": stop_reason,
+                       "drives": [{"node_id": i, "nmt_state": 5, "rx_frames": n} for i, n in zip((1, 2, 3, 4), frames)]},
+                      wall_s)
+        if wall_s > 10.0:
+            view.on_barrier(False, 40.0 + wall_s, wall_s)  # the barrier keeps reporting
     view.on_status(status(phase=words.STOPPED, stop_reason="winch driver stopped"), 50.0, 10.0)
-    view.on_winch({"safety": 2, "safety_text": "enabled", "stop_reason": "", "drives": drives}, 10.0)
+    winch(2, [100] * 4, 9.0)
+    winch(2, [110] * 4, 10.0)
     assert view.recovery(10.0) == (False, "the winch driver has not stopped the drives")
-    view.on_winch({"safety": 3, "safety_text": "stopped", "stop_reason": "drive 2 heartbeat lost",
-                   "drives": drives}, 10.0)
+    winch(3, [120] * 4, 10.0, "drive 2 heartbeat lost")
     view.on_barrier(True, 50.0, 10.0)
     assert view.recovery(10.0) == (False, "the light barrier is interrupted")
     view.on_barrier(False, 50.0, 10.0)
     assert view.recovery(10.0) == (True, "")
     assert view.recovery(10.0 + 3.0) == (False, "no news from the winch driver")
-    absent = [dict(d, fresh=(d["node_id"] != 2), missed_syncs=0 if d["node_id"] != 2 else 7) for d in drives]
-    view.on_winch({"safety": 3, "safety_text": "stopped", "stop_reason": "", "drives": absent}, 10.0)
-    assert view.recovery(10.0) == (False, "drive 2 not answering")
-    snap = view.snapshot(10.0)
+    # Drive 2 heard nothing for 1.5 s: absent; the others' heartbeats keep coming.
+    winch(3, [130, 120, 130, 130], 11.0)
+    winch(3, [140, 120, 140, 140], 11.5)
+    assert view.recovery(11.5) == (False, "drive 2 not answering")
+    winch(3, [150, 121, 150, 150], 11.6)
+    assert view.recovery(11.6) == (True, "")
+    fresh_view = model.PrinterView(SUP, plan, ((-1, 1), (-1, 1)))
+    fresh_view.on_barrier(False, 50.0, 10.0)
+    fresh_view.on_winch({"safety": 3, "safety_text": "", "stop_reason": "",
+                         "drives": [{"node_id": 1, "nmt_state": 5, "rx_frames": 7}]}, 10.0)
+    assert fresh_view.recovery(10.0) == (False, "drive 1 not answering")  # not yet seen growing
+    winch(3, [160, 121, 160, 160], 12.7)
+    snap = view.snapshot(12.7)
     assert snap["actions"]["recover"] == {"offered": False, "why": "drive 2 not answering"}
     assert snap["actions"]["resume"]["offered"] and not snap["actions"]["pause"]["offered"]
     assert snap["banner"]["headline"] == "Stopped: the winch driver stopped: no reason given"
