@@ -265,6 +265,7 @@ def test_recovery_is_offered_only_with_the_barrier_clear_and_every_drive_present
                          "drives": [{"node_id": 1, "nmt_state": 5, "rx_frames": 7}]}, 10.0)
     assert fresh_view.recovery(10.0) == (False, "drive 1 not answering")  # not yet seen growing
     winch(3, [160, 121, 160, 160], 12.7)
+    view.on_status(status(phase=words.STOPPED, stop_reason="winch driver stopped"), 52.7, 12.7)
     snap = view.snapshot(12.7)
     assert snap["actions"]["recover"] == {"offered": False, "why": "drive 2 not answering"}
     assert snap["actions"]["resume"]["offered"] and not snap["actions"]["pause"]["offered"]
