@@ -33,11 +33,13 @@ class Trail:
 
 
 class HeightMap:
-    """Highest structure point per cell of the floor rectangle ((x0, x1), (y0, y1))."""
+    """Highest structure point per cell of the floor rectangle ((x0, x1), (y0, y1)); points
+    less than `min_height_m` above the floor (z = 0) are the floor itself, not structure."""
 
-    def __init__(self, floor, cell_m=0.04):
+    def __init__(self, floor, cell_m=0.04, min_height_m=0.005):
         (self.x0, x1), (self.y0, y1) = floor
         self.cell_m = cell_m
+        self.min_height_m = min_height_m
         self.nx = max(1, int(math.ceil((x1 - self.x0) / cell_m)))
         self.ny = max(1, int(math.ceil((y1 - self.y0) / cell_m)))
         self.z = np.full(self.nx * self.ny, np.nan)
@@ -46,7 +48,7 @@ class HeightMap:
     def add(self, points):
         """`points`: N x 3 (m), world frame. Points off the floor rectangle or not finite are left out."""
         p = np.asarray(points, dtype=float).reshape(-1, 3)
-        p = p[np.all(np.isfinite(p), axis=1)]
+        p = p[np.all(np.isfinite(p), axis=1) & (p[:, 2] >= self.min_height_m)]
         ix = np.floor((p[:, 0] - self.x0) / self.cell_m).astype(np.int64)
         iy = np.floor((p[:, 1] - self.y0) / self.cell_m).astype(np.int64)
         keep = (ix >= 0) & (ix < self.nx) & (iy >= 0) & (iy < self.ny)

@@ -201,7 +201,8 @@ def test_the_trail_and_the_height_map():
     assert (m.nx, m.ny) == (4, 2)
     assert m.encoded()["data"] == ""
     assert not m.add([[5.0, 5.0, 1.0]])
-    assert m.add([[-0.9, 0.1, 0.01], [-0.8, 0.2, 0.03], [0.6, 0.9, 0.05], [np.nan, 0.1, 1.0]])
+    assert not m.add([[0.5, 0.5, 0.004]])  # the floor
+    assert m.add([[-0.9, 0.1, 0.01], [-0.8, 0.2, 0.03], [0.6, 0.9, 0.05], [np.nan, 0.1, 1.0], [0.1, 0.1, 0.002]])
     e = m.encoded()
     codes = np.frombuffer(base64.b64decode(e["data"]), dtype=np.uint8)
     assert (e["z_lo"], e["z_hi"]) == (0.03, 0.05)
