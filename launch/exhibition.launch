@@ -15,8 +15,8 @@
          [web:=true|false] [web_bind:=ADDRESS] [web_port:=8080] [web_users:=FILE]
          [web_public:=false] [web_certificate:=CERT.pem web_key:=KEY.pem]
      The attendants' page (attendant_web) listens on 127.0.0.1 unless web_bind says otherwise
-     (the gallery's network: web_bind:=0.0.0.0 with a certificate); its users:
-         rosrun cdpr_printer attendant_web add-user --users FILE NAME -->
+     (the gallery's network: web_bind:=0.0.0.0 with a certificate); a user is added to
+     web_users by `rosrun cdpr_printer attendant_web add-user` (its help says how). -->
 <launch>
   <arg name="geometry" default="$(find cdpr_printer)/config/geometry/reference.yaml"/>
   <arg name="trajectory" default="$(find cdpr_printer)/config/trajectories/default.yaml"/>
