@@ -59,6 +59,7 @@ class Recorder:
         self.latency = []   # (wall_s, latency_s) while moving
         self.arrival = {}   # status stamp (s, 6 decimals) -> wall arrival
         self.phase = None
+        self.phases = []    # (wall_s, state text)
         moving = (ControllerStatus.PHASE_MOVING_TO_START, ControllerStatus.PHASE_PRINTING,
                   ControllerStatus.PHASE_BETWEEN_LAYERS)
 
@@ -66,11 +67,18 @@ class Recorder:
             now = time.time()
             with self.lock:
                 self.phase = msg.phase
+                self.phases.append((now, msg.state))
                 self.arrival[round(msg.header.stamp.to_sec(), 6)] = now
                 if msg.phase in moving and msg.state_to_command_latency_s > 0:
                     self.latency.append((now, msg.state_to_command_latency_s))
         rospy.Subscriber("/cdpr/controller_status", ControllerStatus, on_status, queue_size=200,
                          tcp_nodelay=True)
+
+    def states(self, t0, t1):
+        """The controller's states in the window: {state: share of its statuses}."""
+        with self.lock:
+            seen = [p for t, p in self.phases if t0 <= t < t1]
+        return {p: round(seen.count(p) / len(seen), 2) for p in sorted(set(seen))} if seen else {}
 
     def latencies(self, t0, t1):
         with self.lock:
@@ -148,6 +156,7 @@ def main():
                     r + 1, clients, stats(recorder.latencies(t0, t1)), 100.0 * (c1 - c0) / (t1 - t0))
                 if clients:
                     line += "; page behind the topic: %s" % stats(lags)
+                line += "; controller %s" % recorder.states(t0, t1)
                 print(line, flush=True)
     finally:
         os.killpg(launch.pid, signal.SIGINT)
