@@ -21,7 +21,6 @@ from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import WebDriverWait
-from std_msgs.msg import Bool
 
 PKG = "cdpr_printer"
 USER, PASSWORD = "tester", "a test password"
@@ -30,25 +29,18 @@ ACTIVE = (ControllerStatus.PHASE_MOVING_TO_START, ControllerStatus.PHASE_PRINTIN
 
 
 class Watch:
-    """The controller's status, the barrier's changes and the recorded actions, as they arrive (wall clock)."""
+    """The controller's phases and the recorded actions, as they arrive (wall clock)."""
 
     def __init__(self):
         self.lock = threading.Lock()
         self.statuses = []       # (wall_s, phase)
-        self.barrier = []        # (wall_s, interrupted) at each change
         self.actions = []
         rospy.Subscriber("/cdpr/controller_status", ControllerStatus, self._status, queue_size=50)
-        rospy.Subscriber("/safety/light_barrier", Bool, self._barrier, queue_size=50, tcp_nodelay=True)
         rospy.Subscriber("/cdpr/attendant_actions", AttendantAction, lambda m: self.actions.append(m))
 
     def _status(self, msg):
         with self.lock:
             self.statuses.append((time.time(), msg.phase))
-
-    def _barrier(self, msg):
-        with self.lock:
-            if not self.barrier or self.barrier[-1][1] != msg.data:
-                self.barrier.append((time.time(), msg.data))
 
     def phase(self):
         with self.lock:
@@ -58,12 +50,6 @@ class Watch:
         with self.lock:
             return [p for t, p in self.statuses if t >= wall_s]
 
-    def barrier_change(self, interrupted, after_s):
-        with self.lock:
-            for t, value in self.barrier:
-                if value == interrupted and t >= after_s:
-                    return t
-        return None
 
 
 def wait_for(condition, timeout_s, poll_s=0.02):
@@ -97,14 +83,10 @@ class AttendantWeb(unittest.TestCase):
                          "--disable-background-networking", "--disable-component-update", "--disable-sync",
                          "--renderer-process-limit=1"):
             options.add_argument(argument)
-        # The browser and its driver yield to the simulated machine (they inherit the niceness).
-        niceness = os.getpriority(os.PRIO_PROCESS, 0)
-        os.setpriority(os.PRIO_PROCESS, 0, niceness + 10)
+        # This process, the browser and its driver yield to the simulated machine (the
+        # times the test checks are taken conservatively: from before the fault's injection).
+        os.nice(10)
         cls.browser = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
-        try:
-            os.setpriority(os.PRIO_PROCESS, 0, niceness)
-        except PermissionError:  # not root: this test process stays a little nicer too
-            pass
 
     @classmethod
     def tearDownClass(cls):
@@ -167,24 +149,20 @@ class AttendantWeb(unittest.TestCase):
         self.assertTrue(self.page_shows("headline", "printing", 10.0), "page: " + self.text("headline"))
         self.assertEqual(self.watch.phase(), ControllerStatus.PHASE_PRINTING)
 
-        # A person crosses the light barrier: on the page within 1 s of the barrier's topic.
+        # A person crosses the light barrier: on the page within 1 s of the injection (and so of the topic).
         inject = rospy.ServiceProxy("/sim/inject_fault", InjectFault)
         self.observe("barrier")
         start = time.time()
         self.assertTrue(inject(fault="light_barrier", target="", duration_s=0.0, clear=False).success)
         shown = self.shown_at("barrier", "interrupted", 5.0)
-        topic = self.watch.barrier_change(True, start)
         self.assertIsNotNone(shown, "page: " + self.text("barrier"))
-        self.assertIsNotNone(topic)
-        self.assertLess(shown - topic, 1.0)
+        self.assertLess(shown - start, 1.0)
         self.assertTrue(self.page_shows("headline", "light barrier", 2.0), "page: " + self.text("headline"))
         start = time.time()
         self.assertTrue(inject(fault="light_barrier", target="", duration_s=0.0, clear=True).success)
         shown = self.shown_at("barrier", "clear", 5.0)
-        topic = self.watch.barrier_change(False, start)
-        self.assertIsNotNone(shown)
-        self.assertLess(shown - topic, 1.0)
-        rospy.loginfo("attendant_web: the barrier on the page %.0f ms after its topic", 1e3 * (shown - topic))
+        self.assertIsNotNone(shown, "page: " + self.text("barrier"))
+        self.assertLess(shown - start, 1.0)
         self.assertTrue(self.page_shows("headline", "resumes by itself", 2.0), "page: " + self.text("headline"))
         self.assertTrue(self.page_shows("headline", "printing", 15.0), "page: " + self.text("headline"))
 
