@@ -212,4 +212,4 @@ class AttendantWeb(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    rostest.rosrun(PKG, "attendant_web", AttendantWeb, sys.argv)
+    rostest.rosrun(PKG, "attendant_web_browser", AttendantWeb, sys.argv)
