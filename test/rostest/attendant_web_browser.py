@@ -65,6 +65,19 @@ def wait_for(condition, timeout_s, poll_s=0.02):
 class AttendantWeb(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
+        # The browser first, while the simulated machine boots: its start-up burst (seconds of
+        # CPU on a loaded computer) would otherwise fall on the running machine's 10 ms SYNCs.
+        # This process, the browser and its driver then yield to the machine.
+        os.nice(10)
+        options = webdriver.ChromeOptions()
+        options.binary_location = "/usr/bin/chromium"
+        for argument in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                         "--window-size=390,844", "--no-first-run", "--disable-extensions",
+                         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                         "--renderer-process-limit=1"):
+            options.add_argument(argument)
+        cls.browser = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+        cls.browser.get("about:blank")
         rospy.init_node("attendant_web_browser")
         cls.watch = Watch()
         cls.url = wait_for(lambda: rospy.get_param("/attendant_web/url", None), 20.0, 0.2)
@@ -73,20 +86,7 @@ class AttendantWeb(unittest.TestCase):
         users = rospy.get_param("/attendant_web/users_file")
         subprocess.run([tool, "add-user", "--users", users, USER, "--password-stdin"],
                        input=PASSWORD + "\n", text=True, check=True, capture_output=True)
-        # The browser starts once the printer prints: its start-up load stays out of the
-        # simulated machine's.
         wait_for(lambda: cls.watch.phase() == ControllerStatus.PHASE_PRINTING, 45.0, 0.1)
-        options = webdriver.ChromeOptions()
-        options.binary_location = "/usr/bin/chromium"
-        for argument in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                         "--window-size=390,844", "--no-first-run", "--disable-extensions",
-                         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                         "--renderer-process-limit=1"):
-            options.add_argument(argument)
-        # This process, the browser and its driver yield to the simulated machine (the
-        # times the test checks are taken conservatively: from before the fault's injection).
-        os.nice(10)
-        cls.browser = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
 
     @classmethod
     def tearDownClass(cls):
@@ -144,7 +144,7 @@ class AttendantWeb(unittest.TestCase):
     def test_the_page(self):
         b = self.browser
         self.assertEqual(self.watch.phase(), ControllerStatus.PHASE_PRINTING,
-                         "the simulated printer does not print 45 s after the start")
+                         "the simulated printer does not print 45 s after the start (phase %s)" % self.watch.phase())
         b.get(self.url)
         self.assertTrue(self.page_shows("headline", "printing", 10.0), "page: " + self.text("headline"))
         self.assertEqual(self.watch.phase(), ControllerStatus.PHASE_PRINTING)
