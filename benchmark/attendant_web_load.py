@@ -137,13 +137,18 @@ def main():
         import rospy
         rospy.init_node("attendant_web_load", anonymous=True)
         recorder = Recorder()
-        deadline = time.time() + 120
-        while recorder.phase != 3 and time.time() < deadline:  # PHASE_PRINTING
-            time.sleep(0.5)
+        deadline = time.time() + 180
+        while (recorder.phase != 3 or not rospy.has_param("/attendant_web/url")) and time.time() < deadline:
+            time.sleep(0.5)  # 3: PHASE_PRINTING
+        if recorder.phase != 3 or not rospy.has_param("/attendant_web/url"):
+            print("the simulated printer does not print (phase %s) or the page is not up" % recorder.phase)
+            return 1
         url = rospy.get_param("/attendant_web/url")
         web = [p for p in children(launch.pid) if "attendant_web" in open("/proc/%d/cmdline" % p).read()][0]
         print("printing; page %s (pid %d); %d rounds of %.0f s, %d clients, speedup %g" % (
             url, web, args.rounds, args.seconds, args.clients, args.speedup))
+        windows = {0: [], args.clients: []}
+        all_lags = []
         for r in range(args.rounds):
             for clients in (0, args.clients):
                 t0, c0 = time.time(), cpu_s(web)
@@ -152,12 +157,19 @@ def main():
                 else:
                     time.sleep(args.seconds)
                 t1, c1 = time.time(), cpu_s(web)
+                windows[clients].append((t0, t1))
+                if clients:
+                    all_lags.extend(lags)
                 line = "round %d, %2d clients: controller latency %s; attendant_web CPU %.1f %%" % (
                     r + 1, clients, stats(recorder.latencies(t0, t1)), 100.0 * (c1 - c0) / (t1 - t0))
                 if clients:
                     line += "; page behind the topic: %s" % stats(lags)
                 line += "; controller %s" % recorder.states(t0, t1)
                 print(line, flush=True)
+        for clients, spans in windows.items():
+            values = np.concatenate([recorder.latencies(t0, t1) for t0, t1 in spans])
+            print("all rounds, %2d clients: controller latency %s" % (clients, stats(values)))
+        print("all rounds: page behind the topic: %s" % stats(np.array(all_lags)))
     finally:
         os.killpg(launch.pid, signal.SIGINT)
         launch.wait(30)
