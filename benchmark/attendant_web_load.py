@@ -2,7 +2,8 @@
 """Does watching the attendants' page cost the controller anything, and how far behind the
 controller is the page? Runs the simulated printer (sim.launch web:=true, its own master) and
 alternates rounds without and with N WebSocket clients of the page (each reads and parses every
-message, as the page does). Per round: the controller's state -> command latency (its
+message, as the page does); a round that finds the machine stopped first recovers and
+resumes it (a loaded computer can latch the simulated drives). Per round: the controller's state -> command latency (its
 ControllerStatus.state_to_command_latency_s while moving: p50, p99, max), the attendant_web
 process's CPU, and with clients how old the status on the page is when it arrives (the
 WebSocket message's status against the same status on /cdpr/controller_status, wall clock).
@@ -22,9 +23,6 @@ import threading
 import time
 
 import numpy as np
-
-HERE = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
-
 
 def free_port():
     with socket.socket() as s:
@@ -111,6 +109,27 @@ async def watch(url, clients, seconds, recorder):
     return np.array(lags)
 
 
+def keep_printing(recorder, timeout_s=20.0):
+    """A loaded computer can latch the simulated drives (a SYNC answered late): recover them
+    and resume, as an attendant would, so that every round measures a moving controller."""
+    import rospy
+    from std_srvs.srv import Trigger
+    if recorder.phase in (2, 3, 4):  # moving to the start, printing, between layers
+        return True
+    for name in ("/winch/recover", "/winch/enable", "/velocity_controller/resume"):
+        try:
+            rospy.wait_for_service(name, 5.0)
+            rospy.ServiceProxy(name, Trigger)()
+        except (rospy.ROSException, rospy.ServiceException):
+            pass
+        time.sleep(1.0)
+    deadline = time.time() + timeout_s
+    while recorder.phase not in (2, 3, 4) and time.time() < deadline:
+        time.sleep(0.2)
+    print("  (the simulated machine had stopped: recovered and resumed: %s)" % (recorder.phase in (2, 3, 4)))
+    return recorder.phase in (2, 3, 4)
+
+
 def stats(values, unit=1e3):
     if len(values) == 0:
         return "no samples"
@@ -130,8 +149,7 @@ def main():
     os.environ["ROS_MASTER_URI"] = env["ROS_MASTER_URI"]
     launch = subprocess.Popen(
         ["roslaunch", "-p", str(port), "cdpr_printer", "sim.launch", "web:=true", "web_port:=0",
-         "speedup:=%g" % args.speedup, "layers:=20", "min_self_intersections:=0",
-         "trajectory:=%s/test/data/controller_circle.yaml" % HERE],
+         "speedup:=%g" % args.speedup],  # the default trajectory: 146 layers, never finished here
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         import rospy
@@ -151,6 +169,7 @@ def main():
         all_lags = []
         for r in range(args.rounds):
             for clients in (0, args.clients):
+                keep_printing(recorder)
                 t0, c0 = time.time(), cpu_s(web)
                 if clients:
                     lags = asyncio.run(watch(url, clients, args.seconds, recorder))
