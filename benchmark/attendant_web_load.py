@@ -155,15 +155,16 @@ def main():
         import rospy
         rospy.init_node("attendant_web_load", anonymous=True)
         recorder = Recorder()
-        deadline = time.time() + 180
-        while (recorder.phase != 3 or not rospy.has_param("/attendant_web/url")) and time.time() < deadline:
-            time.sleep(0.5)  # 3: PHASE_PRINTING
-        if recorder.phase != 3 or not rospy.has_param("/attendant_web/url"):
-            print("the simulated printer does not print (phase %s) or the page is not up" % recorder.phase)
+        deadline = time.time() + 60
+        while (recorder.phase not in (2, 3, 4) or not rospy.has_param("/attendant_web/url")) \
+                and time.time() < deadline:
+            time.sleep(0.5)
+        if not keep_printing(recorder) or not rospy.has_param("/attendant_web/url"):
+            print("the simulated printer does not move (phase %s) or the page is not up" % recorder.phase)
             return 1
         url = rospy.get_param("/attendant_web/url")
         web = [p for p in children(launch.pid) if "attendant_web" in open("/proc/%d/cmdline" % p).read()][0]
-        print("printing; page %s (pid %d); %d rounds of %.0f s, %d clients, speedup %g" % (
+        print("moving; page %s (pid %d); %d rounds of %.0f s, %d clients, speedup %g" % (
             url, web, args.rounds, args.seconds, args.clients, args.speedup))
         windows = {0: [], args.clients: []}
         all_lags = []
