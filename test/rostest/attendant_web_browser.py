@@ -21,6 +21,7 @@ from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import WebDriverWait
+from std_srvs.srv import Trigger
 
 PKG = "cdpr_printer"
 USER, PASSWORD = "tester", "a test password"
@@ -86,7 +87,14 @@ class AttendantWeb(unittest.TestCase):
         users = rospy.get_param("/attendant_web/users_file")
         subprocess.run([tool, "add-user", "--users", users, USER, "--password-stdin"],
                        input=PASSWORD + "\n", text=True, check=True, capture_output=True)
-        wait_for(lambda: cls.watch.phase() == ControllerStatus.PHASE_PRINTING, 45.0, 0.1)
+        printing = lambda: cls.watch.phase() == ControllerStatus.PHASE_PRINTING  # noqa: E731
+        if not wait_for(printing, 35.0, 0.1) and cls.watch.phase() == ControllerStatus.PHASE_STOPPED:
+            # A loaded computer can latch the simulated drives (a SYNC answered late): the
+            # checks below need a printing machine, so it is recovered once, as an attendant would.
+            for name in ("/winch/recover", "/winch/enable", "/velocity_controller/resume"):
+                rospy.ServiceProxy(name, Trigger)()
+                time.sleep(1.0)
+            wait_for(printing, 15.0, 0.1)
 
     @classmethod
     def tearDownClass(cls):
@@ -144,7 +152,7 @@ class AttendantWeb(unittest.TestCase):
     def test_the_page(self):
         b = self.browser
         self.assertEqual(self.watch.phase(), ControllerStatus.PHASE_PRINTING,
-                         "the simulated printer does not print 45 s after the start (phase %s)" % self.watch.phase())
+                         "the simulated printer does not print 35 s after the start (phase %s)" % self.watch.phase())
         b.get(self.url)
         self.assertTrue(self.page_shows("headline", "printing", 10.0), "page: " + self.text("headline"))
         self.assertEqual(self.watch.phase(), ControllerStatus.PHASE_PRINTING)
@@ -156,12 +164,14 @@ class AttendantWeb(unittest.TestCase):
         self.assertTrue(inject(fault="light_barrier", target="", duration_s=0.0, clear=False).success)
         shown = self.shown_at("barrier", "interrupted", 5.0)
         self.assertIsNotNone(shown, "page: " + self.text("barrier"))
+        print("attendant_web: the interrupted barrier on the page %.0f ms after the injection" % (1e3 * (shown - start)))
         self.assertLess(shown - start, 1.0)
         self.assertTrue(self.page_shows("headline", "light barrier", 2.0), "page: " + self.text("headline"))
         start = time.time()
         self.assertTrue(inject(fault="light_barrier", target="", duration_s=0.0, clear=True).success)
         shown = self.shown_at("barrier", "clear", 5.0)
         self.assertIsNotNone(shown, "page: " + self.text("barrier"))
+        print("attendant_web: the clear barrier on the page %.0f ms after the injection's end" % (1e3 * (shown - start)))
         self.assertLess(shown - start, 1.0)
         self.assertTrue(self.page_shows("headline", "resumes by itself", 2.0), "page: " + self.text("headline"))
         self.assertTrue(self.page_shows("headline", "printing", 15.0), "page: " + self.text("headline"))
