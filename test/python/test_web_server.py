@@ -12,7 +12,7 @@ import sys
 import pytest
 from aiohttp import test_utils
 
-from conftest import ROOT, TOOLS_DIR
+from conftest import TOOLS_DIR
 from cdpr_web import action_log, auth, model, server, settings, words
 
 PASSWORD = "correct horse battery"
