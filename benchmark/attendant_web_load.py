@@ -9,6 +9,7 @@ process's CPU, and with clients how old the status on the page is when it arrive
 WebSocket message's status against the same status on /cdpr/controller_status, wall clock).
 
     benchmark/attendant_web_load.py [--clients 20] [--seconds 40] [--rounds 2] [--speedup 2]
+                                    [--client-niceness 0]
 
 Needs the package built and sourced (build/devel/setup.bash)."""
 import argparse
@@ -83,10 +84,10 @@ class Recorder:
             return np.array([v for t, v in self.latency if t0 <= t < t1])
 
 
-async def watch(url, clients, seconds, recorder):
-    """N clients for `seconds`; the lags of client 0's status messages (s)."""
+async def watch(url, clients, seconds):
+    """N clients for `seconds`; [(status stamp, wall arrival)] of client 0's status messages."""
     import aiohttp
-    lags, stop = [], time.time() + seconds
+    arrivals, stop = [], time.time() + seconds
 
     async def client(k, session):
         async with session.ws_connect(url.replace("http", "ws", 1) + "ws") as ws:
@@ -99,14 +100,25 @@ async def watch(url, clients, seconds, recorder):
                     break
                 data = json.loads(message.data)
                 if k == 0 and data.get("type") == "status" and data.get("status_stamp"):
-                    arrived = time.time()
-                    with recorder.lock:
-                        ros = recorder.arrival.get(round(data["status_stamp"], 6))
-                    if ros is not None:
-                        lags.append(arrived - ros)
+                    arrivals.append((data["status_stamp"], time.time()))
     async with aiohttp.ClientSession() as session:
         await asyncio.gather(*(client(k, session) for k in range(clients)))
-    return np.array(lags)
+    return arrivals
+
+
+def watch_elsewhere(url, clients, seconds, niceness):
+    """The clients in their own process at `niceness`: the page's browsers are on phones, not on
+    the printer's computer; with 0 they compete with the printer as a local browser would."""
+    out = subprocess.run(["nice", "-n", str(niceness), sys.executable, os.path.realpath(__file__),
+                          "--clients-only", url, "--clients", str(clients), "--seconds", str(seconds)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+def lags_of(arrivals, recorder):
+    with recorder.lock:
+        ros = [(recorder.arrival.get(round(stamp, 6)), t) for stamp, t in arrivals]
+    return np.array([t - r for r, t in ros if r is not None])
 
 
 def keep_printing(recorder, timeout_s=20.0):
@@ -143,7 +155,13 @@ def main():
     parser.add_argument("--seconds", type=float, default=40.0)
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--speedup", type=float, default=2.0)
+    parser.add_argument("--client-niceness", type=int, default=0,
+                        help="the clients' process niceness (19: as if the browsers were elsewhere)")
+    parser.add_argument("--clients-only", metavar="URL", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.clients_only:
+        print(json.dumps(asyncio.run(watch(args.clients_only, args.clients, args.seconds))))
+        return 0
     port = free_port()
     env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:%d" % port)
     os.environ["ROS_MASTER_URI"] = env["ROS_MASTER_URI"]
@@ -164,8 +182,8 @@ def main():
             return 1
         url = rospy.get_param("/attendant_web/url")
         web = [p for p in children(launch.pid) if "attendant_web" in open("/proc/%d/cmdline" % p).read()][0]
-        print("moving; page %s (pid %d); %d rounds of %.0f s, %d clients, speedup %g" % (
-            url, web, args.rounds, args.seconds, args.clients, args.speedup))
+        print("moving; page %s (pid %d); %d rounds of %.0f s, %d clients at niceness %d, speedup %g" % (
+            url, web, args.rounds, args.seconds, args.clients, args.client_niceness, args.speedup))
         windows = {0: [], args.clients: []}
         all_lags = []
         for r in range(args.rounds):
@@ -173,7 +191,7 @@ def main():
                 keep_printing(recorder)
                 t0, c0 = time.time(), cpu_s(web)
                 if clients:
-                    lags = asyncio.run(watch(url, clients, args.seconds, recorder))
+                    lags = lags_of(watch_elsewhere(url, clients, args.seconds, args.client_niceness), recorder)
                 else:
                     time.sleep(args.seconds)
                 t1, c1 = time.time(), cpu_s(web)
