@@ -1,8 +1,10 @@
-"""Who may act on the printer: a users file of salted password hashes (scrypt), sessions with
-their CSRF token, and a rate limit on login attempts.
+"""Who may act on the printer: a users file of salted password hashes (PBKDF2-HMAC-SHA256),
+sessions with their CSRF token, and a rate limit on login attempts.
 
-Users file: one user a line, `name:scrypt$N$r$p$<salt, base64>$<hash, base64>`; `#` starts a
-comment. Read again whenever it changes, so an added user can log in at once."""
+Users file: one user a line, `name:pbkdf2_sha256$<iterations>$<salt, base64>$<hash, base64>`;
+`#` starts a comment. Read again whenever it changes, so an added user can log in at once.
+PBKDF2 rather than a memory-hard hash: a check sweeps no megabytes of memory beside the
+printer's real-time nodes on the same computer, it only costs CPU time (~0.3-1 s)."""
 import base64
 import collections
 import hashlib
@@ -14,7 +16,7 @@ import tempfile
 import threading
 
 NAME = re.compile(r"[A-Za-z0-9_.@-]{1,64}")
-_SCRYPT = dict(n=2 ** 14, r=8, p=1)  # ~50 ms and 16 MiB a check
+ITERATIONS = 600000  # OWASP's figure for PBKDF2-HMAC-SHA256
 _MIN_PASSWORD = 8
 
 
@@ -22,32 +24,31 @@ class UsersFileError(ValueError):
     pass
 
 
-def hash_password(password, salt=None, n=_SCRYPT["n"], r=_SCRYPT["r"], p=_SCRYPT["p"]):
+def hash_password(password, salt=None, iterations=ITERATIONS):
     salt = salt if salt is not None else secrets.token_bytes(16)
-    digest = hashlib.scrypt(password.encode("utf-8"), salt=salt, n=n, r=r, p=p, dklen=32,
-                            maxmem=2 * 128 * r * n + (1 << 20))
-    return "scrypt$%d$%d$%d$%s$%s" % (n, r, p, base64.b64encode(salt).decode(),
-                                      base64.b64encode(digest).decode())
+    digest = hashlib.pbkdf2_hmac("sha256", password.encode("utf-8"), salt, iterations)
+    return "pbkdf2_sha256$%d$%s$%s" % (iterations, base64.b64encode(salt).decode(),
+                                       base64.b64encode(digest).decode())
 
 
 def _parse_hash(text):
     parts = text.split("$")
-    if len(parts) != 6 or parts[0] != "scrypt":
-        raise ValueError("not scrypt$N$r$p$salt$hash")
-    n, r, p = (int(v) for v in parts[1:4])
-    if n < 2 or n & (n - 1) or not 1 <= r <= 64 or not 1 <= p <= 16 or n > 2 ** 20:
-        raise ValueError("scrypt parameters N=%d r=%d p=%d out of range" % (n, r, p))
-    salt = base64.b64decode(parts[4], validate=True)
-    digest = base64.b64decode(parts[5], validate=True)
+    if len(parts) != 4 or parts[0] != "pbkdf2_sha256":
+        raise ValueError("not pbkdf2_sha256$iterations$salt$hash")
+    iterations = int(parts[1])
+    if not 1000 <= iterations <= 10 ** 8:
+        raise ValueError("%d iterations out of [1000, 1e8]" % iterations)
+    salt = base64.b64decode(parts[2], validate=True)
+    digest = base64.b64decode(parts[3], validate=True)
     if len(salt) < 8 or len(digest) != 32:
         raise ValueError("salt or hash of the wrong length")
-    return n, r, p, salt, digest
+    return iterations, salt, digest
 
 
 def verify_password(password, stored):
-    n, r, p, salt, digest = _parse_hash(stored)
-    candidate = hash_password(password, salt, n, r, p).split("$")[5]
-    return hmac.compare_digest(base64.b64decode(candidate), digest)
+    iterations, salt, digest = _parse_hash(stored)
+    candidate = hashlib.pbkdf2_hmac("sha256", password.encode("utf-8"), salt, iterations)
+    return hmac.compare_digest(candidate, digest)
 
 
 def read_users(path):
@@ -76,20 +77,20 @@ def read_users(path):
     return users
 
 
-def set_user(path, name, password, n=_SCRYPT["n"]):
+def set_user(path, name, password, iterations=ITERATIONS):
     """Adds the user to the file or changes its password (the file created 0600 if absent).
-    `n`: scrypt's cost (the hash keeps it; a smaller one only for tests)."""
+    `iterations`: PBKDF2's cost (the hash keeps it; a smaller one only for tests)."""
     if not NAME.fullmatch(name or ""):
         raise UsersFileError("user name %r: letters, digits, _ . @ - only (1-64)" % name)
     if len(password) < _MIN_PASSWORD:
         raise UsersFileError("the password must have at least %d characters" % _MIN_PASSWORD)
     users = read_users(path) if os.path.exists(path) else {}
-    users[name] = hash_password(password, n=n)
+    users[name] = hash_password(password, iterations=iterations)
     directory = os.path.dirname(os.path.abspath(path))
     fd, temporary = tempfile.mkstemp(dir=directory, prefix=".users.")
     try:
         with os.fdopen(fd, "w") as stream:
-            stream.write("# attendant_web users: name:salted scrypt hash (attendant_web add-user)\n")
+            stream.write("# attendant_web users: name:salted PBKDF2-SHA256 hash (attendant_web add-user)\n")
             for user, stored in sorted(users.items()):
                 stream.write("%s:%s\n" % (user, stored))
         os.chmod(temporary, 0o600)

@@ -19,18 +19,19 @@ PASSWORD = "correct horse battery"
 
 
 def test_passwords_are_salted_hashes(tmp_path):
-    a, b = auth.hash_password(PASSWORD), auth.hash_password(PASSWORD)
-    assert a != b and a.startswith("scrypt$16384$8$1$")
+    assert auth.hash_password(PASSWORD).startswith("pbkdf2_sha256$600000$")  # the default cost
+    a, b = auth.hash_password(PASSWORD, iterations=1000), auth.hash_password(PASSWORD, iterations=1000)
+    assert a != b and a.startswith("pbkdf2_sha256$1000$")
     assert auth.verify_password(PASSWORD, a) and not auth.verify_password(PASSWORD + "!", a)
     path = str(tmp_path / "users")
-    auth.set_user(path, "ana", PASSWORD)
-    auth.set_user(path, "ben", "another password")
+    auth.set_user(path, "ana", PASSWORD, iterations=1000)
+    auth.set_user(path, "ben", "another password", iterations=1000)
     assert stat.S_IMODE(os.stat(path).st_mode) == 0o600
     text = open(path).read()
-    assert PASSWORD not in text and "ana:scrypt$" in text
+    assert PASSWORD not in text and "ana:pbkdf2_sha256$" in text
     users = auth.read_users(path)
     assert sorted(users) == ["ana", "ben"]
-    auth.set_user(path, "ana", "a new password")
+    auth.set_user(path, "ana", "a new password", iterations=1000)
     assert auth.verify_password("a new password", auth.read_users(path)["ana"])
     with pytest.raises(auth.UsersFileError, match="at least 8"):
         auth.set_user(path, "cy", "short")
@@ -40,7 +41,7 @@ def test_passwords_are_salted_hashes(tmp_path):
 
 def test_a_bad_users_file_names_its_line(tmp_path):
     path = tmp_path / "users"
-    path.write_text("# users\nana:scrypt$16384$8$1$AAAA$BBBB\n")
+    path.write_text("# users\nana:pbkdf2_sha256$600000$AAAA$BBBB\n")
     with pytest.raises(auth.UsersFileError, match=r"users:2: user ana: bad hash"):
         auth.read_users(str(path))
     path.write_text("just a line\n")
@@ -54,7 +55,7 @@ def test_the_users_file_is_read_again_when_it_changes(tmp_path):
     path = str(tmp_path / "users")
     users = auth.Users(path)
     assert "No such file" in users.problem and not users.check("ana", PASSWORD)
-    auth.set_user(path, "ana", PASSWORD)
+    auth.set_user(path, "ana", PASSWORD, iterations=1000)
     assert users.check("ana", PASSWORD) and users.problem is None
     assert not users.check("ana", "wrong password") and not users.check("bob", PASSWORD)
 
@@ -120,7 +121,7 @@ def make_view(phase=words.PRINTING):
 class Site:
     def __init__(self, tmp_path, public=True, https=False, clock=lambda: 1e9):
         self.users_path = str(tmp_path / "users")
-        auth.set_user(self.users_path, "ana", PASSWORD, n=2 ** 10)  # fast checks for the tests
+        auth.set_user(self.users_path, "ana", PASSWORD, iterations=1000)  # fast checks for the tests
         self.backend = Backend()
         self.published = []
         self.log_path = str(tmp_path / "actions.log")
