@@ -85,6 +85,8 @@ class AttendantWeb(unittest.TestCase):
         assert cls.url, "attendant_web did not say where it serves"
         tool = os.path.join(rospkg.RosPack().get_path(PKG), "tools", "attendant_web")
         users = rospy.get_param("/attendant_web/users_file")
+        if os.path.exists(users):
+            os.remove(users)  # this test's own file, left by an earlier run
         subprocess.run([tool, "add-user", "--users", users, USER, "--password-stdin"],
                        input=PASSWORD + "\n", text=True, check=True, capture_output=True)
         printing = lambda: cls.watch.phase() == ControllerStatus.PHASE_PRINTING  # noqa: E731
