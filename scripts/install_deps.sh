@@ -19,7 +19,7 @@ packages=(
   libnlopt-cxx-dev libpcl-dev libbenchmark-dev libgtest-dev libgmock-dev googletest
   nlohmann-json3-dev
   python3-numpy python3-scipy python3-matplotlib python3-yaml python3-pytest xvfb
-  python3-aiohttp chromium chromium-driver python3-selenium
+  python3-aiohttp chromium chromium-driver python3-selenium openssl
 )
 
 missing=()
