@@ -115,13 +115,17 @@ class AttendantWeb(unittest.TestCase):
         return True
 
     def observe(self, element_id):
-        """From now on the page notes the wall time (ms) at which each text of the element first appeared."""
+        """From now on the page notes the wall time (ms) at which the element's text first
+        changed to each new text (the text it has now counts only once it comes back)."""
         self.browser.execute_script("""
             var e = document.getElementById(arguments[0]);
             window.seen = window.seen || {};
             var seen = window.seen[arguments[0]] = {};
+            var last = e.textContent;
             new MutationObserver(function () {
-              if (!(e.textContent in seen)) seen[e.textContent] = Date.now();
+              if (e.textContent === last) return;
+              last = e.textContent;
+              if (!(last in seen)) seen[last] = Date.now();
             }).observe(e, {childList: true, characterData: true, subtree: true});""", element_id)
 
     def shown_at(self, element_id, words, timeout_s):
