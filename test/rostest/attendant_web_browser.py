@@ -35,6 +35,7 @@ class Watch:
     def __init__(self):
         self.lock = threading.Lock()
         self.statuses = []       # (wall_s, phase)
+        self.stop_reason = ""
         self.actions = []
         rospy.Subscriber("/cdpr/controller_status", ControllerStatus, self._status, queue_size=50)
         rospy.Subscriber("/cdpr/attendant_actions", AttendantAction, lambda m: self.actions.append(m))
@@ -42,6 +43,7 @@ class Watch:
     def _status(self, msg):
         with self.lock:
             self.statuses.append((time.time(), msg.phase))
+            self.stop_reason = msg.stop_reason
 
     def phase(self):
         with self.lock:
@@ -90,12 +92,15 @@ class AttendantWeb(unittest.TestCase):
         subprocess.run([tool, "add-user", "--users", users, USER, "--password-stdin"],
                        input=PASSWORD + "\n", text=True, check=True, capture_output=True)
         printing = lambda: cls.watch.phase() == ControllerStatus.PHASE_PRINTING  # noqa: E731
-        if not wait_for(printing, 35.0, 0.1) and cls.watch.phase() == ControllerStatus.PHASE_STOPPED:
+        latched = lambda: cls.watch.stop_reason == "winch driver stopped"  # noqa: E731
+        wait_for(lambda: printing() or latched(), 35.0, 0.1)
+        if latched():
             # A loaded computer can latch the simulated drives (a SYNC answered late): the
             # checks below need a printing machine, so it is recovered once, as an attendant would.
-            for name in ("/winch/recover", "/winch/enable", "/velocity_controller/resume"):
-                rospy.ServiceProxy(name, Trigger)()
-                time.sleep(1.0)
+            rospy.ServiceProxy("/winch/recover", Trigger)()
+            enable = rospy.ServiceProxy("/winch/enable", Trigger)
+            wait_for(lambda: enable().success, 10.0, 0.5)  # once the drives have restarted
+            rospy.ServiceProxy("/velocity_controller/resume", Trigger)()
             wait_for(printing, 15.0, 0.1)
 
     @classmethod
