@@ -69,6 +69,10 @@ def test_the_tool_adds_a_user(tmp_path):
     run = subprocess.run([sys.executable, os.path.join(TOOLS_DIR, "attendant_web"), "add-user", "--users", path,
                           "ana", "--password-stdin"], input="short\n", capture_output=True, text=True)
     assert run.returncode == 2 and "at least 8" in run.stderr
+    run = subprocess.run([sys.executable, os.path.join(TOOLS_DIR, "attendant_web"), "add-user", "--users", path,
+                          "ben", "--password-stdin", "--iterations", "1000"], input=PASSWORD + "\n",
+                         capture_output=True, text=True)
+    assert run.returncode == 0 and auth.read_users(path)["ben"].startswith("pbkdf2_sha256$1000$")
 
 
 def test_sessions_end_when_idle_or_old():

@@ -89,7 +89,7 @@ class AttendantWeb(unittest.TestCase):
         users = rospy.get_param("/attendant_web/users_file")
         if os.path.exists(users):
             os.remove(users)  # this test's own file, left by an earlier run
-        subprocess.run([tool, "add-user", "--users", users, USER, "--password-stdin"],
+        subprocess.run([tool, "add-user", "--users", users, USER, "--password-stdin", "--iterations", "1000"],
                        input=PASSWORD + "\n", text=True, check=True, capture_output=True)
         printing = lambda: cls.watch.phase() == ControllerStatus.PHASE_PRINTING  # noqa: E731
         latched = lambda: cls.watch.stop_reason == "winch driver stopped"  # noqa: E731
