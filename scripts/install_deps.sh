@@ -20,6 +20,7 @@ packages=(
   nlohmann-json3-dev
   python3-numpy python3-scipy python3-matplotlib python3-yaml python3-pytest xvfb
   python3-distributed
+  python3-aiohttp chromium chromium-driver python3-selenium openssl
 )
 
 missing=()
