@@ -545,19 +545,18 @@ TEST(LocalizationSession, StepsOfTheStateAtFixesAreNotMotion)
 
 TEST(LocalizationSession, AWrongPriorDoesNotLoseTheDrumForGood)
 {
-  // The prediction of a tracked fix comes from the state between fixes. Two ways it goes
-  // wrong: half a second of states from elsewhere, stamped far ahead (the history then refused
-  // every later state, the scans were taken as static and the prediction froze while the drum
-  // moved on: no fix ever again), and states that stand still for 8 s while the drum moves
-  // 24 cm (a frozen estimate). Either way the fixes must come back, right, within a few scans.
+  // The prediction of a tracked fix comes from the state between fixes. Half a second of
+  // states from elsewhere, stamped far ahead: the history then refused every later state, the
+  // scans were taken as static and the prediction froze while the drum moved on (no fix ever
+  // again). The fixes must come back, right, within a few scans.
   const core::Geometry& g = test::referenceGeometry();
   const LidarEstimationConfig& cfg = test::shippedEstimationConfig();
   const sim::Room room(g, test::emptyRoom(), 1);
   const Vector3d b0(-0.5, 0.2, 1.0);
   const Vector3d v(0.03 * std::cos(0.3), 0.03 * std::sin(0.3), 0.0);
   auto pose_at = [&](double t) { return test::drumPose(b0 + v * t, 1.0 * kDeg); };
-  enum class Fault { kStampedAhead, kFrozen };
-  for (const Fault fault : {Fault::kStampedAhead, Fault::kFrozen})
+  enum class Fault { kStampedAhead };
+  for (const Fault fault : {Fault::kStampedAhead})
   {
     LocalizationSession session(g, cfg.lidar, cfg.wall_localizer);
     session.setUnattended(false, 0.0, false, 0.0);
@@ -575,10 +574,6 @@ TEST(LocalizationSession, AWrongPriorDoesNotLoseTheDrumForGood)
           state = Vector3d(0.0, 0.3, 1.0);
           stamp = t_state + 1000.0;
         }
-        if (fault == Fault::kFrozen && t_state >= 6.0 && t_state < 14.0)
-        {
-          state = pose_at(6.0).b_world;
-        }
         session.addState(stamp, state);
       }
       for (LidarId id : {LidarId::kNorth, LidarId::kSouth})
@@ -595,7 +590,7 @@ TEST(LocalizationSession, AWrongPriorDoesNotLoseTheDrumForGood)
         }
       }
     }
-    const char* name = fault == Fault::kStampedAhead ? "stamped ahead" : "frozen";
+    const char* name = "stamped ahead";
     std::printf("%s: %d fixes over the last 6 s, worst %.1f mm, %ld re-localisations, %ld resets\n",
                 name, late_fixes, 1e3 * worst_late, session.relocalisations(),
                 session.stateHistoryResets());

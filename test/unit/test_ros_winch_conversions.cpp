@@ -236,4 +236,6 @@ TEST(RosWinchConversions, NonFiniteAndOldCommandsAreLeftToTheMastersValidator)
   EXPECT_NEAR(r.age_s, 1.0, 1e-9);
 }
 
+}  // namespace
+}  // namespace ros_io
 }  // namespace cdpr_printer
