@@ -16,8 +16,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 ATTEMPTS = 2  # the first and one re-run
 
 
-class Interrupted(Exception):
-    """SIGINT or SIGTERM reached the campaign."""
+class Interrupted(BaseException):
+    """SIGINT or SIGTERM reached the campaign. A BaseException, like KeyboardInterrupt: the
+    handler raises it wherever the main thread is, and no `except Exception` on the way (a
+    trajectory that does not load, a scheduler already gone) may swallow it."""
 
 
 def find_simulate(explicit=None):
@@ -125,7 +127,10 @@ def start_cluster(workers):
     """A LocalCluster of `workers` single-threaded worker processes, no dashboard."""
     import dask
     from distributed import Client, LocalCluster
-    dask.config.set({"distributed.scheduler.allowed-failures": 0})
+    # One task per worker thread, no queue on the worker: a worker that dies takes only the
+    # case it was running with it.
+    dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                     "distributed.scheduler.worker-saturation": 1.0})
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, scheduler_port=0)
     return cluster, Client(cluster)

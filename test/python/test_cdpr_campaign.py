@@ -128,6 +128,20 @@ def test_an_interrupted_campaign_resumed_gives_the_same_table(full_run, tmp_path
     assert sorted(done) == sorted(set(done)) and len(done) == 8  # no case ran twice
 
 
+def test_an_interrupt_is_not_swallowed_while_a_case_timeout_is_computed(tmp_path, monkeypatch):
+    # SIGTERM arriving while the trajectory is read used to end in `except Exception` there:
+    # the campaign ran on to its end instead of stopping.
+    from cdpr_tools import trajectory
+
+    def interrupted(path):
+        raise campaign_run.Interrupted()
+    monkeypatch.setattr(trajectory, "load", interrupted)
+    campaign = campaign_mod.load_campaign(write_campaign(tmp_path))
+    campaign.timeout_s = None
+    with pytest.raises(campaign_run.Interrupted):
+        campaign_run._case_timeout(campaign.cases[0], campaign)
+
+
 @needs_simulate
 def test_a_case_whose_worker_is_killed_runs_once_more(tmp_path):
     path = write_campaign(tmp_path, duration_s=15)
@@ -144,7 +158,7 @@ def test_a_case_whose_worker_is_killed_runs_once_more(tmp_path):
             if busy:
                 time.sleep(0.5)  # mid-case
                 pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
-                killed["task"] = processing[busy[0]][0]
+                killed["tasks"] = set(client.processing()[busy[0]])
                 os.kill(pid, signal.SIGKILL)
             time.sleep(0.05)
 
@@ -173,7 +187,8 @@ def test_a_case_whose_worker_is_killed_runs_once_more(tmp_path):
     assert killed
     assert [r["status"] for r in rows] == ["done"] * 3
     retried = [r for r in rows if r["attempts"] == 2]
-    assert len(retried) == 1 and killed["task"].startswith("cdpr-case-" + retried[0]["case_id"])
+    assert len(retried) == 1
+    assert "cdpr-case-%s-1" % retried[0]["case_id"] in killed["tasks"]
     first = [a for a in tries if a["case_id"] == retried[0]["case_id"]]
     assert [a["outcome"] for a in first] == ["failed", "done"]
     assert first[0]["reason"].startswith("worker died")
