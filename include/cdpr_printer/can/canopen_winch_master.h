@@ -18,6 +18,7 @@
 #define CDPR_PRINTER_CAN_CANOPEN_WINCH_MASTER_H
 
 #include <atomic>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -96,13 +97,23 @@ private:
   /// One receive of at most timeout_ns and what follows it (timers, the cycle's close): the
   /// receive thread's loop body, called directly in stepped mode; false on a timeout.
   bool receiveOnce(int64_t timeout_ns);
+  /// Seconds to nanoseconds, rounded.
+  static int64_t toNs(double s) { return static_cast<int64_t>(std::llround(s * 1e9)); }
   /// Machine time (ns): the monotonic clock, run time_scale times faster from construction.
   int64_t nowNs() const;
+  /// The motors' speed limit (rad/s): motor.max_speed_rpm.
+  double maxSpeedRadS() const;
   /// Factor on the heartbeat timeout and the missed-SYNC limit (>= 1, see time_scale).
   double lossScale() const;
   /// Monotonic (wall) time at which the machine clock reads machine_ns.
   int64_t wallNs(int64_t machine_ns) const;
   void handleFrame(const Frame& frame, int64_t now_ns, FrameBatch& out);
+  /// A controller's error frame: bus-off latches, a restart asks for a reopen.
+  void handleErrorFrame(const Frame& frame);
+  /// NMT error control, SDO and EMCY of drive d; false when the frame is none of these.
+  bool handleNodeService(Drive& d, const Frame& frame, int64_t now_ns, FrameBatch& out);
+  /// The drive's TPDOs (status and position, velocity): samples and the cycle's replies.
+  void handleProcessData(Drive& d, const Frame& frame, int64_t now_ns);
   void runTimers(int64_t now_ns, FrameBatch& out);
   void restartBoot(Drive& d, int64_t now_ns, FrameBatch& out);
   void latch(const char* format, ...) __attribute__((format(printf, 2, 3)));
