@@ -1,3 +1,5 @@
+// The hub's relay: peer connections, the check of every frame they send, the faults imitated
+// on the way (drop, corrupt, delay, bus-off) and the delay queue.
 #include "cdpr_printer/can/can_hub.h"
 
 #include <fcntl.h>
@@ -8,10 +10,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <sstream>
 
 #include "cdpr_printer/can/can_bus.h"
 #include "cdpr_printer/can/error_frame.h"
@@ -77,26 +77,6 @@ const char* malformed(const struct can_frame& raw, ssize_t n, char* detail, std:
     return "non-zero reserved bytes";
   }
   return nullptr;
-}
-
-/// A whole-word finite number (strtod stops silently at the first bad character).
-bool parseNumber(const std::string& word, double& value)
-{
-  char* end = nullptr;
-  value = std::strtod(word.c_str(), &end);
-  return !word.empty() && end == word.c_str() + word.size() && std::isfinite(value);
-}
-
-bool parseId(const std::string& word, int64_t& id)
-{
-  char* end = nullptr;
-  const long v = std::strtol(word.c_str(), &end, 0);
-  if (word.empty() || end == word.c_str() || *end != '\0' || v < 0 || v > 0x1FFFFFFF)
-  {
-    return false;
-  }
-  id = v;
-  return true;
 }
 }  // namespace
 
@@ -335,135 +315,6 @@ void CanHub::dropPeer(int fd, const std::string& why)
        " peers remain)");
 }
 
-void CanHub::handleControl(int fd)
-{
-  char buffer[256];
-  const ssize_t n = ::recv(fd, buffer, sizeof(buffer) - 1, MSG_DONTWAIT);
-  if (n < 0 && (errno == EAGAIN || errno == EINTR))
-  {
-    return;
-  }
-  if (n <= 0)
-  {
-    ::close(fd);
-    control_peers_.erase(std::remove(control_peers_.begin(), control_peers_.end(), fd),
-                         control_peers_.end());
-    return;
-  }
-  buffer[n] = '\0';
-  const std::string reply = command(buffer);
-  [[maybe_unused]] ssize_t sent =
-      ::send(fd, reply.data(), reply.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
-}
-
-std::string CanHub::command(const std::string& text)
-{
-  std::istringstream in(text);
-  std::string verb;
-  in >> verb;
-  std::vector<std::string> args;
-  for (std::string w; in >> w;)
-  {
-    args.push_back(w);
-  }
-  std::lock_guard<std::mutex> lock(mutex_);
-  auto count_arg = [&](std::size_t i, int& out)
-  {
-    if (i >= args.size())
-    {
-      return false;
-    }
-    char* end = nullptr;
-    const long v = std::strtol(args[i].c_str(), &end, 10);
-    if (end == args[i].c_str() || *end != '\0' || v < 0 || v > 1000000)
-    {
-      return false;
-    }
-    out = static_cast<int>(v);
-    return true;
-  };
-  // Every command takes exactly its arguments.
-  auto arity = [&](std::size_t n) { return args.size() == n; };
-  if (verb == "drop" || verb == "corrupt")
-  {
-    int n = 0;
-    int64_t id = -1;
-    if (!count_arg(0, n) || (args.size() > 1 && !parseId(args[1], id)) || args.size() > 2)
-    {
-      return "error usage: " + verb + " N [COB-ID]";
-    }
-    (verb == "drop" ? drop_next_ : corrupt_next_) = n;
-    (verb == "drop" ? drop_id_ : corrupt_id_) = id;
-    return "ok " + verb + " " + std::to_string(n);
-  }
-  if (verb == "drop_rate")
-  {
-    double p = -1.0;
-    if (!arity(1) || !parseNumber(args[0], p) || !(p >= 0.0 && p <= 1.0))
-    {
-      return "error usage: drop_rate P with 0 <= P <= 1";
-    }
-    faults_.drop_rate = p;
-    return "ok drop_rate";
-  }
-  if (verb == "delay")
-  {
-    int ms = 0;
-    if (!arity(1) || !count_arg(0, ms) || ms > 10000)
-    {
-      return "error usage: delay MS (0..10000)";
-    }
-    faults_.delay_ns = static_cast<int64_t>(ms) * 1000000;
-    return "ok delay";
-  }
-  if (verb == "busoff")
-  {
-    int ms = 0;
-    if (!arity(1) || !count_arg(0, ms) || ms > 60000)
-    {
-      return "error usage: busoff MS (0..60000)";
-    }
-    pending_busoff_ = true;
-    busoff_until_ns_ = detail::monotonicNowNs() + static_cast<int64_t>(ms) * 1000000;
-    const char c = 'b';
-    [[maybe_unused]] ssize_t w = ::write(wake_pipe_[1], &c, 1);
-    return "ok busoff";
-  }
-  if ((verb == "error_passive" || verb == "clear" || verb == "stats") && !arity(0))
-  {
-    return "error usage: " + verb + " takes no argument";
-  }
-  if (verb == "error_passive")
-  {
-    pending_error_passive_ = true;
-    const char c = 'e';
-    [[maybe_unused]] ssize_t w = ::write(wake_pipe_[1], &c, 1);
-    return "ok error_passive";
-  }
-  if (verb == "clear")
-  {
-    faults_ = HubFaults();
-    drop_next_ = corrupt_next_ = 0;
-    drop_id_ = corrupt_id_ = -1;
-    stats_.dropped += pending_.size();
-    pending_.clear();
-    return "ok clear";
-  }
-  if (verb == "stats")
-  {
-    std::ostringstream out;
-    out << "ok peers=" << stats_.peers << " relayed=" << stats_.relayed
-        << " delivered=" << stats_.delivered << " dropped=" << stats_.dropped
-        << " corrupted=" << stats_.corrupted << " delayed=" << stats_.delayed
-        << " queued=" << pending_.size() << " queue_overflows=" << stats_.queue_overflows
-        << " rejected=" << stats_.rejected << " overflows=" << stats_.peer_overflows
-        << " peers_dropped=" << stats_.peers_dropped;
-    return out.str();
-  }
-  return "error unknown command '" + verb +
-         "' (drop, drop_rate, corrupt, delay, busoff, error_passive, clear, stats)";
-}
-
 HubStats CanHub::stats() const
 {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -601,44 +452,6 @@ void CanHub::flushDue(int64_t now_ns)
     }
     deliver(p.source_fd, p.raw);
   }
-}
-
-std::string hubControl(const std::string& socket_path, const std::string& command, double timeout_s)
-{
-  const std::string path = CanHub::controlPath(socket_path);
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::strncpy(addr.sun_path, path.c_str(), sizeof(addr.sun_path) - 1);
-  const int fd = ::socket(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0);
-  if (fd < 0 || ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) < 0)
-  {
-    const int err = errno;
-    if (fd >= 0)
-    {
-      ::close(fd);
-    }
-    throw BusError("hub control " + path + ": " + std::strerror(err));
-  }
-  if (::send(fd, command.data(), command.size(), MSG_NOSIGNAL) < 0)
-  {
-    const int err = errno;
-    ::close(fd);
-    throw BusError("hub control " + path + ": send: " + std::strerror(err));
-  }
-  pollfd pfd{fd, POLLIN, 0};
-  char buffer[512];
-  if (::poll(&pfd, 1, static_cast<int>(timeout_s * 1000)) <= 0)
-  {
-    ::close(fd);
-    throw BusError("hub control " + path + ": no answer to '" + command + "'");
-  }
-  const ssize_t n = ::recv(fd, buffer, sizeof(buffer) - 1, 0);
-  ::close(fd);
-  if (n <= 0)
-  {
-    throw BusError("hub control " + path + ": connection closed");
-  }
-  return std::string(buffer, n);
 }
 
 }  // namespace can

@@ -96,6 +96,11 @@ private:
   void dropPeer(int fd, const std::string& why);
   void reject(int fd, const char* why);
   void handleControl(int fd);
+  // The commands' parts (mutex_ held): drop / corrupt N [ID]; drop_rate, delay, busoff with
+  // their one value; the stats line.
+  std::string countFaultCommand(const std::string& verb, const std::vector<std::string>& args);
+  std::string valueFaultCommand(const std::string& verb, const std::vector<std::string>& args);
+  std::string statsLine() const;
   void relay(int source_fd, const struct can_frame& raw, int64_t now_ns);
   void deliver(int source_fd, const struct can_frame& raw);
   void broadcast(const struct can_frame& raw);
