@@ -37,6 +37,38 @@ const char* protocolType(uint8_t type)
     return "error while transmitting";
   return "unspecified";
 }
+
+/// The controller status byte (data[1]) of a CAN_ERR_CRTL frame.
+void decodeControllerStatus(uint8_t s, BusErrorInfo& info)
+{
+  if (s & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW))
+  {
+    info.controller_overflow = true;
+    append(info.text, (s & CAN_ERR_CRTL_RX_OVERFLOW) ? "controller: RX buffer overflow"
+                                                     : "controller: TX buffer overflow");
+  }
+  if (s & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING))
+  {
+    info.error_warning = true;
+    append(info.text, (s & CAN_ERR_CRTL_TX_WARNING) ? "controller: TX error warning"
+                                                    : "controller: RX error warning");
+  }
+  if (s & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE))
+  {
+    info.error_passive = true;
+    append(info.text, (s & CAN_ERR_CRTL_TX_PASSIVE) ? "controller: TX error passive"
+                                                    : "controller: RX error passive");
+  }
+  if (s & CAN_ERR_CRTL_ACTIVE)
+  {
+    info.back_to_active = true;
+    append(info.text, "controller: back to error active");
+  }
+  if (s == CAN_ERR_CRTL_UNSPEC)
+  {
+    append(info.text, "controller problem (unspecified)");
+  }
+}
 }  // namespace
 
 BusErrorInfo decodeErrorFrame(const Frame& frame)
@@ -69,34 +101,7 @@ BusErrorInfo decodeErrorFrame(const Frame& frame)
   }
   if (c & CAN_ERR_CRTL)
   {
-    const uint8_t s = d[1];
-    if (s & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW))
-    {
-      info.controller_overflow = true;
-      append(info.text, (s & CAN_ERR_CRTL_RX_OVERFLOW) ? "controller: RX buffer overflow"
-                                                       : "controller: TX buffer overflow");
-    }
-    if (s & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING))
-    {
-      info.error_warning = true;
-      append(info.text, (s & CAN_ERR_CRTL_TX_WARNING) ? "controller: TX error warning"
-                                                      : "controller: RX error warning");
-    }
-    if (s & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE))
-    {
-      info.error_passive = true;
-      append(info.text, (s & CAN_ERR_CRTL_TX_PASSIVE) ? "controller: TX error passive"
-                                                      : "controller: RX error passive");
-    }
-    if (s & CAN_ERR_CRTL_ACTIVE)
-    {
-      info.back_to_active = true;
-      append(info.text, "controller: back to error active");
-    }
-    if (s == CAN_ERR_CRTL_UNSPEC)
-    {
-      append(info.text, "controller problem (unspecified)");
-    }
+    decodeControllerStatus(d[1], info);
   }
   if (c & CAN_ERR_PROT)
   {

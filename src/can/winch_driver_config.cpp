@@ -30,6 +30,154 @@ bool wholeMs(double s)
 {
   return std::abs(s * 1000.0 - std::round(s * 1000.0)) < 1e-9;
 }
+
+/// The bus URL, and the clock scale it allows.
+void validateBus(const WinchDriverConfig& c)
+{
+  if (!(c.time_scale >= 0.1 && c.time_scale <= 100.0))
+  {
+    fail(c, "time_scale", num(c.time_scale), "must be in [0.1, 100] machine s per wall s");
+  }
+  try
+  {
+    parseBusUrl(c.bus_url);
+  }
+  catch (const BusError& e)
+  {
+    fail(c, "bus", c.bus_url, e.what());
+  }
+  if (c.time_scale != 1.0 && parseBusUrl(c.bus_url).scheme != BusUrl::Scheme::kUnix)
+  {
+    fail(c, "time_scale", num(c.time_scale),
+         "must be 1 on " + c.bus_url +
+             ": an accelerated master clock is only for the simulator on a unix:// bus");
+  }
+}
+
+/// The drives' and the master's node IDs: valid and all different.
+void validateNodeIds(const WinchDriverConfig& c)
+{
+  if (c.node_ids.empty() || c.node_ids.size() > 8)
+  {
+    fail(c, "node_ids", std::to_string(c.node_ids.size()) + " IDs", "1 to 8 drives");
+  }
+  for (std::size_t i = 0; i < c.node_ids.size(); ++i)
+  {
+    if (!canopen::validNodeId(c.node_ids[i]))
+    {
+      fail(c, "node_ids", std::to_string(c.node_ids[i]), "CANopen node IDs are 1..127");
+    }
+    if (std::count(c.node_ids.begin(), c.node_ids.end(), c.node_ids[i]) > 1)
+    {
+      fail(c, "node_ids", std::to_string(c.node_ids[i]), "node IDs must be unique");
+    }
+  }
+  if (std::count(c.node_ids.begin(), c.node_ids.end(), c.master_node_id) > 0 ||
+      !canopen::validNodeId(c.master_node_id))
+  {
+    fail(c, "master_node_id", std::to_string(c.master_node_id),
+         "must be 1..127 and differ from every drive's node ID");
+  }
+}
+
+/// SYNC period, reply window, command timeout.
+void validateCycle(const WinchDriverConfig& c)
+{
+  if (!(c.sync_period_s >= 0.001 && c.sync_period_s <= 0.1))
+  {
+    fail(c, "sync_period", num(c.sync_period_s), "must be in [0.001, 0.1] s");
+  }
+  if (!(c.sync_reply_timeout_s > 0.0 && c.sync_reply_timeout_s < c.sync_period_s))
+  {
+    fail(c, "sync_reply_timeout", num(c.sync_reply_timeout_s),
+         "must be > 0 and shorter than sync_period (" + num(c.sync_period_s) + " s)");
+  }
+  if (!(c.command_timeout_s >= c.sync_period_s && c.command_timeout_s <= 10.0))
+  {
+    fail(c, "command_timeout", num(c.command_timeout_s),
+         "must be at least one sync_period and at most 10 s");
+  }
+}
+
+/// Heartbeat periods and timeouts, both ways (0x1017, 0x1016).
+void validateHeartbeats(const WinchDriverConfig& c)
+{
+  if (!(c.drive_heartbeat_period_s >= 0.01 && c.drive_heartbeat_period_s <= 10.0) ||
+      !wholeMs(c.drive_heartbeat_period_s))
+  {
+    fail(c, "drive_heartbeat_period", num(c.drive_heartbeat_period_s),
+         "must be a whole number of ms in [0.01, 10] s (0x1017 is in ms)");
+  }
+  if (!(c.heartbeat_timeout_s > c.drive_heartbeat_period_s && c.heartbeat_timeout_s <= 60.0))
+  {
+    fail(c, "heartbeat_timeout", num(c.heartbeat_timeout_s),
+         "must be longer than drive_heartbeat_period (" + num(c.drive_heartbeat_period_s) + " s)");
+  }
+  if (!(c.master_heartbeat_period_s >= 0.0) || !wholeMs(c.master_heartbeat_period_s))
+  {
+    fail(c, "master_heartbeat_period", num(c.master_heartbeat_period_s),
+         "must be >= 0, a whole number of ms");
+  }
+  if (!(c.drive_master_timeout_s >= 0.0 && c.drive_master_timeout_s <= 65.535) ||
+      !wholeMs(c.drive_master_timeout_s))
+  {
+    fail(c, "drive_master_timeout", num(c.drive_master_timeout_s),
+         "must be a whole number of ms in [0, 65.535] s (0x1016 consumer time)");
+  }
+  if (c.drive_master_timeout_s > 0.0 && !(c.master_heartbeat_period_s > 0.0 &&
+                                          c.drive_master_timeout_s > c.master_heartbeat_period_s))
+  {
+    fail(c, "drive_master_timeout", num(c.drive_master_timeout_s),
+         "needs master_heartbeat_period > 0 and shorter than this timeout");
+  }
+}
+
+/// SDO timeout and retries of the boot configuration.
+void validateSdo(const WinchDriverConfig& c)
+{
+  if (!(c.sdo_timeout_s >= 0.005 && c.sdo_timeout_s <= 5.0))
+  {
+    fail(c, "sdo_timeout", num(c.sdo_timeout_s), "must be in [0.005, 5] s");
+  }
+  if (c.sdo_retries < 0 || c.sdo_retries > 10)
+  {
+    fail(c, "sdo_retries", std::to_string(c.sdo_retries), "must be 0..10");
+  }
+}
+
+/// Command checks, stop escalation, missed SYNC limit.
+void validateCommandsAndStop(const WinchDriverConfig& c)
+{
+  if (!(c.command_speed_margin >= 0.0 && c.command_speed_margin <= 0.5))
+  {
+    fail(c, "command_speed_margin", num(c.command_speed_margin),
+         "must be in [0, 0.5] (a fraction of motor.max_speed_rpm)");
+  }
+  if (!(c.command_clock_tolerance_s >= 0.0 && c.command_clock_tolerance_s <= 1.0))
+  {
+    fail(c, "command_clock_tolerance", num(c.command_clock_tolerance_s), "must be in [0, 1] s");
+  }
+  if (!(c.stop_confirm_timeout_s >= 2.0 * c.sync_period_s && c.stop_confirm_timeout_s <= 5.0))
+  {
+    fail(c, "stop_confirm_timeout", num(c.stop_confirm_timeout_s),
+         "must be at least two sync_period (" + num(c.sync_period_s) + " s) and at most 5 s");
+  }
+  if (c.max_missed_syncs < 1)
+  {
+    fail(c, "max_missed_syncs", std::to_string(c.max_missed_syncs), "must be >= 1");
+  }
+}
+
+/// What the geometry gives: encoder resolution and the speed limit.
+void validateMotor(const WinchDriverConfig& c)
+{
+  if (c.encoder_counts_per_turn <= 0 || !(c.max_speed_rpm > 0.0) ||
+      c.max_speed_rpm * 100.0 > 2147483647.0)
+  {
+    fail(c, "geometry", num(c.max_speed_rpm),
+         "winch.encoder_counts_per_motor_turn and motor.max_speed_rpm must be positive");
+  }
+}
 }  // namespace
 
 WinchDriverConfig parseWinchDriverConfig(const core::YamlReader& root,
@@ -98,119 +246,13 @@ WinchDriverConfig loadWinchDriverConfig(const std::string& path, const core::Geo
 
 void validateWinchDriverConfig(const WinchDriverConfig& c)
 {
-  if (!(c.time_scale >= 0.1 && c.time_scale <= 100.0))
-  {
-    fail(c, "time_scale", num(c.time_scale), "must be in [0.1, 100] machine s per wall s");
-  }
-  try
-  {
-    parseBusUrl(c.bus_url);
-  }
-  catch (const BusError& e)
-  {
-    fail(c, "bus", c.bus_url, e.what());
-  }
-  if (c.time_scale != 1.0 && parseBusUrl(c.bus_url).scheme != BusUrl::Scheme::kUnix)
-  {
-    fail(c, "time_scale", num(c.time_scale),
-         "must be 1 on " + c.bus_url +
-             ": an accelerated master clock is only for the simulator on a unix:// bus");
-  }
-  if (c.node_ids.empty() || c.node_ids.size() > 8)
-  {
-    fail(c, "node_ids", std::to_string(c.node_ids.size()) + " IDs", "1 to 8 drives");
-  }
-  for (std::size_t i = 0; i < c.node_ids.size(); ++i)
-  {
-    if (!canopen::validNodeId(c.node_ids[i]))
-    {
-      fail(c, "node_ids", std::to_string(c.node_ids[i]), "CANopen node IDs are 1..127");
-    }
-    if (std::count(c.node_ids.begin(), c.node_ids.end(), c.node_ids[i]) > 1)
-    {
-      fail(c, "node_ids", std::to_string(c.node_ids[i]), "node IDs must be unique");
-    }
-  }
-  if (std::count(c.node_ids.begin(), c.node_ids.end(), c.master_node_id) > 0 ||
-      !canopen::validNodeId(c.master_node_id))
-  {
-    fail(c, "master_node_id", std::to_string(c.master_node_id),
-         "must be 1..127 and differ from every drive's node ID");
-  }
-  if (!(c.sync_period_s >= 0.001 && c.sync_period_s <= 0.1))
-  {
-    fail(c, "sync_period", num(c.sync_period_s), "must be in [0.001, 0.1] s");
-  }
-  if (!(c.sync_reply_timeout_s > 0.0 && c.sync_reply_timeout_s < c.sync_period_s))
-  {
-    fail(c, "sync_reply_timeout", num(c.sync_reply_timeout_s),
-         "must be > 0 and shorter than sync_period (" + num(c.sync_period_s) + " s)");
-  }
-  if (!(c.command_timeout_s >= c.sync_period_s && c.command_timeout_s <= 10.0))
-  {
-    fail(c, "command_timeout", num(c.command_timeout_s),
-         "must be at least one sync_period and at most 10 s");
-  }
-  if (!(c.drive_heartbeat_period_s >= 0.01 && c.drive_heartbeat_period_s <= 10.0) ||
-      !wholeMs(c.drive_heartbeat_period_s))
-  {
-    fail(c, "drive_heartbeat_period", num(c.drive_heartbeat_period_s),
-         "must be a whole number of ms in [0.01, 10] s (0x1017 is in ms)");
-  }
-  if (!(c.heartbeat_timeout_s > c.drive_heartbeat_period_s && c.heartbeat_timeout_s <= 60.0))
-  {
-    fail(c, "heartbeat_timeout", num(c.heartbeat_timeout_s),
-         "must be longer than drive_heartbeat_period (" + num(c.drive_heartbeat_period_s) + " s)");
-  }
-  if (!(c.master_heartbeat_period_s >= 0.0) || !wholeMs(c.master_heartbeat_period_s))
-  {
-    fail(c, "master_heartbeat_period", num(c.master_heartbeat_period_s),
-         "must be >= 0, a whole number of ms");
-  }
-  if (!(c.drive_master_timeout_s >= 0.0 && c.drive_master_timeout_s <= 65.535) ||
-      !wholeMs(c.drive_master_timeout_s))
-  {
-    fail(c, "drive_master_timeout", num(c.drive_master_timeout_s),
-         "must be a whole number of ms in [0, 65.535] s (0x1016 consumer time)");
-  }
-  if (c.drive_master_timeout_s > 0.0 && !(c.master_heartbeat_period_s > 0.0 &&
-                                          c.drive_master_timeout_s > c.master_heartbeat_period_s))
-  {
-    fail(c, "drive_master_timeout", num(c.drive_master_timeout_s),
-         "needs master_heartbeat_period > 0 and shorter than this timeout");
-  }
-  if (!(c.sdo_timeout_s >= 0.005 && c.sdo_timeout_s <= 5.0))
-  {
-    fail(c, "sdo_timeout", num(c.sdo_timeout_s), "must be in [0.005, 5] s");
-  }
-  if (c.sdo_retries < 0 || c.sdo_retries > 10)
-  {
-    fail(c, "sdo_retries", std::to_string(c.sdo_retries), "must be 0..10");
-  }
-  if (!(c.command_speed_margin >= 0.0 && c.command_speed_margin <= 0.5))
-  {
-    fail(c, "command_speed_margin", num(c.command_speed_margin),
-         "must be in [0, 0.5] (a fraction of motor.max_speed_rpm)");
-  }
-  if (!(c.command_clock_tolerance_s >= 0.0 && c.command_clock_tolerance_s <= 1.0))
-  {
-    fail(c, "command_clock_tolerance", num(c.command_clock_tolerance_s), "must be in [0, 1] s");
-  }
-  if (!(c.stop_confirm_timeout_s >= 2.0 * c.sync_period_s && c.stop_confirm_timeout_s <= 5.0))
-  {
-    fail(c, "stop_confirm_timeout", num(c.stop_confirm_timeout_s),
-         "must be at least two sync_period (" + num(c.sync_period_s) + " s) and at most 5 s");
-  }
-  if (c.max_missed_syncs < 1)
-  {
-    fail(c, "max_missed_syncs", std::to_string(c.max_missed_syncs), "must be >= 1");
-  }
-  if (c.encoder_counts_per_turn <= 0 || !(c.max_speed_rpm > 0.0) ||
-      c.max_speed_rpm * 100.0 > 2147483647.0)
-  {
-    fail(c, "geometry", num(c.max_speed_rpm),
-         "winch.encoder_counts_per_motor_turn and motor.max_speed_rpm must be positive");
-  }
+  validateBus(c);
+  validateNodeIds(c);
+  validateCycle(c);
+  validateHeartbeats(c);
+  validateSdo(c);
+  validateCommandsAndStop(c);
+  validateMotor(c);
 }
 
 }  // namespace can
