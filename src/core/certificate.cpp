@@ -232,6 +232,143 @@ KantorovichCertificate refuse(KantorovichCertificate c, const char* why)
   c.message = why;
   return c;
 }
+
+// 1 % for the rounding of J's entries themselves (not enclosed) and of the few lines that
+// bound beta0 and eta.
+constexpr double kSafety = 1.01;
+
+/// Why the certificate cannot even be tried on these inputs; nullptr when it can.
+const char* invalidInput(const KinematicsModel& model, const CableArray& l0_m, double mass_kg,
+                         const FkVector& x0)
+{
+  if (!x0.allFinite() || !(mass_kg > 0.0) || !std::isfinite(mass_kg) ||
+      !(model.cable.weight_per_length_n_per_m > 0.0))
+  {
+    return "invalid state for the certificate";
+  }
+  for (double l : l0_m)
+  {
+    if (!(l > 0.0) || !std::isfinite(l))
+    {
+      return "invalid L0 for the certificate";
+    }
+  }
+  return nullptr;
+}
+
+/// R, the computed inverse of the scaled Jacobian Js; delta >= |I - R Js|; beta0 >= |Js^-1|.
+struct InverseBound
+{
+  FkMatrix r_inv;
+  double delta = 0.0;
+  double beta0 = 0.0;
+};
+
+/// beta0 in round-to-nearest double arithmetic, before the rounding mode changes. Returns
+/// why it cannot be bounded, or nullptr.
+const char* inverseBound(const KinematicsModel& model, const CableArray& l0_m, double mass_kg,
+                         const FkVector& x0, const FkScaling& scaling, InverseBound* out)
+{
+  FkMatrix j;
+  if (!fkResidual(model, l0_m, mass_kg, x0, nullptr, &j))
+  {
+    return "state outside the domain (fx <= 0 or B on an axis)";
+  }
+  const FkMatrix js = scaling.row.asDiagonal() * j * scaling.col.asDiagonal();
+  const FkMatrix r_inv = js.partialPivLu().inverse();
+  if (!r_inv.allFinite())
+  {
+    return "singular Jacobian";
+  }
+  // delta >= |I - R Js|: computed residual plus the a priori bound gamma_n |R| |Js| of the
+  // rounding of the product (n = 11 terms, u = 2^-53), then a margin for the final sums.
+  const double u = std::numeric_limits<double>::epsilon() / 2.0;
+  const double gamma = (kFkSize + 2) * u / (1.0 - (kFkSize + 2) * u);
+  const FkMatrix e = FkMatrix::Identity() - r_inv * js;
+  const FkMatrix rj_abs = r_inv.cwiseAbs() * js.cwiseAbs();
+  double delta = 0.0;
+  for (int i = 0; i < kFkSize; ++i)
+  {
+    delta = std::max(delta, e.row(i).cwiseAbs().sum() + gamma * rj_abs.row(i).sum());
+  }
+  delta *= 1.0 + 1e-12;
+  if (!(delta < 0.5))
+  {
+    return "Jacobian too ill-conditioned to bound its inverse";
+  }
+  double r_norm = 0.0;
+  for (int i = 0; i < kFkSize; ++i)
+  {
+    r_norm = std::max(r_norm, r_inv.row(i).cwiseAbs().sum());
+  }
+  out->r_inv = r_inv;
+  out->delta = delta;
+  out->beta0 = kSafety * r_norm / (1.0 - delta);
+  return nullptr;
+}
+
+/// Upper bounds of the interval part: eta, K, h = beta0 K eta and the radius t* of the box
+/// (0 unless h <= 1/2); domain_ok is false when the box of radius 2 eta leaves the domain.
+struct IntervalBounds
+{
+  double eta = 0.0, k = 0.0, h = 0.0, t = 0.0;
+  bool domain_ok = true;
+};
+
+/// eta and K in interval arithmetic (rounding upward until `rounding` is destroyed).
+IntervalBounds intervalBounds(const KinematicsModel& model, const CableArray& l0_m,
+                              double mass_kg, const FkVector& x0, const FkScaling& scaling,
+                              const InverseBound& inverse)
+{
+  IntervalBounds out;
+  ProtectedInterval::traits_type::rounding rounding;
+  const I bx(x0(0)), by(x0(1)), bz(x0(2));
+  I g[kFkSize];
+  I ex(0.0), ey(0.0), ez = I(mass_kg) * model.gravity_m_per_s2;
+  for (int i = 0; i < kNumCables; ++i)
+  {
+    const CablePlaneInterval p = planeInterval(model.axis_points[i], bx, by, bz);
+    const I fx(x0(3 + 2 * i)), fz(x0(4 + 2 * i));
+    cableResidualInterval(fx, fz, l0_m[i], p.rho, p.height, model, &g[2 * i], &g[2 * i + 1]);
+    ex += fx * p.dx / p.rho;
+    ey += fx * p.dy / p.rho;
+    ez += fz;
+  }
+  g[8] = ex * scaling.row(8);
+  g[9] = ey * scaling.row(9);
+  g[10] = ez * scaling.row(10);
+  // eta >= |J^-1 G| <= |R G| / (1 - delta).
+  I rg_max(0.0);
+  for (int i = 0; i < kFkSize; ++i)
+  {
+    I acc(0.0);
+    for (int k = 0; k < kFkSize; ++k)
+    {
+      acc += inverse.r_inv(i, k) * g[k];
+    }
+    rg_max = I(std::max(hi(rg_max), mag(acc)));
+  }
+  const I eta = I(kSafety) * rg_max / (I(1.0) - inverse.delta);
+  out.eta = hi(eta);
+
+  const double k_bound = lipschitzInScope(model, l0_m, x0, scaling, 2.0 * out.eta);
+  out.domain_ok = std::isfinite(k_bound);
+  if (out.domain_ok)
+  {
+    const I k(k_bound);
+    out.k = k_bound;
+    const I h = I(inverse.beta0) * k * eta;
+    out.h = hi(h);
+    if (out.h <= 0.5)
+    {
+      // t* = (1 - sqrt(1 - 2h)) / (beta0 K) = 2 eta / (1 + sqrt(1 - 2h)), stable for K -> 0.
+      const I one_minus = I(1.0) - I(2.0) * I(out.h);
+      const I root = sqrt(I(std::max(0.0, lo(one_minus)), std::max(0.0, hi(one_minus))));
+      out.t = hi(I(2.0) * eta / (I(1.0) + root));
+    }
+  }
+  return out;
+}
 }  // namespace
 
 double fkLipschitzBound(const KinematicsModel& model, const CableArray& l0_m, double mass_kg,
@@ -248,126 +385,37 @@ KantorovichCertificate certifyFk(const KinematicsModel& model, const CableArray&
 {
   KantorovichCertificate cert;
   const FkVector x0 = packFkState(state);
-  if (!x0.allFinite() || !(mass_kg > 0.0) || !std::isfinite(mass_kg) ||
-      !(model.cable.weight_per_length_n_per_m > 0.0))
+  if (const char* why = invalidInput(model, l0_m, mass_kg, x0))
   {
-    return refuse(cert, "invalid state for the certificate");
-  }
-  for (double l : l0_m)
-  {
-    if (!(l > 0.0) || !std::isfinite(l))
-    {
-      return refuse(cert, "invalid L0 for the certificate");
-    }
-  }
-  // ---- beta0 (round-to-nearest double arithmetic, before the rounding mode changes) ----
-  FkMatrix j;
-  if (!fkResidual(model, l0_m, mass_kg, x0, nullptr, &j))
-  {
-    return refuse(cert, "state outside the domain (fx <= 0 or B on an axis)");
+    return refuse(cert, why);
   }
   const FkScaling scaling = fkScaling(mass_kg, model.gravity_m_per_s2, state);
-  const FkMatrix js = scaling.row.asDiagonal() * j * scaling.col.asDiagonal();
-  const FkMatrix r_inv = js.partialPivLu().inverse();
-  if (!r_inv.allFinite())
+  InverseBound inverse;
+  if (const char* why = inverseBound(model, l0_m, mass_kg, x0, scaling, &inverse))
   {
-    return refuse(cert, "singular Jacobian");
+    return refuse(cert, why);
   }
-  // delta >= |I - R Js|: computed residual plus the a priori bound gamma_n |R| |Js| of the
-  // rounding of the product (n = 11 terms, u = 2^-53), then a margin for the final sums.
-  const double u = std::numeric_limits<double>::epsilon() / 2.0;
-  const double gamma = (kFkSize + 2) * u / (1.0 - (kFkSize + 2) * u);
-  const FkMatrix e = FkMatrix::Identity() - r_inv * js;
-  const FkMatrix rj_abs = r_inv.cwiseAbs() * js.cwiseAbs();
-  double delta = 0.0;
-  for (int i = 0; i < kFkSize; ++i)
-  {
-    delta = std::max(delta, e.row(i).cwiseAbs().sum() + gamma * rj_abs.row(i).sum());
-  }
-  delta *= 1.0 + 1e-12;
-  if (!(delta < 0.5))
-  {
-    return refuse(cert, "Jacobian too ill-conditioned to bound its inverse");
-  }
-  double r_norm = 0.0;
-  for (int i = 0; i < kFkSize; ++i)
-  {
-    r_norm = std::max(r_norm, r_inv.row(i).cwiseAbs().sum());
-  }
-  // 1 % for the rounding of J's entries themselves (not enclosed) and of these few lines.
-  constexpr double kSafety = 1.01;
-  cert.beta0 = kSafety * r_norm / (1.0 - delta);
-
-  // ---- eta and K in interval arithmetic (rounding upward until `rounding` is destroyed) --
-  double eta_hi = 0.0, k_hi = 0.0, h_hi = 0.0, t_hi = 0.0;
-  bool domain_ok = true;
-  {
-    ProtectedInterval::traits_type::rounding rounding;
-    const I bx(x0(0)), by(x0(1)), bz(x0(2));
-    I g[kFkSize];
-    I ex(0.0), ey(0.0), ez = I(mass_kg) * model.gravity_m_per_s2;
-    for (int i = 0; i < kNumCables; ++i)
-    {
-      const CablePlaneInterval p = planeInterval(model.axis_points[i], bx, by, bz);
-      const I fx(x0(3 + 2 * i)), fz(x0(4 + 2 * i));
-      cableResidualInterval(fx, fz, l0_m[i], p.rho, p.height, model, &g[2 * i], &g[2 * i + 1]);
-      ex += fx * p.dx / p.rho;
-      ey += fx * p.dy / p.rho;
-      ez += fz;
-    }
-    g[8] = ex * scaling.row(8);
-    g[9] = ey * scaling.row(9);
-    g[10] = ez * scaling.row(10);
-    // eta >= |J^-1 G| <= |R G| / (1 - delta).
-    I rg_max(0.0);
-    for (int i = 0; i < kFkSize; ++i)
-    {
-      I acc(0.0);
-      for (int k = 0; k < kFkSize; ++k)
-      {
-        acc += r_inv(i, k) * g[k];
-      }
-      rg_max = I(std::max(hi(rg_max), mag(acc)));
-    }
-    const I eta = I(kSafety) * rg_max / (I(1.0) - delta);
-    eta_hi = hi(eta);
-
-    const double k_bound = lipschitzInScope(model, l0_m, x0, scaling, 2.0 * eta_hi);
-    domain_ok = std::isfinite(k_bound);
-    if (domain_ok)
-    {
-      const I k(k_bound);
-      k_hi = k_bound;
-      const I h = I(cert.beta0) * k * eta;
-      h_hi = hi(h);
-      if (h_hi <= 0.5)
-      {
-        // t* = (1 - sqrt(1 - 2h)) / (beta0 K) = 2 eta / (1 + sqrt(1 - 2h)), stable for K -> 0.
-        const I one_minus = I(1.0) - I(2.0) * I(h_hi);
-        const I root = sqrt(I(std::max(0.0, lo(one_minus)), std::max(0.0, hi(one_minus))));
-        t_hi = hi(I(2.0) * eta / (I(1.0) + root));
-      }
-    }
-  }
-  cert.eta = eta_hi;
-  cert.lipschitz = k_hi;
-  cert.h = h_hi;
-  if (!domain_ok)
+  cert.beta0 = inverse.beta0;
+  const IntervalBounds bounds = intervalBounds(model, l0_m, mass_kg, x0, scaling, inverse);
+  cert.eta = bounds.eta;
+  cert.lipschitz = bounds.k;
+  cert.h = bounds.h;
+  if (!bounds.domain_ok)
   {
     return refuse(cert, "the Kantorovich box leaves the domain (fx <= 0)");
   }
-  if (!std::isfinite(h_hi) || !(h_hi <= 0.5))
+  if (!std::isfinite(bounds.h) || !(bounds.h <= 0.5))
   {
     return refuse(cert, "Kantorovich condition beta0 K eta <= 1/2 fails");
   }
-  cert.radius_scaled = t_hi;
-  cert.radius_m = t_hi;
+  cert.radius_scaled = bounds.t;
+  cert.radius_m = bounds.t;
   double max_force_scale = 0.0;
   for (int i = 0; i < kNumCables; ++i)
   {
     max_force_scale = std::max(max_force_scale, scaling.col(4 + 2 * i));
   }
-  cert.radius_n = t_hi * max_force_scale * (1.0 + 1e-15);
+  cert.radius_n = bounds.t * max_force_scale * (1.0 + 1e-15);
   cert.certified = true;
   cert.message = "certified";
   return cert;

@@ -86,12 +86,9 @@ std::string vectorText(const Eigen::Vector3d& v)
   return "[" + formatNumber(v.x()) + ", " + formatNumber(v.y()) + ", " + formatNumber(v.z()) + "]";
 }
 
-Geometry readGeometry(const YamlReader& root)
+/// cable: its data, and the stiffness and weight per length they give (needs gravity).
+void readCable(const YamlReader& root, Geometry& g)
 {
-  Geometry g;
-  g.source = root.file();
-  g.gravity_m_per_s2 = root.inRange("gravity", 9.7, 9.9);
-
   const YamlReader cable = root.child("cable");
   g.cable.diameter_m = cable.inRange("diameter", 1e-4, 0.05);
   g.cable.young_modulus_pa = cable.inRange("young_modulus", 1e8, 1e12);
@@ -100,9 +97,12 @@ Geometry readGeometry(const YamlReader& root)
       g.cable.young_modulus_pa * M_PI * g.cable.diameter_m * g.cable.diameter_m / 4.0;
   g.cable.weight_per_length_n_per_m = g.cable.linear_density_kg_per_m * g.gravity_m_per_s2;
   g.cable.max_tension_n = cable.inRange("max_tension", 1.0, 1e6, kDefaultMaxTensionN);
+}
 
-  g.pulley_radius_m = root.child("pulley").inRange("radius", 1e-3, 0.5);
-
+/// cables: name, pulley axis point A and winch A0 of each, the pulleys apart (needs the
+/// pulley radius).
+void readAnchors(const YamlReader& root, Geometry& g)
+{
   const std::vector<YamlReader> cables = root.sequence("cables");
   if (cables.size() != static_cast<std::size_t>(kNumCables))
   {
@@ -151,7 +151,11 @@ Geometry readGeometry(const YamlReader& root)
       }
     }
   }
+}
 
+/// winch: reduction, encoder, drum (needs the cable).
+void readWinch(const YamlReader& root, Geometry& g)
+{
   const YamlReader winch = root.child("winch");
   g.winch.reduction = winch.inRange("reduction", 1e-4, 1.0);
   g.winch.encoder_counts_per_motor_turn =
@@ -163,11 +167,19 @@ Geometry readGeometry(const YamlReader& root)
     winch.fail("drum_width", "narrower than the cable diameter");
   }
   g.winch.capacity_m = winch.inRange("capacity", 1.0, 1e5);
+}
 
+/// motor: speed limit and torque.
+void readMotor(const YamlReader& root, Geometry& g)
+{
   const YamlReader motor = root.child("motor");
   g.motor.max_speed_rpm = motor.inRange("max_speed_rpm", 1.0, 1e5);
   g.motor.nominal_torque_nm = motor.inRange("nominal_torque", 1e-4, 1e3);
+}
 
+/// platform: the drum, its valve, the mass range and the lidar mounts.
+void readPlatform(const YamlReader& root, Geometry& g)
+{
   const YamlReader platform = root.child("platform");
   g.platform.empty_mass_kg = platform.inRange("empty_mass", 0.1, 1000.0);
   g.platform.powder_capacity_kg = platform.inRange("powder_capacity", 0.0, 1000.0);
@@ -196,7 +208,11 @@ Geometry readGeometry(const YamlReader& root)
   g.platform.lidar_north = readLidar(platform, "lidar_north", reach);
   g.platform.lidar_south = readLidar(platform, "lidar_south", reach);
   g.platform.lidar_vertical = readLidar(platform, "lidar_vertical", reach);
+}
 
+/// walls: WEST, EAST, NORTH planes facing into the room, the EAST window.
+void readWalls(const YamlReader& root, Geometry& g)
+{
   const YamlReader walls = root.child("walls");
   g.walls.west = readWall(walls, "WEST");
   g.walls.east = readWall(walls, "EAST");
@@ -218,7 +234,11 @@ Geometry readGeometry(const YamlReader& root)
   const Eigen::Vector2d window_z = window.interval("z");
   g.walls.east_window = {window_y[0], window_y[1], window_z[0], window_z[1],
                          window.inRange("depth", 0.0, 2.0)};
+}
 
+/// workspace: the box B stays in, above the floor.
+void readWorkspace(const YamlReader& root, Geometry& g)
+{
   const YamlReader workspace = root.child("workspace");
   const Eigen::Vector2d wx = workspace.interval("x");
   const Eigen::Vector2d wy = workspace.interval("y");
@@ -233,6 +253,21 @@ Geometry readGeometry(const YamlReader& root)
   {
     workspace.fail("z", wz[0], "B must stay above the floor (z > 0)");
   }
+}
+
+Geometry readGeometry(const YamlReader& root)
+{
+  Geometry g;
+  g.source = root.file();
+  g.gravity_m_per_s2 = root.inRange("gravity", 9.7, 9.9);
+  readCable(root, g);
+  g.pulley_radius_m = root.child("pulley").inRange("radius", 1e-3, 0.5);
+  readAnchors(root, g);
+  readWinch(root, g);
+  readMotor(root, g);
+  readPlatform(root, g);
+  readWalls(root, g);
+  readWorkspace(root, g);
   root.rejectUnknownKeys();
   return g;
 }

@@ -269,30 +269,11 @@ const char* toString(FkMethod method)
   return "unknown";
 }
 
-FkResult solveFkFromPose(const KinematicsModel& model, const CableArray& l0_m, double mass_kg,
-                         const Eigen::Vector3d& guess_b, const FkOptions& options)
+namespace
 {
-  FkResult result;
-  result.state.b_m = guess_b;
-  if (!validInputs(model, l0_m, mass_kg, &result))
-  {
-    return result;
-  }
-  if (!guess_b.allFinite())
-  {
-    result.message = "non-finite guess";
-    return result;
-  }
-  const double load_n = mass_kg * model.gravity_m_per_s2;
-  const double f_ref = 0.5 * load_n;
-  const IkResult ik = solveIkAnywhere(model, guess_b, mass_kg);
-  if (ik.count == 0)
-  {
-    result.status = KinematicsStatus::kNoConvergence;
-    result.message = "no triplet IK at the guessed pose to start from";
-    return result;
-  }
-  // Try the triplets whose IK lengths are closest to the given ones first.
+/// The triplets of `ik`, best first: those whose IK lengths are closest to the given ones.
+std::array<int, 4> tripletOrder(const IkResult& ik, const CableArray& l0_m)
+{
   std::array<double, 4> score{};
   std::array<int, 4> order{{0, 1, 2, 3}};
   for (int s = 0; s < ik.count; ++s)
@@ -310,62 +291,98 @@ FkResult solveFkFromPose(const KinematicsModel& model, const CableArray& l0_m, d
       std::swap(order[b], order[b - 1]);
     }
   }
+  return order;
+}
 
+/// The continuation from one triplet's IK at the guessed pose into *x (all four cables);
+/// Newton iterations are added to *iterations. False when a stage does not converge.
+bool continueFromTriplet(const KinematicsModel& model, const CableArray& l0_m, double load_n,
+                         const Eigen::Vector3d& guess_b, const TripletIkSolution& sol,
+                         const NewtonOptions& newton, FkVector* x, int* iterations)
+{
+  const double f_ref = 0.5 * load_n;
+  // Stage 1: the triplet alone (9 equations), from its IK forces at the guessed pose.
+  std::array<double, 3> l0_t;
+  Eigen::Matrix<double, 9, 1> x9;
+  x9.head<3>() = guess_b;
+  for (int k = 0; k < 3; ++k)
+  {
+    l0_t[k] = l0_m[sol.taut[k]];
+    x9(3 + 2 * k) = sol.cables[k].fx_n;
+    x9(4 + 2 * k) = sol.cables[k].fz_n;
+  }
+  auto eval9 = [&](const Eigen::Matrix<double, 9, 1>& x, Eigen::Matrix<double, 9, 1>& r,
+                   Eigen::Matrix<double, 9, 9>& j)
+  { return residualN<3>(model, sol.taut, l0_t, load_n, x, r, &j); };
+  const NewtonReport rep9 = dampedNewton<9>(eval9, x9, scalingColumns<3>(x9, f_ref),
+                                            scalingRows<3>(f_ref), positiveMask<3>(), newton);
+  *iterations += rep9.iterations;
+  if (!rep9.converged)
+  {
+    return false;
+  }
+  // Stage 2: the fourth cable at that pose, then all four together.
+  int missing = 0;
+  while (missing == sol.taut[0] || missing == sol.taut[1] || missing == sol.taut[2])
+  {
+    ++missing;
+  }
+  const CablePlane plane = cablePlane(model.axis_points[missing], x9.head<3>());
+  const CatenarySolution fourth =
+      solvePulleyCable(plane, l0_m[missing], model.pulley_radius_m, model.cable);
+  if (!fourth.ok())
+  {
+    return false;
+  }
+  x->head<3>() = x9.head<3>();
+  for (int k = 0; k < 3; ++k)
+  {
+    (*x)(3 + 2 * sol.taut[k]) = x9(3 + 2 * k);
+    (*x)(4 + 2 * sol.taut[k]) = x9(4 + 2 * k);
+  }
+  (*x)(3 + 2 * missing) = fourth.fx_n;
+  (*x)(4 + 2 * missing) = fourth.fz_n;
+  auto eval = [&](const FkVector& xx, FkVector& r, FkMatrix& j)
+  { return residualN<4>(model, kAllCables, l0_m, load_n, xx, r, &j); };
+  const NewtonReport rep = dampedNewton<kFkSize>(
+      eval, *x, scalingColumns<4>(*x, f_ref), scalingRows<4>(f_ref), positiveMask<4>(), newton);
+  *iterations += rep.iterations;
+  return rep.converged;
+}
+}  // namespace
+
+FkResult solveFkFromPose(const KinematicsModel& model, const CableArray& l0_m, double mass_kg,
+                         const Eigen::Vector3d& guess_b, const FkOptions& options)
+{
+  FkResult result;
+  result.state.b_m = guess_b;
+  if (!validInputs(model, l0_m, mass_kg, &result))
+  {
+    return result;
+  }
+  if (!guess_b.allFinite())
+  {
+    result.message = "non-finite guess";
+    return result;
+  }
+  const double load_n = mass_kg * model.gravity_m_per_s2;
+  const IkResult ik = solveIkAnywhere(model, guess_b, mass_kg);
+  if (ik.count == 0)
+  {
+    result.status = KinematicsStatus::kNoConvergence;
+    result.message = "no triplet IK at the guessed pose to start from";
+    return result;
+  }
+  const std::array<int, 4> order = tripletOrder(ik, l0_m);
   NewtonOptions newton;
   newton.max_iterations = options.max_iterations;
   FkResult rejected;
   bool have_rejected = false;
   for (int o = 0; o < ik.count; ++o)
   {
-    const TripletIkSolution& sol = ik.solutions[order[o]];
-    // Stage 1: the triplet alone (9 equations), from its IK forces at the guessed pose.
-    std::array<double, 3> l0_t;
-    Eigen::Matrix<double, 9, 1> x9;
-    x9.head<3>() = guess_b;
-    for (int k = 0; k < 3; ++k)
-    {
-      l0_t[k] = l0_m[sol.taut[k]];
-      x9(3 + 2 * k) = sol.cables[k].fx_n;
-      x9(4 + 2 * k) = sol.cables[k].fz_n;
-    }
-    auto eval9 = [&](const Eigen::Matrix<double, 9, 1>& x, Eigen::Matrix<double, 9, 1>& r,
-                     Eigen::Matrix<double, 9, 9>& j)
-    { return residualN<3>(model, sol.taut, l0_t, load_n, x, r, &j); };
-    const NewtonReport rep9 = dampedNewton<9>(eval9, x9, scalingColumns<3>(x9, f_ref),
-                                              scalingRows<3>(f_ref), positiveMask<3>(), newton);
-    result.iterations += rep9.iterations;
-    if (!rep9.converged)
-    {
-      continue;
-    }
-    // Stage 2: the fourth cable at that pose, then all four together.
-    int missing = 0;
-    while (missing == sol.taut[0] || missing == sol.taut[1] || missing == sol.taut[2])
-    {
-      ++missing;
-    }
-    const CablePlane plane = cablePlane(model.axis_points[missing], x9.head<3>());
-    const CatenarySolution fourth =
-        solvePulleyCable(plane, l0_m[missing], model.pulley_radius_m, model.cable);
-    if (!fourth.ok())
-    {
-      continue;
-    }
     FkVector x;
-    x.head<3>() = x9.head<3>();
-    for (int k = 0; k < 3; ++k)
-    {
-      x(3 + 2 * sol.taut[k]) = x9(3 + 2 * k);
-      x(4 + 2 * sol.taut[k]) = x9(4 + 2 * k);
-    }
-    x(3 + 2 * missing) = fourth.fx_n;
-    x(4 + 2 * missing) = fourth.fz_n;
-    auto eval = [&](const FkVector& xx, FkVector& r, FkMatrix& j)
-    { return residualN<4>(model, kAllCables, l0_m, load_n, xx, r, &j); };
-    const NewtonReport rep = dampedNewton<kFkSize>(
-        eval, x, scalingColumns<4>(x, f_ref), scalingRows<4>(f_ref), positiveMask<4>(), newton);
-    result.iterations += rep.iterations;
-    if (!rep.converged)
+    if (!continueFromTriplet(model, l0_m, load_n, guess_b, ik.solutions[order[o]], newton, &x,
+                             &result.iterations))
     {
       continue;
     }

@@ -100,6 +100,141 @@ Eigen::Vector2d pulleyCableResidual(double fx_n, double fz_n, double l0_m, const
   return r;
 }
 
+namespace
+{
+/// One cable over its pulley: the plane of B, L0, the wheel, the cable.
+struct PulleyCableProblem
+{
+  const CablePlane& plane;
+  double l0_m;
+  double radius_m;
+  const CableParameters& cable;
+};
+
+/// Closure residual and its (fx, fz) Jacobian at forces f; false outside the domain fx > 0.
+bool closure(const PulleyCableProblem& p, const Eigen::Vector2d& f, Eigen::Vector2d& res,
+             Eigen::Matrix2d& jac)
+{
+  if (!(f(0) > 0.0))
+  {
+    return false;
+  }
+  Eigen::Matrix<double, 2, 3> j3;
+  res = pulleyCableResidual(f(0), f(1), p.l0_m, p.plane, p.radius_m, p.cable, &j3);
+  jac = j3.leftCols<2>();
+  return true;
+}
+
+/// Damped Newton on the closure from the forces of *sol (the two-point solution at the
+/// ideal exit point); *sol receives the forces and the iterations. True when the closure
+/// holds to tol.
+bool newtonOnClosure(const PulleyCableProblem& p, double tol, CatenarySolution* sol)
+{
+  Eigen::Vector2d x(sol->fx_n, sol->fz_n);
+  auto eval = [&](const Eigen::Vector2d& f, Eigen::Vector2d& res, Eigen::Matrix2d& jac)
+  { return closure(p, f, res, jac); };
+  const double t = std::hypot(x(0), x(1));
+  const Eigen::Vector2d col(t, t);
+  const Eigen::Vector2d row(1.0, 1.0);
+  const Eigen::Matrix<bool, 2, 1> positive(true, false);
+  NewtonOptions options;
+  options.max_iterations = 50;
+  options.step_tolerance = 1e-13;
+  const NewtonReport report = dampedNewton<2>(eval, x, col, row, positive, options);
+  sol->iterations += report.iterations;
+  sol->fx_n = x(0);
+  sol->fz_n = x(1);
+  Eigen::Vector2d r;
+  Eigen::Matrix2d unused;
+  closure(p, x, r, unused);
+  return r.lpNorm<Eigen::Infinity>() <= tol;
+}
+
+/// The fallback: a 1-D problem in the exit angle. For a fixed alpha the two-point problem is
+/// well posed; g(alpha) = alpha - exit angle of that solution. Near-straight cables (L0
+/// within ~0.5 mm of the straight length, tens of newtons) can have two roots and a fold
+/// that stalls Newton; bracket the root nearest the ideal angle and bisect. Sets the
+/// forces, status and message of *sol.
+void bisectExitAngle(const PulleyCableProblem& p, double ideal_alpha_rad, double tol,
+                     CatenarySolution* sol)
+{
+  auto g = [&](double alpha, CatenarySolution* out)
+  {
+    const Eigen::Vector2d u = pulleyExitPoint(alpha, p.radius_m);
+    *out = solveCatenaryTwoPoint(p.plane.rho_m - u.x(), p.plane.height_m - u.y(), p.l0_m, p.cable);
+    return out->ok() ? alpha - pulleyExitAngle(out->fx_n, out->fz_n, p.l0_m,
+                                               p.cable.weight_per_length_n_per_m)
+                     : std::numeric_limits<double>::quiet_NaN();
+  };
+  CatenarySolution at;
+  const double g0 = g(ideal_alpha_rad, &at);
+  double lo = ideal_alpha_rad, hi = ideal_alpha_rad, g_lo = g0, g_hi = g0;
+  bool bracketed = false;
+  for (int k = 1; k <= 60 && !bracketed && std::isfinite(g0); ++k)
+  {
+    for (int sign : {-1, 1})
+    {
+      const double a = ideal_alpha_rad + sign * 0.01 * k;
+      const double ga = g(a, &at);
+      const double a_prev = ideal_alpha_rad + sign * 0.01 * (k - 1);
+      const double g_prev = k == 1 ? g0 : g(a_prev, &at);
+      if (std::isfinite(ga) && std::isfinite(g_prev) && (ga <= 0.0) != (g_prev <= 0.0))
+      {
+        lo = std::min(a, a_prev);
+        hi = std::max(a, a_prev);
+        g_lo = sign < 0 ? ga : g_prev;
+        g_hi = sign < 0 ? g_prev : ga;
+        bracketed = true;
+        break;
+      }
+    }
+  }
+  if (!bracketed)
+  {
+    sol->status = CatenaryStatus::kNoConvergence;
+    sol->message = "pulley cable closure did not converge";
+    return;
+  }
+  for (int it = 0; it < 80 && hi - lo > 1e-15; ++it)
+  {
+    const double mid = 0.5 * (lo + hi);
+    const double gm = g(mid, &at);
+    if (!std::isfinite(gm))
+    {
+      break;
+    }
+    if ((gm <= 0.0) == (g_lo <= 0.0))
+    {
+      lo = mid;
+      g_lo = gm;
+    }
+    else
+    {
+      hi = mid;
+      g_hi = gm;
+    }
+  }
+  (void)g_hi;
+  g(0.5 * (lo + hi), &at);
+  const Eigen::Vector2d x(at.fx_n, at.fz_n);
+  Eigen::Vector2d r;
+  Eigen::Matrix2d unused;
+  closure(p, x, r, unused);
+  sol->fx_n = x(0);
+  sol->fz_n = x(1);
+  if (at.ok() && r.lpNorm<Eigen::Infinity>() <= tol)
+  {
+    sol->status = CatenaryStatus::kOk;
+    sol->message = "ok";
+  }
+  else
+  {
+    sol->status = CatenaryStatus::kNoConvergence;
+    sol->message = "pulley cable closure did not converge";
+  }
+}
+}  // namespace
+
 CatenarySolution solvePulleyCable(const CablePlane& plane, double l0_m, double radius_m,
                                   const CableParameters& cable)
 {
@@ -128,115 +263,15 @@ CatenarySolution solvePulleyCable(const CablePlane& plane, double l0_m, double r
   {
     return sol;
   }
-  Eigen::Vector2d x(sol.fx_n, sol.fz_n);
-  auto eval = [&](const Eigen::Vector2d& f, Eigen::Vector2d& res, Eigen::Matrix2d& jac)
-  {
-    if (!(f(0) > 0.0))
-    {
-      return false;
-    }
-    Eigen::Matrix<double, 2, 3> j3;
-    res = pulleyCableResidual(f(0), f(1), l0_m, plane, radius_m, cable, &j3);
-    jac = j3.leftCols<2>();
-    return true;
-  };
-  const double t = std::hypot(x(0), x(1));
-  const Eigen::Vector2d col(t, t);
-  const Eigen::Vector2d row(1.0, 1.0);
-  const Eigen::Matrix<bool, 2, 1> positive(true, false);
-  NewtonOptions options;
-  options.max_iterations = 50;
-  options.step_tolerance = 1e-13;
-  const NewtonReport report = dampedNewton<2>(eval, x, col, row, positive, options);
-  sol.iterations += report.iterations;
-  sol.fx_n = x(0);
-  sol.fz_n = x(1);
-  Eigen::Vector2d r;
-  Eigen::Matrix2d unused;
-  eval(x, r, unused);
+  const PulleyCableProblem problem{plane, l0_m, radius_m, cable};
   const double tol = 1e-10 * std::max(1.0, ideal.length_m);
-  if (r.lpNorm<Eigen::Infinity>() <= tol)
+  if (newtonOnClosure(problem, tol, &sol))
   {
     sol.status = CatenaryStatus::kOk;
     sol.message = "ok";
     return sol;
   }
-  // Fallback: a 1-D problem in the exit angle. For a fixed alpha the two-point problem is
-  // well posed; g(alpha) = alpha - exit angle of that solution. Near-straight cables (L0
-  // within ~0.5 mm of the straight length, tens of newtons) can have two roots and a fold
-  // that stalls Newton; bracket the root nearest the ideal angle and bisect.
-  auto g = [&](double alpha, CatenarySolution* out)
-  {
-    const Eigen::Vector2d u = pulleyExitPoint(alpha, radius_m);
-    *out = solveCatenaryTwoPoint(plane.rho_m - u.x(), plane.height_m - u.y(), l0_m, cable);
-    return out->ok() ? alpha - pulleyExitAngle(out->fx_n, out->fz_n, l0_m,
-                                               cable.weight_per_length_n_per_m)
-                     : std::numeric_limits<double>::quiet_NaN();
-  };
-  CatenarySolution at;
-  const double g0 = g(ideal.alpha_rad, &at);
-  double lo = ideal.alpha_rad, hi = ideal.alpha_rad, g_lo = g0, g_hi = g0;
-  bool bracketed = false;
-  for (int k = 1; k <= 60 && !bracketed && std::isfinite(g0); ++k)
-  {
-    for (int sign : {-1, 1})
-    {
-      const double a = ideal.alpha_rad + sign * 0.01 * k;
-      const double ga = g(a, &at);
-      const double a_prev = ideal.alpha_rad + sign * 0.01 * (k - 1);
-      const double g_prev = k == 1 ? g0 : g(a_prev, &at);
-      if (std::isfinite(ga) && std::isfinite(g_prev) && (ga <= 0.0) != (g_prev <= 0.0))
-      {
-        lo = std::min(a, a_prev);
-        hi = std::max(a, a_prev);
-        g_lo = sign < 0 ? ga : g_prev;
-        g_hi = sign < 0 ? g_prev : ga;
-        bracketed = true;
-        break;
-      }
-    }
-  }
-  if (!bracketed)
-  {
-    sol.status = CatenaryStatus::kNoConvergence;
-    sol.message = "pulley cable closure did not converge";
-    return sol;
-  }
-  for (int it = 0; it < 80 && hi - lo > 1e-15; ++it)
-  {
-    const double mid = 0.5 * (lo + hi);
-    const double gm = g(mid, &at);
-    if (!std::isfinite(gm))
-    {
-      break;
-    }
-    if ((gm <= 0.0) == (g_lo <= 0.0))
-    {
-      lo = mid;
-      g_lo = gm;
-    }
-    else
-    {
-      hi = mid;
-      g_hi = gm;
-    }
-  }
-  (void)g_hi;
-  g(0.5 * (lo + hi), &at);
-  x = Eigen::Vector2d(at.fx_n, at.fz_n);
-  eval(x, r, unused);
-  sol.fx_n = x(0);
-  sol.fz_n = x(1);
-  if (at.ok() && r.lpNorm<Eigen::Infinity>() <= tol)
-  {
-    sol.status = CatenaryStatus::kOk;
-    sol.message = "ok";
-  }
-  else
-  {
-    sol.status = CatenaryStatus::kNoConvergence;
-    sol.message = "pulley cable closure did not converge";
-  }
+  bisectExitAngle(problem, ideal.alpha_rad, tol, &sol);
   return sol;
 }
 
