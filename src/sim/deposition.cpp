@@ -197,11 +197,16 @@ double HeightMap::maxSlope() const
 
 RayHit HeightMap::castRay(const Ray& ray, double t_max) const
 {
-  RayHit result;
-  if (!(max_h_ > 0.0))
+  double t_lo = 0.0, t_hi = t_max;
+  if (!(max_h_ > 0.0) || !clipRay(ray, t_max, &t_lo, &t_hi))
   {
-    return result;
+    return RayHit();
   }
+  return marchCells(ray, t_lo, t_hi);
+}
+
+bool HeightMap::clipRay(const Ray& ray, double t_max, double* t_lo_out, double* t_hi_out) const
+{
   const Eigen::Vector3d& o = ray.origin;
   const Eigen::Vector3d& d = ray.direction;
   double t_lo = 0.0, t_hi = t_max;
@@ -210,7 +215,7 @@ RayHit HeightMap::castRay(const Ray& ray, double t_max) const
   {
     if (o.z() > max_h_ || o.z() < 0.0)
     {
-      return result;
+      return false;
     }
   }
   else
@@ -228,7 +233,7 @@ RayHit HeightMap::castRay(const Ray& ray, double t_max) const
     {
       if (o[k] < lo[k] || o[k] > hi[k])
       {
-        return result;
+        return false;
       }
       continue;
     }
@@ -241,10 +246,16 @@ RayHit HeightMap::castRay(const Ray& ray, double t_max) const
     t_lo = std::max(t_lo, ta);
     t_hi = std::min(t_hi, tb);
   }
-  if (!(t_lo < t_hi))
-  {
-    return result;
-  }
+  *t_lo_out = t_lo;
+  *t_hi_out = t_hi;
+  return t_lo < t_hi;
+}
+
+RayHit HeightMap::marchCells(const Ray& ray, double t_lo, double t_hi) const
+{
+  RayHit result;
+  const Eigen::Vector3d& o = ray.origin;
+  const Eigen::Vector3d& d = ray.direction;
   // Amanatides-Woo traversal of the cells crossed between t_lo and t_hi.
   const Eigen::Vector3d p = ray.at(t_lo);
   int i = std::clamp(static_cast<int>(std::floor((p.x() - x0_) / cell_)), 0, nx_ - 1);

@@ -54,7 +54,8 @@ struct DriveObjects
   };
 
   static const Entry* find(uint16_t index, uint8_t sub, uint32_t& abort);
-  static const Entry* table(std::size_t& count);
+  /// The dictionary: one row per object (or range of PDO objects) and sub-index range.
+  static const Entry kEntries[];
 
   /// 0x14xx/0x16xx: receive PDOs, 0x18xx/0x1Axx: transmit PDOs (bit 11), number in bits 0-1.
   static SimulatedDrive::Pdo& pdo(SimulatedDrive& d, uint16_t index)
@@ -67,169 +68,165 @@ struct DriveObjects
   }
 };
 
-const DriveObjects::Entry* DriveObjects::table(std::size_t& count)
+namespace
 {
-  using D = SimulatedDrive;
-  constexpr Access ro = Access::kReadOnly;
-  constexpr Access rw = Access::kReadWrite;
-  constexpr Mapping none = Mapping::kNone;
-  constexpr Mapping rx = Mapping::kRpdo;
-  constexpr Mapping tx = Mapping::kTpdo;
-  static const Entry entries[] = {
-      {0x1000, 0x1000, 0, 0, 4, ro, none,  // CiA 402 device, servo drive
-       [](const D&, uint16_t, uint8_t) -> uint32_t { return 0x00020192; }, nullptr},
-      {0x1001, 0x1001, 0, 0, 1, ro, tx,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.error_register_; }, nullptr},
-      {0x1016, 0x1016, 0, 0, 1, ro, none,
-       [](const D&, uint16_t, uint8_t) -> uint32_t { return 1; }, nullptr},
-      {0x1016, 0x1016, 1, 1, 4, rw, none,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.consumer_heartbeat_; },
-       [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink&) -> uint32_t
+using D = SimulatedDrive;
+constexpr Access ro = Access::kReadOnly;
+constexpr Access rw = Access::kReadWrite;
+constexpr Mapping none = Mapping::kNone;
+constexpr Mapping rx = Mapping::kRpdo;
+constexpr Mapping tx = Mapping::kTpdo;
+}  // namespace
+
+const DriveObjects::Entry DriveObjects::kEntries[] = {
+    {0x1000, 0x1000, 0, 0, 4, ro, none,  // CiA 402 device, servo drive
+     [](const D&, uint16_t, uint8_t) -> uint32_t { return 0x00020192; }, nullptr},
+    {0x1001, 0x1001, 0, 0, 1, ro, tx,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.error_register_; }, nullptr},
+    {0x1016, 0x1016, 0, 0, 1, ro, none,
+     [](const D&, uint16_t, uint8_t) -> uint32_t { return 1; }, nullptr},
+    {0x1016, 0x1016, 1, 1, 4, rw, none,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.consumer_heartbeat_; },
+     [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink&) -> uint32_t
+     {
+       if ((v & 0xFF000000u) != 0)
+         return kAbortInvalidValue;
+       d.consumer_heartbeat_ = v;
+       d.consumer_last_s_ = -1.0;
+       return 0;
+     }},
+    {0x1017, 0x1017, 0, 0, 2, rw, none,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.heartbeat_ms_; },
+     [](D& d, uint16_t, uint8_t, uint32_t v, double now, const FrameSink&) -> uint32_t
+     {
+       d.heartbeat_ms_ = static_cast<uint16_t>(v);
+       d.next_heartbeat_s_ = now + d.heartbeat_ms_ * 1e-3;
+       return 0;
+     }},
+    {0x1018, 0x1018, 0, 0, 1, ro, none,
+     [](const D&, uint16_t, uint8_t) -> uint32_t { return 4; }, nullptr},
+    // Identity: vendor (simulated), product (PBLCB60-118 sim), revision, serial = node ID.
+    {0x1018, 0x1018, 1, 4, 4, ro, none,
+     [](const D& d, uint16_t, uint8_t sub) -> uint32_t
+     {
+       const uint32_t identity[] = {0x00000CD9, 0x00060118, 0x00010000, d.node_id_};
+       return identity[sub - 1];
+     },
+     nullptr},
+    // PDO communication parameters: 0x1400-0x1403 receive, 0x1800-0x1803 transmit.
+    {0x1400, 0x1403, 0, 0, 1, ro, none,
+     [](const D&, uint16_t, uint8_t) -> uint32_t { return 2; }, nullptr},
+    {0x1800, 0x1803, 0, 0, 1, ro, none,
+     [](const D&, uint16_t, uint8_t) -> uint32_t { return 2; }, nullptr},
+    {0x1400, 0x1403, 1, 1, 4, rw, none,
+     [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).cob_id; },
+     [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
+     { return d.writePdoParameter(true, i & 0x3, s, v); }},
+    {0x1800, 0x1803, 1, 1, 4, rw, none,
+     [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).cob_id; },
+     [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
+     { return d.writePdoParameter(false, i & 0x3, s, v); }},
+    {0x1400, 0x1403, 2, 2, 1, rw, none,
+     [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).transmission_type; },
+     [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
+     { return d.writePdoParameter(true, i & 0x3, s, v); }},
+    {0x1800, 0x1803, 2, 2, 1, rw, none,
+     [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).transmission_type; },
+     [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
+     { return d.writePdoParameter(false, i & 0x3, s, v); }},
+    // PDO mapping: 0x1600-0x1603 receive, 0x1A00-0x1A03 transmit.
+    {0x1600, 0x1603, 0, 0, 1, rw, none,
+     [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).count; },
+     [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
+     { return d.writePdoMapping(true, i & 0x3, s, v); }},
+    {0x1A00, 0x1A03, 0, 0, 1, rw, none,
+     [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).count; },
+     [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
+     { return d.writePdoMapping(false, i & 0x3, s, v); }},
+    {0x1600, 0x1603, 1, 8, 4, rw, none,
+     [](const D& d, uint16_t i, uint8_t s) -> uint32_t { return pdo(d, i).mapping[s - 1]; },
+     [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
+     { return d.writePdoMapping(true, i & 0x3, s, v); }},
+    {0x1A00, 0x1A03, 1, 8, 4, rw, none,
+     [](const D& d, uint16_t i, uint8_t s) -> uint32_t { return pdo(d, i).mapping[s - 1]; },
+     [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
+     { return d.writePdoMapping(false, i & 0x3, s, v); }},
+    // Fault injection (manufacturer-specific).
+    {kSimFaultObject, kSimFaultObject, 0, 0, 1, rw, none,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return static_cast<uint8_t>(d.fault_); },
+     [](D& d, uint16_t, uint8_t, uint32_t v, double now, const FrameSink& sink) -> uint32_t
+     {
+       if (v > static_cast<uint32_t>(InjectedFault::kTransmitLoss))
+         return kAbortValueHigh;
+       d.injectFault(static_cast<InjectedFault>(v), d.fault_duration_ms_ * 1e-3, now, sink);
+       return 0;
+     }},
+    {kSimFaultDurationObject, kSimFaultDurationObject, 0, 0, 4, rw, none,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.fault_duration_ms_; },
+     [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink&) -> uint32_t
+     {
+       d.fault_duration_ms_ = v;
+       return 0;
+     }},
+    // CiA 402.
+    {cia::kErrorCode, cia::kErrorCode, 0, 0, 2, ro, tx,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.error_code_; }, nullptr},
+    {cia::kControlword, cia::kControlword, 0, 0, 2, rw, rx,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.controlword_; },
+     [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink& sink) -> uint32_t
+     {
+       d.applyControlword(static_cast<uint16_t>(v));
+       if (d.reset_emcy_pending_)
        {
-         if ((v & 0xFF000000u) != 0)
-           return kAbortInvalidValue;
-         d.consumer_heartbeat_ = v;
-         d.consumer_last_s_ = -1.0;
-         return 0;
-       }},
-      {0x1017, 0x1017, 0, 0, 2, rw, none,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.heartbeat_ms_; },
-       [](D& d, uint16_t, uint8_t, uint32_t v, double now, const FrameSink&) -> uint32_t
+         d.reset_emcy_pending_ = false;
+         d.emit(makeEmcy(d.node_id_, 0x0000, 0x00), sink);  // CiA 301: EMCY "error reset"
+       }
+       return 0;
+     }},
+    {cia::kStatusword, cia::kStatusword, 0, 0, 2, ro, tx,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.statusword(); }, nullptr},
+    {cia::kModesOfOperation, cia::kModesOfOperation, 0, 0, 1, rw, rx,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return static_cast<uint8_t>(d.mode_); },
+     [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink&) -> uint32_t
+     {
+       const int8_t mode = static_cast<int8_t>(signExtend(v, 1));
+       if (mode != 0 &&
+           (mode < 1 || mode > 31 || !(d.params_.supported_modes & (1u << (mode - 1)))))
        {
-         d.heartbeat_ms_ = static_cast<uint16_t>(v);
-         d.next_heartbeat_s_ = now + d.heartbeat_ms_ * 1e-3;
-         return 0;
-       }},
-      {0x1018, 0x1018, 0, 0, 1, ro, none,
-       [](const D&, uint16_t, uint8_t) -> uint32_t { return 4; }, nullptr},
-      // Identity: vendor (simulated), product (PBLCB60-118 sim), revision, serial = node ID.
-      {0x1018, 0x1018, 1, 4, 4, ro, none,
-       [](const D& d, uint16_t, uint8_t sub) -> uint32_t
-       {
-         const uint32_t identity[] = {0x00000CD9, 0x00060118, 0x00010000, d.node_id_};
-         return identity[sub - 1];
-       },
-       nullptr},
-      // PDO communication parameters: 0x1400-0x1403 receive, 0x1800-0x1803 transmit.
-      {0x1400, 0x1403, 0, 0, 1, ro, none,
-       [](const D&, uint16_t, uint8_t) -> uint32_t { return 2; }, nullptr},
-      {0x1800, 0x1803, 0, 0, 1, ro, none,
-       [](const D&, uint16_t, uint8_t) -> uint32_t { return 2; }, nullptr},
-      {0x1400, 0x1403, 1, 1, 4, rw, none,
-       [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).cob_id; },
-       [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
-       { return d.writePdoParameter(true, i & 0x3, s, v); }},
-      {0x1800, 0x1803, 1, 1, 4, rw, none,
-       [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).cob_id; },
-       [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
-       { return d.writePdoParameter(false, i & 0x3, s, v); }},
-      {0x1400, 0x1403, 2, 2, 1, rw, none,
-       [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).transmission_type; },
-       [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
-       { return d.writePdoParameter(true, i & 0x3, s, v); }},
-      {0x1800, 0x1803, 2, 2, 1, rw, none,
-       [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).transmission_type; },
-       [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
-       { return d.writePdoParameter(false, i & 0x3, s, v); }},
-      // PDO mapping: 0x1600-0x1603 receive, 0x1A00-0x1A03 transmit.
-      {0x1600, 0x1603, 0, 0, 1, rw, none,
-       [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).count; },
-       [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
-       { return d.writePdoMapping(true, i & 0x3, s, v); }},
-      {0x1A00, 0x1A03, 0, 0, 1, rw, none,
-       [](const D& d, uint16_t i, uint8_t) -> uint32_t { return pdo(d, i).count; },
-       [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
-       { return d.writePdoMapping(false, i & 0x3, s, v); }},
-      {0x1600, 0x1603, 1, 8, 4, rw, none,
-       [](const D& d, uint16_t i, uint8_t s) -> uint32_t { return pdo(d, i).mapping[s - 1]; },
-       [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
-       { return d.writePdoMapping(true, i & 0x3, s, v); }},
-      {0x1A00, 0x1A03, 1, 8, 4, rw, none,
-       [](const D& d, uint16_t i, uint8_t s) -> uint32_t { return pdo(d, i).mapping[s - 1]; },
-       [](D& d, uint16_t i, uint8_t s, uint32_t v, double, const FrameSink&) -> uint32_t
-       { return d.writePdoMapping(false, i & 0x3, s, v); }},
-      // Fault injection (manufacturer-specific).
-      {kSimFaultObject, kSimFaultObject, 0, 0, 1, rw, none,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return static_cast<uint8_t>(d.fault_); },
-       [](D& d, uint16_t, uint8_t, uint32_t v, double now, const FrameSink& sink) -> uint32_t
-       {
-         if (v > static_cast<uint32_t>(InjectedFault::kTransmitLoss))
-           return kAbortValueHigh;
-         d.injectFault(static_cast<InjectedFault>(v), d.fault_duration_ms_ * 1e-3, now, sink);
-         return 0;
-       }},
-      {kSimFaultDurationObject, kSimFaultDurationObject, 0, 0, 4, rw, none,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.fault_duration_ms_; },
-       [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink&) -> uint32_t
-       {
-         d.fault_duration_ms_ = v;
-         return 0;
-       }},
-      // CiA 402.
-      {cia::kErrorCode, cia::kErrorCode, 0, 0, 2, ro, tx,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.error_code_; }, nullptr},
-      {cia::kControlword, cia::kControlword, 0, 0, 2, rw, rx,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.controlword_; },
-       [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink& sink) -> uint32_t
-       {
-         d.applyControlword(static_cast<uint16_t>(v));
-         if (d.reset_emcy_pending_)
-         {
-           d.reset_emcy_pending_ = false;
-           d.emit(makeEmcy(d.node_id_, 0x0000, 0x00), sink);  // CiA 301: EMCY "error reset"
-         }
-         return 0;
-       }},
-      {cia::kStatusword, cia::kStatusword, 0, 0, 2, ro, tx,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.statusword(); }, nullptr},
-      {cia::kModesOfOperation, cia::kModesOfOperation, 0, 0, 1, rw, rx,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return static_cast<uint8_t>(d.mode_); },
-       [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink&) -> uint32_t
-       {
-         const int8_t mode = static_cast<int8_t>(signExtend(v, 1));
-         if (mode != 0 &&
-             (mode < 1 || mode > 31 || !(d.params_.supported_modes & (1u << (mode - 1)))))
-         {
-           return kAbortInvalidValue;
-         }
-         d.mode_ = mode;
-         return 0;
-       }},
-      {cia::kModesOfOperationDisplay, cia::kModesOfOperationDisplay, 0, 0, 1, ro, tx,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return static_cast<uint8_t>(d.mode_); },
-       nullptr},
-      {cia::kPositionActual, cia::kPositionActual, 0, 0, 4, ro, tx,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t
-       { return static_cast<uint32_t>(d.encoderCount()); },
-       nullptr},
-      {cia::kVelocityActual, cia::kVelocityActual, 0, 0, 4, ro, tx,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t
-       { return static_cast<uint32_t>(d.velocityActualCentiRpm()); },
-       nullptr},
-      {cia::kTargetVelocity, cia::kTargetVelocity, 0, 0, 4, rw, rx,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t
-       { return static_cast<uint32_t>(d.target_velocity_); },
-       [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink&) -> uint32_t
-       {
-         d.target_velocity_ = static_cast<int32_t>(v);
-         return 0;
-       }},
-      {cia::kSupportedDriveModes, cia::kSupportedDriveModes, 0, 0, 4, ro, none,
-       [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.params_.supported_modes; },
-       nullptr},
-  };
-  count = sizeof(entries) / sizeof(entries[0]);
-  return entries;
-}
+         return kAbortInvalidValue;
+       }
+       d.mode_ = mode;
+       return 0;
+     }},
+    {cia::kModesOfOperationDisplay, cia::kModesOfOperationDisplay, 0, 0, 1, ro, tx,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return static_cast<uint8_t>(d.mode_); },
+     nullptr},
+    {cia::kPositionActual, cia::kPositionActual, 0, 0, 4, ro, tx,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t
+     { return static_cast<uint32_t>(d.encoderCount()); },
+     nullptr},
+    {cia::kVelocityActual, cia::kVelocityActual, 0, 0, 4, ro, tx,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t
+     { return static_cast<uint32_t>(d.velocityActualCentiRpm()); },
+     nullptr},
+    {cia::kTargetVelocity, cia::kTargetVelocity, 0, 0, 4, rw, rx,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t
+     { return static_cast<uint32_t>(d.target_velocity_); },
+     [](D& d, uint16_t, uint8_t, uint32_t v, double, const FrameSink&) -> uint32_t
+     {
+       d.target_velocity_ = static_cast<int32_t>(v);
+       return 0;
+     }},
+    {cia::kSupportedDriveModes, cia::kSupportedDriveModes, 0, 0, 4, ro, none,
+     [](const D& d, uint16_t, uint8_t) -> uint32_t { return d.params_.supported_modes; },
+     nullptr},
+};
 
 const DriveObjects::Entry* DriveObjects::find(uint16_t index, uint8_t sub, uint32_t& abort)
 {
-  std::size_t count = 0;
-  const Entry* entries = table(count);
   bool object = false;
-  for (std::size_t i = 0; i < count; ++i)
+  for (const Entry& e : kEntries)
   {
-    const Entry& e = entries[i];
     if (index < e.first_index || index > e.last_index)
     {
       continue;

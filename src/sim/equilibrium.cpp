@@ -22,6 +22,42 @@ double tensionFromQ(double q, double ea)
 {
   return 2.0 * q / (1.0 + std::sqrt(1.0 + 2.0 * q / ea));
 }
+
+bool validInput(const CableArray& lengths, double load_mass_kg, const Eigen::Vector3d& guess)
+{
+  bool valid = guess.allFinite() && std::isfinite(load_mass_kg) && load_mass_kg >= 0.0;
+  for (double l : lengths)
+  {
+    valid = valid && std::isfinite(l) && l > 0.0;
+  }
+  return valid;
+}
+
+/// Status and message of a solve from how it ended (the chains at its last point).
+void judge(bool chain_failed, double force_tolerance_n, bool pulley_converged,
+           EquilibriumResult* result)
+{
+  if (chain_failed)
+  {
+    result->status = EquilibriumStatus::kNotConverged;
+    result->message = "a chain did not close (see CableChain::residual)";
+  }
+  else if (result->residual_force_n > force_tolerance_n)
+  {
+    result->status = EquilibriumStatus::kNotConverged;
+    result->message = "net force on B above force_tolerance_n";
+  }
+  else if (!pulley_converged)
+  {
+    result->status = EquilibriumStatus::kNotConverged;
+    result->message = "pulley exit points did not settle";
+  }
+  else
+  {
+    result->status = EquilibriumStatus::kOk;
+    result->message = "ok";
+  }
+}
 }  // namespace
 
 const char* toString(EquilibriumStatus status)
@@ -379,12 +415,7 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
 {
   EquilibriumResult result;
   result.pose = pose_;
-  bool valid = guess.allFinite() && std::isfinite(load_mass_kg) && load_mass_kg >= 0.0;
-  for (double l : lengths)
-  {
-    valid = valid && std::isfinite(l) && l > 0.0;
-  }
-  if (!valid)
+  if (!validInput(lengths, load_mass_kg, guess))
   {
     result.message = "NaN, infinite or non-positive length, mass or guess";
     return result;
@@ -393,9 +424,55 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
   evaluations_ = 0;
   chain_failed_ = false;
 
+  Eigen::Vector3d b = guess;
+  startExitAngles(mode, b);
+  mode_ = mode;
+  if (mode == Mode::kPayout)
+  {
+    payout_fixed_ = lengths;
+  }
+
+  bool pulley_converged = false;
+  bool points_ok = true;
+  Eigen::Vector3d grad = Eigen::Vector3d::Zero();
+  // A warm solve near the last solution starts from its stiffness.
+  const bool warm_stiffness = have_solution_ && have_last_stiffness_;
+  Eigen::Matrix3d stiffness = warm_stiffness ? last_stiffness_ : Eigen::Matrix3d::Zero();
+  bool have_stiffness = warm_stiffness;
+  int round = 0;
+  for (; round < config_.max_pulley_iterations && !pulley_converged; ++round)
+  {
+    if (!fixPulleySides(mode, b, lengths))
+    {
+      result.message = "pay-out shorter than the pulley wrap and vertical run";
+      return result;
+    }
+    // Energies relative to the start height: differences of ~1e-12 J stay resolvable.
+    reference_height_m_ = b.z();
+    points_ok = settle(round > 0 || warm_stiffness, &b, &grad, &stiffness, &have_stiffness);
+    pulley_converged = followExitAngles(b) < config_.pulley_tolerance_m;
+  }
+
+  // The chains are at b (last call of netForce); judge that point.
+  chain_failed_ = !points_ok;
+  extrapolate_alpha_ = mode == Mode::kPayout && pulley_converged && points_ok;
+  last_stiffness_ = stiffness;
+  have_last_stiffness_ = have_stiffness && points_ok;
+  pose_ = b;
+  have_solution_ = true;
+  updateCableStates();
+  result.pose = b;
+  result.residual_force_n = grad.norm();
+  result.pulley_iterations = round;
+  result.evaluations = evaluations_;
+  judge(chain_failed_, config_.force_tolerance_n, pulley_converged, &result);
+  return result;
+}
+
+void EquilibriumSolver::startExitAngles(Mode mode, const Eigen::Vector3d& b)
+{
   const double r = geometry_.pulley_radius_m;
   const double w = geometry_.cable.weight_per_length_n_per_m;
-  Eigen::Vector3d b = guess;
   if (!have_solution_)
   {
     // Exit angle of a straight cable from the wheel towards B; no tension yet.
@@ -426,123 +503,81 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
   {
     alpha_before_ = alpha_;
   }
-  mode_ = mode;
-  if (mode == Mode::kPayout)
-  {
-    payout_fixed_ = lengths;
-  }
+}
 
-  nlopt_opt opt = static_cast<nlopt_opt>(opt_);
-  bool pulley_converged = false;
-  bool points_ok = true;
-  nlopt_result nlopt_status = NLOPT_SUCCESS;
-  Eigen::Vector3d grad = Eigen::Vector3d::Zero();
-  // A warm solve near the last solution starts from its stiffness.
-  const bool warm_stiffness = have_solution_ && have_last_stiffness_;
-  Eigen::Matrix3d stiffness = warm_stiffness ? last_stiffness_ : Eigen::Matrix3d::Zero();
-  bool have_stiffness = warm_stiffness;
+bool EquilibriumSolver::fixPulleySides(Mode mode, const Eigen::Vector3d& b,
+                                       const CableArray& lengths)
+{
+  const double r = geometry_.pulley_radius_m;
+  for (int i = 0; i < kNumCables; ++i)
+  {
+    u_fixed_[i] = exitPoint(i, b, alpha_[i], nullptr);
+    wrap_fixed_[i] = r * (M_PI - alpha_[i]);
+    u_above_a_fixed_[i] = r * std::sin(alpha_[i]);
+    l0_fixed_[i] = lengths[i];
+    // A pay-out must at least cover the pulley side stretched by 5 % (Dyneema breaks at
+    // ~3.5 %): the rest is the free span.
+    if (mode == Mode::kPayout &&
+        !(lengths[i] - (wrap_fixed_[i] + vertical_run_m_[i]) / 1.05 > 1e-3))
+    {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool EquilibriumSolver::settle(bool try_newton_first, Eigen::Vector3d* b, Eigen::Vector3d* grad,
+                               Eigen::Matrix3d* stiffness, bool* have_stiffness)
+{
   // Net force (N) at which the Newton polish stops: far below force_tolerance_n.
   const double polish_target_n = 1e-3 * config_.force_tolerance_n;
-  int round = 0;
-  for (; round < config_.max_pulley_iterations && !pulley_converged; ++round)
+  if (try_newton_first)
   {
-    for (int i = 0; i < kNumCables; ++i)
+    // U moved by less than a few um since the last round, or B is near the last solution:
+    // Newton steps (with the stiffness of the previous round or solve if there is one)
+    // replace a fresh minimisation.
+    bool points_ok = netForce(*b, grad);
+    points_ok = points_ok && polish(b, grad, stiffness, have_stiffness, polish_target_n);
+    if (points_ok && grad->norm() <= polish_target_n)
     {
-      u_fixed_[i] = exitPoint(i, b, alpha_[i], nullptr);
-      wrap_fixed_[i] = r * (M_PI - alpha_[i]);
-      u_above_a_fixed_[i] = r * std::sin(alpha_[i]);
-      l0_fixed_[i] = lengths[i];
-      // A pay-out must at least cover the pulley side stretched by 5 % (Dyneema breaks at
-      // ~3.5 %): the rest is the free span.
-      if (mode == Mode::kPayout &&
-          !(lengths[i] - (wrap_fixed_[i] + vertical_run_m_[i]) / 1.05 > 1e-3))
-      {
-        result.message = "pay-out shorter than the pulley wrap and vertical run";
-        return result;
-      }
+      return true;
     }
-    // Energies relative to the start height: differences of ~1e-12 J stay resolvable.
-    reference_height_m_ = b.z();
-    bool need_minimisation = true;
-    if (round > 0 || warm_stiffness)
-    {
-      // U moved by less than a few um since the last round, or B is near the last solution:
-      // Newton steps (with the stiffness of the previous round or solve if there is one)
-      // replace a fresh minimisation.
-      points_ok = netForce(b, &grad);
-      points_ok = points_ok && polish(&b, &grad, &stiffness, &have_stiffness, polish_target_n);
-      need_minimisation = !(points_ok && grad.norm() <= polish_target_n);
-    }
-    if (need_minimisation)
-    {
-      double x[3] = {b.x(), b.y(), b.z()};
-      double f_min = 0.0;
-      chain_failed_ = false;
-      nlopt_status = nlopt_optimize(opt, x, &f_min);
-      if (nlopt_status < 0 && nlopt_status != NLOPT_ROUNDOFF_LIMITED)
-      {
-        // Keep the best point NLopt reports; convergence is judged on the net force below.
-        x[0] = std::isfinite(x[0]) ? x[0] : b.x();
-        x[1] = std::isfinite(x[1]) ? x[1] : b.y();
-        x[2] = std::isfinite(x[2]) ? x[2] : b.z();
-      }
-      b = Eigen::Vector3d(x[0], x[1], x[2]);
-      // Chains at the final point (NLopt's last evaluation need not be its best point).
-      points_ok = netForce(b, &grad);
-      // L-BFGS stalls at ~1e-4 N: below that the energy decrease of a step (~f^2 / 2k) is
-      // lost in the ~1e-13 J rounding noise of the chain energies. The force itself is
-      // smooth to ~1e-10 N: Newton on it, with a finite-difference stiffness.
-      have_stiffness = false;
-      points_ok = points_ok && polish(&b, &grad, &stiffness, &have_stiffness, polish_target_n);
-    }
+  }
+  double x[3] = {b->x(), b->y(), b->z()};
+  double f_min = 0.0;
+  chain_failed_ = false;
+  const nlopt_result nlopt_status = nlopt_optimize(static_cast<nlopt_opt>(opt_), x, &f_min);
+  if (nlopt_status < 0 && nlopt_status != NLOPT_ROUNDOFF_LIMITED)
+  {
+    // Keep the best point NLopt reports; convergence is judged on the net force below.
+    x[0] = std::isfinite(x[0]) ? x[0] : b->x();
+    x[1] = std::isfinite(x[1]) ? x[1] : b->y();
+    x[2] = std::isfinite(x[2]) ? x[2] : b->z();
+  }
+  *b = Eigen::Vector3d(x[0], x[1], x[2]);
+  // Chains at the final point (NLopt's last evaluation need not be its best point).
+  const bool points_ok = netForce(*b, grad);
+  // L-BFGS stalls at ~1e-4 N: below that the energy decrease of a step (~f^2 / 2k) is
+  // lost in the ~1e-13 J rounding noise of the chain energies. The force itself is
+  // smooth to ~1e-10 N: Newton on it, with a finite-difference stiffness.
+  *have_stiffness = false;
+  return points_ok && polish(b, grad, stiffness, have_stiffness, polish_target_n);
+}
 
-    // U from the direction of the cable at its end: moving U by dU turns a taut span by
-    // ~dU / L0, so this fixed point contracts by ~r / L0 per round (more for a very slack
-    // span, still < 1): plain iterations.
-    double max_du = 0.0;
-    for (int i = 0; i < kNumCables; ++i)
-    {
-      const double alpha_out = chains_[i].exitAngle();
-      tension_u_[i] = chains_[i].tensionAtU();
-      max_du = std::max(max_du, (exitPoint(i, b, alpha_out, nullptr) - u_fixed_[i]).norm());
-      alpha_[i] = alpha_out;
-    }
-    pulley_converged = max_du < config_.pulley_tolerance_m;
-  }
-
-  // The chains are at b (last call of netForce); judge that point.
-  chain_failed_ = !points_ok;
-  extrapolate_alpha_ = mode == Mode::kPayout && pulley_converged && points_ok;
-  last_stiffness_ = stiffness;
-  have_last_stiffness_ = have_stiffness && points_ok;
-  pose_ = b;
-  have_solution_ = true;
-  updateCableStates();
-  result.pose = b;
-  result.residual_force_n = grad.norm();
-  result.pulley_iterations = round;
-  result.evaluations = evaluations_;
-  if (chain_failed_)
+double EquilibriumSolver::followExitAngles(const Eigen::Vector3d& b)
+{
+  // U from the direction of the cable at its end: moving U by dU turns a taut span by
+  // ~dU / L0, so this fixed point contracts by ~r / L0 per round (more for a very slack
+  // span, still < 1): plain iterations.
+  double max_du = 0.0;
+  for (int i = 0; i < kNumCables; ++i)
   {
-    result.status = EquilibriumStatus::kNotConverged;
-    result.message = "a chain did not close (see CableChain::residual)";
+    const double alpha_out = chains_[i].exitAngle();
+    tension_u_[i] = chains_[i].tensionAtU();
+    max_du = std::max(max_du, (exitPoint(i, b, alpha_out, nullptr) - u_fixed_[i]).norm());
+    alpha_[i] = alpha_out;
   }
-  else if (result.residual_force_n > config_.force_tolerance_n)
-  {
-    result.status = EquilibriumStatus::kNotConverged;
-    result.message = "net force on B above force_tolerance_n";
-  }
-  else if (!pulley_converged)
-  {
-    result.status = EquilibriumStatus::kNotConverged;
-    result.message = "pulley exit points did not settle";
-  }
-  else
-  {
-    result.status = EquilibriumStatus::kOk;
-    result.message = "ok";
-  }
-  return result;
+  return max_du;
 }
 
 void EquilibriumSolver::updateCableStates()

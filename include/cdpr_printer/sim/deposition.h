@@ -84,6 +84,10 @@ public:
 private:
   std::size_t index(int i, int j) const { return static_cast<std::size_t>(j) * nx_ + i; }
   void push(std::size_t k);
+  // castRay's steps: the part [t_lo, t_hi] of the ray inside the map's box below maxHeight()
+  // (false: none), then the cells it crosses there, in order, up to the first hit.
+  bool clipRay(const Ray& ray, double t_max, double* t_lo, double* t_hi) const;
+  RayHit marchCells(const Ray& ray, double t_lo, double t_hi) const;
 
   double x0_, y0_, cell_;
   int nx_, ny_;

@@ -134,6 +134,16 @@ private:
   };
   EquilibriumResult solve(Mode mode, const CableArray& lengths, double load_mass_kg,
                           const Eigen::Vector3d& guess);
+  // The steps of solve(): exit angles to start from (straight cables, or the last solution,
+  // extrapolated in the pay-out mode); the pulley sides fixed for one round (false: a
+  // pay-out too short for them); B settled with the pulley sides fixed (Newton on the last
+  // stiffness first when try_newton_first, else or then L-BFGS and Newton; false when a
+  // chain failed); the exit angles taken from the chains, returning how far U moved (m).
+  void startExitAngles(Mode mode, const Eigen::Vector3d& b);
+  bool fixPulleySides(Mode mode, const Eigen::Vector3d& b, const CableArray& lengths);
+  bool settle(bool try_newton_first, Eigen::Vector3d* b, Eigen::Vector3d* grad,
+              Eigen::Matrix3d* stiffness, bool* have_stiffness);
+  double followExitAngles(const Eigen::Vector3d& b);
   /// Pulley side of `cable` (vertical run + wrap of length wrap_m, U at u_above_a_m above A)
   /// for a chemical potential mu measured with heights from A: unstrained length,
   /// d length / d mu and the complementary energy Phi (energy = Phi + mu * length).
