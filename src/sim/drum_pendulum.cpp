@@ -1,6 +1,6 @@
 #include "cdpr_printer/sim/drum_pendulum.h"
 
-#include "cdpr_printer/sim/winch_drum.h"  // SplitMix64
+#include "cdpr_printer/sim/split_mix64.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,24 +1,18 @@
 #include "cdpr_printer/sim/noise.h"
 
+#include "cdpr_printer/sim/split_mix64.h"
+
 #include <limits>
 
 namespace cdpr_printer
 {
 namespace sim
 {
-std::uint64_t splitMix64(std::uint64_t& state)
-{
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
 std::uint64_t deriveSeed(std::uint64_t master_seed, std::uint64_t stream_id)
 {
-  std::uint64_t state = master_seed ^ (0xD1B54A32D192ED03ULL * (stream_id + 1));
-  splitMix64(state);
-  return splitMix64(state);
+  SplitMix64 seeds(master_seed ^ (0xD1B54A32D192ED03ULL * (stream_id + 1)));
+  seeds.next();
+  return seeds.next();
 }
 
 NoiseRng::NoiseRng(std::uint64_t seed_value)
@@ -28,10 +22,10 @@ NoiseRng::NoiseRng(std::uint64_t seed_value)
 
 void NoiseRng::seed(std::uint64_t seed_value)
 {
-  std::uint64_t state = seed_value;
+  SplitMix64 seeds(seed_value);
   for (auto& s : s_)
   {
-    s = splitMix64(state);
+    s = seeds.next();
   }
   has_spare_ = false;
 }

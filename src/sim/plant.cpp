@@ -1,5 +1,7 @@
 #include "cdpr_printer/sim/plant.h"
 
+#include "cdpr_printer/sim/split_mix64.h"
+
 #include <Eigen/Dense>
 
 #include <algorithm>

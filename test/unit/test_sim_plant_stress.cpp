@@ -20,7 +20,7 @@
 #include "cdpr_printer/core/kinematics.h"
 #include "cdpr_printer/sim/plant.h"
 #include "cdpr_printer/sim/plant_config.h"
-#include "cdpr_printer/sim/winch_drum.h"
+#include "cdpr_printer/sim/split_mix64.h"
 
 using cdpr_printer::sim::CableArray;
 using cdpr_printer::sim::Plant;

@@ -11,9 +11,8 @@ namespace cdpr_printer
 {
 namespace sim
 {
-/// splitmix64 step: derives independent seeds for the sensors from one master seed.
-std::uint64_t splitMix64(std::uint64_t& state);
-/// Seed for stream `stream_id` of the master seed (stable when other sensors are added).
+/// Seed for stream `stream_id` of the master seed (SplitMix64; stable when other sensors are
+/// added).
 std::uint64_t deriveSeed(std::uint64_t master_seed, std::uint64_t stream_id);
 
 /// xoshiro256** generator with uniform and Gaussian draws.

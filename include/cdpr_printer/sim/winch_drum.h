@@ -16,22 +16,6 @@ namespace cdpr_printer
 {
 namespace sim
 {
-/// Deterministic uniform random numbers (SplitMix64): same sequence on every platform and
-/// standard library, unlike std::uniform_real_distribution.
-class SplitMix64
-{
-public:
-  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t next();
-  /// Uniform in [0, 1).
-  double uniform();
-  /// Uniform in [-1, 1).
-  double symmetric() { return 2.0 * uniform() - 1.0; }
-
-private:
-  std::uint64_t state_;
-};
-
 class WinchDrum
 {
 public:
