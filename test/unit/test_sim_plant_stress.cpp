@@ -133,6 +133,150 @@ Eigen::Vector3d exitPoint(const cdpr_printer::core::Geometry& g, int i, const Ei
          r * std::sin(alpha) * Eigen::Vector3d::UnitZ();
 }
 
+/// Net force on B from the reported cable forces, independently of the solver's residual,
+/// and each cable's pay-out split; returns the number of taut cables.
+int checkForces(const Plant& plant, RunStats& stats)
+{
+  Eigen::Vector3d net(
+      0.0, 0.0, -plant.loadMass() * cdpr_printer::test::referenceGeometry().gravity_m_per_s2);
+  int taut = 0;
+  for (int i = 0; i < 4; ++i)
+  {
+    net -= plant.cable(i).force_world;
+    taut += plant.slack(i) ? 0 : 1;
+    stats.max_payout_mismatch_m = std::max(stats.max_payout_mismatch_m,
+                                           std::abs(plant.cable(i).payout_m - plant.payout(i)));
+  }
+  stats.max_net_force_n = std::max(stats.max_net_force_n, net.norm());
+  stats.four_taut_steps += taut == 4 ? 1 : 0;
+  return taut;
+}
+
+/// Each chain starts at B and ends on its pulley's exit point, rebuilt from the geometry
+/// and the exit angle the chain's own end force gives; it never carries compression and
+/// is no longer than its unstrained length stretched by its largest tension. Returns the
+/// free spans.
+CableArray checkChains(const Plant& plant, const Eigen::Vector3d& b, RunStats& stats)
+{
+  const auto& geometry = cdpr_printer::test::referenceGeometry();
+  const double ea = geometry.cable.axial_stiffness_n;
+  CableArray l0{};
+  for (int i = 0; i < 4; ++i)
+  {
+    const auto& chain = plant.chain(i);
+    l0[i] = plant.freeLength(i);
+    const Eigen::Vector2d f = chain.forcePlane();
+    const double alpha =
+        std::atan2(f.x(), geometry.cable.weight_per_length_n_per_m * l0[i] - f.y());
+    const Eigen::Vector3d u = exitPoint(geometry, i, b, alpha);
+    stats.max_chain_closure_m = std::max(
+        {stats.max_chain_closure_m, (chain.node(0) - b).norm(),
+         (chain.node(chain.segments()) - u).norm()});
+    for (int n = 0; n <= chain.segments(); ++n)
+    {
+      stats.min_tension_n = std::min(
+          stats.min_tension_n, chain.pointAt(l0[i] * n / chain.segments()).tension_n);
+    }
+    const double t_max = std::max(chain.tensionAtB(), chain.tensionAtU());
+    stats.max_stretch_excess = std::max(
+        {stats.max_stretch_excess, l0[i] - chain.stretchedLength(),
+         chain.stretchedLength() - l0[i] * (1.0 + t_max / ea)});
+  }
+  return l0;
+}
+
+/// FK warm-started along the run: from the previous step's state once it has one.
+struct TrackedFk
+{
+  bool have = false;
+  cdpr_printer::core::RobotState state;
+};
+
+/// The controller's model of the same cables. Certified FK of the plant's free spans,
+/// started from the plant's state, finds the plant's B (the plant's equilibrium is a root
+/// of the core's equations, to the chains' discretisation), the same slack cable when
+/// exactly one is slack, and the plant's pay-outs (up to the wrap's stretch, which the
+/// core neglects: < 0.1 mm).
+void checkCoreFk(const Plant& plant, const cdpr_printer::core::KinematicsModel& model,
+                 const CableArray& l0, int taut, TrackedFk& tracker, RunStats& stats)
+{
+  const Eigen::Vector3d& b = plant.position();
+  cdpr_printer::core::RobotState plant_state;
+  plant_state.b_m = b;
+  for (int i = 0; i < 4; ++i)
+  {
+    plant_state.fx_n[i] = plant.cable(i).force_plane.x();
+    plant_state.fz_n[i] = plant.cable(i).force_plane.y();
+  }
+  const cdpr_printer::core::FkResult fk =
+      cdpr_printer::core::solveFk(model, l0, plant.loadMass(), plant_state);
+  // The 10 ms chain instead warm-starts from its own previous state: with two cables nearly
+  // slack across a diagonal the equations have two roots ~0.1 mm apart for a few steps
+  // (they merge at a fold), and it may follow the other one for a while.
+  const cdpr_printer::core::FkResult tracked =
+      tracker.have ? cdpr_printer::core::solveFk(model, l0, plant.loadMass(), tracker.state)
+                   : cdpr_printer::core::solveFkFromPose(model, l0, plant.loadMass(), b);
+  tracker.have = tracked.ok();
+  if (tracked.ok())
+  {
+    tracker.state = tracked.state;
+    const double d = (tracked.state.b_m - b).norm();
+    stats.max_tracked_fk_difference_m = std::max(stats.max_tracked_fk_difference_m, d);
+    stats.other_root_steps += d > kSameRoot_m ? 1 : 0;
+  }
+  else
+  {
+    ++stats.core_fk_failures;
+  }
+  if (!fk.ok())
+  {
+    ++stats.core_fk_failures;
+  }
+  else if ((fk.state.b_m - b).norm() > kSameRoot_m)
+  {
+    // Right at a fold the core's root near the plant's state may not exist yet (the two
+    // models' folds differ by the chains' discretisation): Newton lands on the other one.
+    ++stats.fold_steps;
+  }
+  else
+  {
+    stats.max_core_fk_difference_m =
+        std::max(stats.max_core_fk_difference_m, (fk.state.b_m - b).norm());
+    if (taut == 3)
+    {
+      ++stats.single_slack_steps;
+      stats.slack_disagreements += plant.slack(fk.slack_cable) ? 0 : 1;
+    }
+    for (int i = 0; i < 4; ++i)
+    {
+      const auto c =
+          cdpr_printer::core::cableStateFromForces(model, i, fk.state.fx_n[i],
+                                                   fk.state.fz_n[i], l0[i]);
+      stats.max_core_payout_difference_m =
+          std::max(stats.max_core_payout_difference_m, std::abs(c.payout_m - plant.payout(i)));
+    }
+  }
+}
+
+/// A cold solve (no warm start, straight-cable exit angles, 1.2 cm away) at the same
+/// pay-outs finds the same B: the warm-started history did not drift to another state.
+void checkColdSolve(const Plant& plant, cdpr_printer::sim::EquilibriumSolver& fresh,
+                    RunStats& stats)
+{
+  const Eigen::Vector3d& b = plant.position();
+  CableArray payouts{};
+  for (int i = 0; i < 4; ++i)
+  {
+    payouts[i] = plant.payout(i);
+  }
+  fresh.resetWarmStart();
+  const auto r =
+      fresh.solvePayouts(payouts, plant.loadMass(), b + Eigen::Vector3d(0.01, -0.005, 0.005));
+  EXPECT_TRUE(r.ok()) << r.message;
+  stats.max_fresh_solve_difference_m =
+      std::max(stats.max_fresh_solve_difference_m, (r.pose - b).norm());
+}
+
 // Drives the four winches so that each pay-out follows its straight-line ideal length
 // |B_ref(t) - A_i| (from the start pay-out) plus its perturbation: each motor turns towards
 // the angle of that pay-out (WinchDrum::motorAngleForPayout) at most at `max_rpm`.
@@ -168,9 +312,7 @@ RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
   const auto& geometry = cdpr_printer::test::referenceGeometry();
   const cdpr_printer::core::KinematicsModel model =
       cdpr_printer::core::KinematicsModel::fromGeometry(geometry);
-  const double ea = geometry.cable.axial_stiffness_n;
-  bool have_fk = false;
-  cdpr_printer::core::RobotState fk_state;
+  TrackedFk tracker;
   Eigen::Vector3d previous_b = plant.position();
   const int steps = static_cast<int>(std::lround(duration_s / dt));
   for (int k = 1; k <= steps; ++k)
@@ -197,19 +339,7 @@ RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
       continue;
     }
     stats.recovered += status.substeps > 0 ? 1 : 0;
-    // Net force on B from the reported cable forces, independently of the solver's residual.
-    Eigen::Vector3d net(
-        0.0, 0.0, -plant.loadMass() * cdpr_printer::test::referenceGeometry().gravity_m_per_s2);
-    int taut = 0;
-    for (int i = 0; i < 4; ++i)
-    {
-      net -= plant.cable(i).force_world;
-      taut += plant.slack(i) ? 0 : 1;
-      stats.max_payout_mismatch_m = std::max(stats.max_payout_mismatch_m,
-                                             std::abs(plant.cable(i).payout_m - plant.payout(i)));
-    }
-    stats.max_net_force_n = std::max(stats.max_net_force_n, net.norm());
-    stats.four_taut_steps += taut == 4 ? 1 : 0;
+    const int taut = checkForces(plant, stats);
     if (plant.slackestCable() != slackest)
     {
       slackest = plant.slackestCable();
@@ -219,108 +349,12 @@ RunStats run(const Scenario& scenario, double duration_s, double max_rpm)
     stats.max_b_speed_m_s = std::max(stats.max_b_speed_m_s, (b - previous_b).norm() / dt);
     previous_b = b;
 
-    // Each chain starts at B and ends on its pulley's exit point, rebuilt from the geometry
-    // and the exit angle the chain's own end force gives; it never carries compression and
-    // is no longer than its unstrained length stretched by its largest tension.
-    cdpr_printer::core::CableArray l0{};
-    for (int i = 0; i < 4; ++i)
-    {
-      const auto& chain = plant.chain(i);
-      l0[i] = plant.freeLength(i);
-      const Eigen::Vector2d f = chain.forcePlane();
-      const double alpha =
-          std::atan2(f.x(), geometry.cable.weight_per_length_n_per_m * l0[i] - f.y());
-      const Eigen::Vector3d u = exitPoint(geometry, i, b, alpha);
-      stats.max_chain_closure_m = std::max(
-          {stats.max_chain_closure_m, (chain.node(0) - b).norm(),
-           (chain.node(chain.segments()) - u).norm()});
-      for (int n = 0; n <= chain.segments(); ++n)
-      {
-        stats.min_tension_n = std::min(
-            stats.min_tension_n, chain.pointAt(l0[i] * n / chain.segments()).tension_n);
-      }
-      const double t_max = std::max(chain.tensionAtB(), chain.tensionAtU());
-      stats.max_stretch_excess = std::max(
-          {stats.max_stretch_excess, l0[i] - chain.stretchedLength(),
-           chain.stretchedLength() - l0[i] * (1.0 + t_max / ea)});
-    }
-
-    // The controller's model of the same cables. Certified FK of the plant's free spans,
-    // started from the plant's state, finds the plant's B (the plant's equilibrium is a root
-    // of the core's equations, to the chains' discretisation), the same slack cable when
-    // exactly one is slack, and the plant's pay-outs (up to the wrap's stretch, which the
-    // core neglects: < 0.1 mm).
-    cdpr_printer::core::RobotState plant_state;
-    plant_state.b_m = b;
-    for (int i = 0; i < 4; ++i)
-    {
-      plant_state.fx_n[i] = plant.cable(i).force_plane.x();
-      plant_state.fz_n[i] = plant.cable(i).force_plane.y();
-    }
-    const cdpr_printer::core::FkResult fk =
-        cdpr_printer::core::solveFk(model, l0, plant.loadMass(), plant_state);
-    // The 10 ms chain instead warm-starts from its own previous state: with two cables nearly
-    // slack across a diagonal the equations have two roots ~0.1 mm apart for a few steps
-    // (they merge at a fold), and it may follow the other one for a while.
-    const cdpr_printer::core::FkResult tracked =
-        have_fk ? cdpr_printer::core::solveFk(model, l0, plant.loadMass(), fk_state)
-                : cdpr_printer::core::solveFkFromPose(model, l0, plant.loadMass(), b);
-    have_fk = tracked.ok();
-    if (tracked.ok())
-    {
-      fk_state = tracked.state;
-      const double d = (tracked.state.b_m - b).norm();
-      stats.max_tracked_fk_difference_m = std::max(stats.max_tracked_fk_difference_m, d);
-      stats.other_root_steps += d > kSameRoot_m ? 1 : 0;
-    }
-    else
-    {
-      ++stats.core_fk_failures;
-    }
-    if (!fk.ok())
-    {
-      ++stats.core_fk_failures;
-    }
-    else if ((fk.state.b_m - b).norm() > kSameRoot_m)
-    {
-      // Right at a fold the core's root near the plant's state may not exist yet (the two
-      // models' folds differ by the chains' discretisation): Newton lands on the other one.
-      ++stats.fold_steps;
-    }
-    else
-    {
-      stats.max_core_fk_difference_m =
-          std::max(stats.max_core_fk_difference_m, (fk.state.b_m - b).norm());
-      if (taut == 3)
-      {
-        ++stats.single_slack_steps;
-        stats.slack_disagreements += plant.slack(fk.slack_cable) ? 0 : 1;
-      }
-      for (int i = 0; i < 4; ++i)
-      {
-        const auto c =
-            cdpr_printer::core::cableStateFromForces(model, i, fk.state.fx_n[i],
-                                                     fk.state.fz_n[i], l0[i]);
-        stats.max_core_payout_difference_m =
-            std::max(stats.max_core_payout_difference_m, std::abs(c.payout_m - plant.payout(i)));
-      }
-    }
+    const CableArray l0 = checkChains(plant, b, stats);
+    checkCoreFk(plant, model, l0, taut, tracker, stats);
     stats.left_workspace = stats.left_workspace || !ws.contains(b);
     if (k % 500 == 0)
     {
-      // A cold solve (no warm start, straight-cable exit angles, 1.2 cm away) at the same
-      // pay-outs finds the same B: the warm-started history did not drift to another state.
-      CableArray payouts{};
-      for (int i = 0; i < 4; ++i)
-      {
-        payouts[i] = plant.payout(i);
-      }
-      fresh.resetWarmStart();
-      const auto r =
-          fresh.solvePayouts(payouts, plant.loadMass(), b + Eigen::Vector3d(0.01, -0.005, 0.005));
-      EXPECT_TRUE(r.ok()) << r.message;
-      stats.max_fresh_solve_difference_m =
-          std::max(stats.max_fresh_solve_difference_m, (r.pose - b).norm());
+      checkColdSolve(plant, fresh, stats);
     }
   }
   return stats;
