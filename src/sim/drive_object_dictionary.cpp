@@ -3,7 +3,7 @@
 // accessors. SDO and PDO access both go through readObject / writeObject.
 #include <algorithm>
 
-#include "cdpr_printer/sim/drive_simulator.h"
+#include "cdpr_printer/sim/simulated_drive.h"
 
 namespace cdpr_printer
 {

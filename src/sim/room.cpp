@@ -1,6 +1,6 @@
 #include "cdpr_printer/sim/room.h"
 
-#include "cdpr_printer/sim/deposition.h"
+#include "cdpr_printer/sim/height_map.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,5 @@
 // Exact ray / primitive intersections against hand-computed distances.
-#include "cdpr_printer/sim/deposition.h"
+#include "cdpr_printer/sim/height_map.h"
 #include "cdpr_printer/sim/ray_cast.h"
 
 #include <gtest/gtest.h>

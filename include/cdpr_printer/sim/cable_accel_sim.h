@@ -6,7 +6,9 @@
 #define CDPR_PRINTER_SIM_CABLE_ACCEL_SIM_H
 
 #include "cdpr_printer/core/config.h"
+#include "cdpr_printer/sim/gauss_markov.h"
 #include "cdpr_printer/sim/noise.h"
+#include "cdpr_printer/sim/sample_clock.h"
 #include "cdpr_printer/sim/sensor_types.h"
 
 #include <Eigen/Core>

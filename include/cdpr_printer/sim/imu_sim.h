@@ -4,7 +4,9 @@
 #ifndef CDPR_PRINTER_SIM_IMU_SIM_H
 #define CDPR_PRINTER_SIM_IMU_SIM_H
 
+#include "cdpr_printer/sim/gauss_markov.h"
 #include "cdpr_printer/sim/noise.h"
+#include "cdpr_printer/sim/sample_clock.h"
 #include "cdpr_printer/sim/sensor_types.h"
 
 #include <Eigen/Core>

@@ -36,61 +36,6 @@ private:
   double spare_ = 0.0;
 };
 
-/// First-order Gauss-Markov (Ornstein-Uhlenbeck) process, exact discretisation:
-/// x' = -x/tau + w, stationary standard deviation sigma. tau = inf gives a random walk
-/// with the given random-walk density (sigma per sqrt(s)).
-class GaussMarkov
-{
-public:
-  GaussMarkov() = default;
-  GaussMarkov(double stationary_sigma, double tau_s, double initial = 0.0);
-  /// Random walk: x += density * sqrt(dt) * N(0,1).
-  static GaussMarkov randomWalk(double density_per_sqrt_s, double initial = 0.0);
-  double step(double dt_s, NoiseRng& rng);
-  double value() const { return x_; }
-  void set(double x) { x_ = x; }
-
-private:
-  double sigma_ = 0.0;
-  double tau_s_ = 1.0;
-  bool random_walk_ = false;
-  double x_ = 0.0;
-};
-
-/// Sample times of a sensor with its own rate, driven by the simulation's steps: the first
-/// call samples, then one sample per period (a late step samples once and re-phases).
-class SampleClock
-{
-public:
-  explicit SampleClock(double rate_hz = 100.0) : period_s_(1.0 / rate_hz) {}
-  bool due(double t_s)
-  {
-    if (!started_)
-    {
-      started_ = true;
-      next_s_ = t_s;
-    }
-    // 1 ns tolerance: step times are sums of 10 ms and carry rounding.
-    if (t_s + 1e-9 < next_s_)
-    {
-      return false;
-    }
-    next_s_ += period_s_;
-    if (next_s_ <= t_s + 1e-9)
-    {
-      next_s_ = t_s + period_s_;
-    }
-    return true;
-  }
-  void reset() { started_ = false; }
-  double period() const { return period_s_; }
-
-private:
-  double period_s_;
-  double next_s_ = 0.0;
-  bool started_ = false;
-};
-
 }  // namespace sim
 }  // namespace cdpr_printer
 

@@ -9,6 +9,7 @@
 #include "cdpr_printer/sim/cable_accel_sim.h"
 #include "cdpr_printer/sim/deposition.h"
 #include "cdpr_printer/sim/distance_sensor_sim.h"
+#include "cdpr_printer/sim/environment_sim.h"
 #include "cdpr_printer/sim/imu_sim.h"
 #include "cdpr_printer/sim/lidar_sim.h"
 #include "cdpr_printer/sim/room.h"
