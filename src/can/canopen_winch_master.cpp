@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "cdpr_printer/can/pdo_mapping.h"
+#include "cdpr_printer/can/realtime.h"
 
 namespace cdpr_printer
 {

@@ -1,4 +1,4 @@
-#include "cdpr_printer/can/canopen_node.h"
+#include "cdpr_printer/can/remote_node.h"
 
 #include <cstdarg>
 #include <cstdio>

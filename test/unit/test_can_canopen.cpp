@@ -4,6 +4,7 @@
 
 #include "cdpr_printer/can/canopen.h"
 #include "cdpr_printer/can/cia402.h"
+#include "cdpr_printer/can/cia402_state_machine.h"
 
 using namespace cdpr_printer::can;
 using namespace cdpr_printer::can::canopen;

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "cdpr_printer/can/canopen_node.h"
+#include "cdpr_printer/can/remote_node.h"
 #include "cdpr_printer/can/cia402_drive.h"
 #include "cdpr_printer/can/pdo_mapping.h"
 #include "cdpr_printer/sim/drive_simulator.h"

@@ -1,14 +1,13 @@
 // Transport-independent CAN bus. Implementations: SocketCanBus (PF_CAN raw
 // socket, real hardware) and UnixCanBus (virtual bus through cdpr_can_hub), both on
-// FdCanBus: one socket carrying the same struct can_frame, so the CANopen code above
-// is identical.
+// FdCanBus (fd_can_bus.h): one socket carrying the same struct can_frame, so the CANopen
+// code above is identical; and MemoryCanBus, in process, for lockstep runs.
 #ifndef CDPR_PRINTER_CAN_CAN_BUS_H
 #define CDPR_PRINTER_CAN_CAN_BUS_H
 
 #include <atomic>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -83,29 +82,6 @@ protected:
   BusCounters counters_;
 };
 
-/// A bus on one socket file descriptor: send, receive and the counters are the same for
-/// every transport; a transport only says how its socket is opened.
-class FdCanBus : public CanBus
-{
-public:
-  ~FdCanBus() override;
-  BusResult send(const Frame& frame) override;
-  BusResult receive(Frame& frame, int64_t timeout_ns) override;
-  /// Closes and makes one attempt to open again (never waits for a peer). Throws BusError.
-  void reopen() override;
-
-protected:
-  /// Opens and configures the socket; returns its descriptor. Throws BusError.
-  virtual int openSocket() = 0;
-  /// For constructors of derived classes (openSocket is virtual).
-  void openNow();
-
-private:
-  void closeSocket();
-  std::mutex reopen_mutex_;
-  std::atomic<int> fd_{-1};
-};
-
 /// Opens a bus from a URL: "socketcan://can0" or "unix:///path/to/hub.sock".
 /// `master_of_nodes`: on SocketCAN, receive only what a master needs from these drives
 /// (CAN_RAW_FILTER, see makeMasterFilters); empty: everything. Throws BusError with a
@@ -126,14 +102,9 @@ struct BusUrl
 /// Parses and checks a bus URL (throws BusError).
 BusUrl parseBusUrl(const std::string& url);
 
-// Shared socket helpers of the two transports (fd-level, exposed for tests).
+// The clocks of the CAN layer (ns).
 namespace detail
 {
-BusResult sendRaw(int fd, const struct can_frame& raw, const SendOptions& options,
-                  BusCounters& counters);
-/// poll + recvmsg with SO_TIMESTAMPNS control message when present. A datagram that is
-/// not exactly one can_frame, or has a DLC above 8, gives kMalformed (counted).
-BusResult receiveRaw(int fd, Frame& frame, int64_t timeout_ns, BusCounters& counters);
 int64_t realtimeNowNs();
 int64_t monotonicNowNs();
 }  // namespace detail

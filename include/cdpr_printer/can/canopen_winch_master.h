@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "cdpr_printer/can/can_bus.h"
-#include "cdpr_printer/can/canopen_node.h"
+#include "cdpr_printer/can/remote_node.h"
 #include "cdpr_printer/can/cia402_drive.h"
 #include "cdpr_printer/can/pdo_mapping.h"
 #include "cdpr_printer/can/winch_driver_config.h"

@@ -1,5 +1,5 @@
-// CiA 402 drive profile: statusword decoding, controlword commands, the device
-// state machine (used by the simulated drives) and the master's next command.
+// CiA 402 drive profile: statusword decoding, controlword commands and the master's next
+// command (the device's state machine, for the simulated drives: cia402_state_machine.h).
 #ifndef CDPR_PRINTER_CAN_CIA402_H
 #define CDPR_PRINTER_CAN_CIA402_H
 
@@ -86,42 +86,6 @@ enum class Command : uint8_t
 };
 /// Command of a controlword; `previous` detects the fault-reset rising edge.
 Command decodeControlword(uint16_t controlword, uint16_t previous);
-
-/// Device side: the power state machine of a drive (CiA 402 figure 7).
-class StateMachine
-{
-public:
-  State state() const { return state_; }
-  /// Transition 0+1: power-on initialisation done.
-  void powerOn() { state_ = State::kSwitchOnDisabled; }
-  /// Applies a controlword (transitions 2..12, 15, 16). Returns true if the state changed.
-  bool applyControlword(uint16_t controlword);
-  /// Transition 13: a fault occurred (any state).
-  void fault() { state_ = State::kFaultReactionActive; }
-  /// Transition 14: the fault reaction finished (motor stopped).
-  void faultReactionDone()
-  {
-    if (state_ == State::kFaultReactionActive)
-    {
-      state_ = State::kFault;
-    }
-  }
-  /// Called at reset/boot.
-  void reset()
-  {
-    state_ = State::kNotReadyToSwitchOn;
-    last_controlword_ = 0;
-  }
-  bool powerStageOn() const
-  {
-    return state_ == State::kOperationEnabled || state_ == State::kQuickStopActive ||
-           state_ == State::kFaultReactionActive;
-  }
-
-private:
-  State state_ = State::kNotReadyToSwitchOn;
-  uint16_t last_controlword_ = 0;
-};
 
 /// Master side: the controlword that moves a drive in `state` towards operation
 /// enabled (`enable` true) or ready-to-switch-on (`enable` false). In Fault it

@@ -1,4 +1,5 @@
-// Real-time helpers of the SYNC thread: scheduling, memory locking, period statistics.
+// Real-time helpers of the SYNC thread: scheduling, memory locking, absolute-deadline sleep
+// (its period statistics: period_stats_accumulator.h).
 #ifndef CDPR_PRINTER_CAN_REALTIME_H
 #define CDPR_PRINTER_CAN_REALTIME_H
 
@@ -20,39 +21,6 @@ struct RealtimeRequest
 /// (EPERM without CAP_SYS_NICE / RLIMIT_MEMLOCK) is said in the returned text,
 /// e.g. "SCHED_OTHER (SCHED_FIFO 80 refused: Operation not permitted); memory not locked".
 std::string applyRealtime(const RealtimeRequest& request, bool* fully_applied = nullptr);
-
-/// Period and wake-up lateness statistics of a periodic thread (Welford; no allocation).
-struct PeriodStatistics
-{
-  uint64_t samples = 0;
-  double mean_period_s = 0.0;
-  double min_period_s = 0.0;
-  double max_period_s = 0.0;
-  double std_period_s = 0.0;
-  /// Wake-up after the absolute deadline.
-  double mean_lateness_s = 0.0;
-  double max_lateness_s = 0.0;
-  /// Largest |period - nominal|.
-  double max_jitter_s = 0.0;
-};
-
-class PeriodStatsAccumulator
-{
-public:
-  explicit PeriodStatsAccumulator(double nominal_period_s) : nominal_s_(nominal_period_s) {}
-  /// One cycle: the time since the previous event and how late the wake-up was.
-  void add(double period_s, double lateness_s);
-  void addLatenessOnly(double lateness_s);
-  PeriodStatistics get() const;
-  void reset();
-
-private:
-  double nominal_s_;
-  uint64_t n_ = 0;
-  uint64_t n_lateness_ = 0;
-  double mean_ = 0.0, m2_ = 0.0, min_ = 0.0, max_ = 0.0;
-  double lateness_sum_ = 0.0, lateness_max_ = 0.0, jitter_max_ = 0.0;
-};
 
 /// Absolute-deadline sleep on CLOCK_MONOTONIC (clock_nanosleep TIMER_ABSTIME, EINTR-safe).
 void sleepUntilNs(int64_t monotonic_deadline_ns);

@@ -2,8 +2,8 @@
 // boot configurator (a list of SdoStep with timeouts and retries), the heartbeat consumer
 // and EMCY. No threads, no locks, no allocation after construction: the winch master runs
 // it under its own lock and reacts to what it reports (a failure text to latch on).
-#ifndef CDPR_PRINTER_CAN_CANOPEN_NODE_H
-#define CDPR_PRINTER_CAN_CANOPEN_NODE_H
+#ifndef CDPR_PRINTER_CAN_REMOTE_NODE_H
+#define CDPR_PRINTER_CAN_REMOTE_NODE_H
 
 #include <array>
 #include <cstdint>
@@ -101,4 +101,4 @@ private:
 }  // namespace can
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_CAN_CANOPEN_NODE_H
+#endif  // CDPR_PRINTER_CAN_REMOTE_NODE_H

@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "cdpr_printer/can/can_bus.h"
+#include "cdpr_printer/can/fd_can_bus.h"
 
 namespace cdpr_printer
 {

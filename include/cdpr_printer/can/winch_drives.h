@@ -11,7 +11,7 @@
 
 #include "cdpr_printer/can/canopen.h"
 #include "cdpr_printer/can/cia402.h"
-#include "cdpr_printer/can/realtime.h"
+#include "cdpr_printer/can/period_stats_accumulator.h"
 
 namespace cdpr_printer
 {
