@@ -270,15 +270,23 @@ uint32_t maskToSize(uint32_t value, uint8_t size)
 {
   return size >= 4 ? value : (value & ((1u << (8 * size)) - 1));
 }
+
+/// An expedited transfer with its size indicated (1 to 3 bytes, else 4): `command` carries
+/// the command specifier and e = s = 1, the size bits are added here.
+Frame expeditedSdo(uint32_t cob, uint8_t command, uint16_t index, uint8_t subindex,
+                   uint32_t value, uint8_t size)
+{
+  size = (size == 1 || size == 2 || size == 3) ? size : 4;
+  return sdoFrame(cob, static_cast<uint8_t>(command | sizeBits(size)), index, subindex,
+                  maskToSize(value, size));
+}
 }  // namespace
 
 Frame makeSdoDownload(uint8_t node_id, uint16_t index, uint8_t subindex, uint32_t value,
                       uint8_t size)
 {
-  size = (size == 1 || size == 2 || size == 3) ? size : 4;
   // ccs = 1 (initiate download), e = 1, s = 1.
-  return sdoFrame(kCobSdoRxBase + node_id, static_cast<uint8_t>(0x23 | sizeBits(size)), index,
-                  subindex, maskToSize(value, size));
+  return expeditedSdo(kCobSdoRxBase + node_id, 0x23, index, subindex, value, size);
 }
 
 Frame makeSdoUpload(uint8_t node_id, uint16_t index, uint8_t subindex)
@@ -294,10 +302,8 @@ Frame makeSdoDownloadResponse(uint8_t node_id, uint16_t index, uint8_t subindex)
 Frame makeSdoUploadResponse(uint8_t node_id, uint16_t index, uint8_t subindex, uint32_t value,
                             uint8_t size)
 {
-  size = (size == 1 || size == 2 || size == 3) ? size : 4;
   // scs = 2 (initiate upload), e = 1, s = 1.
-  return sdoFrame(kCobSdoTxBase + node_id, static_cast<uint8_t>(0x43 | sizeBits(size)), index,
-                  subindex, maskToSize(value, size));
+  return expeditedSdo(kCobSdoTxBase + node_id, 0x43, index, subindex, value, size);
 }
 
 Frame makeSdoAbort(uint8_t node_id, uint16_t index, uint8_t subindex, uint32_t code,

@@ -49,11 +49,7 @@ void CanopenWinchMaster::start()
   FrameBatch out;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    const int64_t now = nowNs();
-    for (auto& d : drives_)
-    {
-      restartBoot(d, now, out);
-    }
+    bootAll(out);
   }
   sendAll(out);
   receive_thread_ = std::thread([this] { receiveLoop(); });
@@ -178,11 +174,7 @@ void CanopenWinchMaster::startStepped(std::function<int64_t()> clock_ns)
   {
     std::lock_guard<std::mutex> lock(mutex_);
     realtime_status_ = "stepped by the caller (lockstep)";
-    const int64_t now = nowNs();
-    for (auto& d : drives_)
-    {
-      restartBoot(d, now, out);
-    }
+    bootAll(out);
   }
   sendAll(out);
 }

@@ -21,6 +21,15 @@ void CanopenWinchMaster::restartBoot(Drive& d, int64_t now_ns, FrameBatch& out)
   d.missed_syncs = 0;
 }
 
+void CanopenWinchMaster::bootAll(FrameBatch& out)
+{
+  const int64_t now = nowNs();
+  for (auto& d : drives_)
+  {
+    restartBoot(d, now, out);
+  }
+}
+
 void CanopenWinchMaster::handleFrame(const Frame& frame, int64_t now_ns, FrameBatch& out)
 {
   if (frame.error)

@@ -10,6 +10,18 @@ namespace cdpr_printer
 {
 namespace sim
 {
+namespace
+{
+/// The segment [k, k + 1] of the increasing knots that holds x (the first or the last one
+/// beyond the ends).
+std::size_t segmentOf(const std::vector<double>& knots, double x)
+{
+  auto it = std::upper_bound(knots.begin(), knots.end(), x);
+  return std::min<std::size_t>(std::max<std::ptrdiff_t>(it - knots.begin(), 1) - 1,
+                               knots.size() - 2);
+}
+}  // namespace
+
 WinchDrum::WinchDrum(const core::WinchConfig& winch, double cable_diameter_m,
                      const CoilingConfig& coiling, std::uint64_t seed)
   : cable_length_m_(coiling.cable_length_m), reduction_(winch.reduction)
@@ -66,9 +78,7 @@ WinchDrum::WinchDrum(const core::WinchConfig& winch, double cable_diameter_m,
 double WinchDrum::radiusAtWoundAngle(double psi_rad) const
 {
   const double psi = std::min(std::max(psi_rad, 0.0), max_psi_rad_);
-  auto it = std::upper_bound(knot_psi_rad_.begin(), knot_psi_rad_.end(), psi);
-  const std::size_t k = std::min<std::size_t>(
-      std::max<std::ptrdiff_t>(it - knot_psi_rad_.begin(), 1) - 1, knot_psi_rad_.size() - 2);
+  const std::size_t k = segmentOf(knot_psi_rad_, psi);
   const double t = (psi - knot_psi_rad_[k]) / (knot_psi_rad_[k + 1] - knot_psi_rad_[k]);
   return knot_radius_m_[k] + t * (knot_radius_m_[k + 1] - knot_radius_m_[k]);
 }
@@ -76,9 +86,7 @@ double WinchDrum::radiusAtWoundAngle(double psi_rad) const
 double WinchDrum::coiledLength(double psi_rad) const
 {
   const double psi = std::min(std::max(psi_rad, 0.0), max_psi_rad_);
-  auto it = std::upper_bound(knot_psi_rad_.begin(), knot_psi_rad_.end(), psi);
-  const std::size_t k = std::min<std::size_t>(
-      std::max<std::ptrdiff_t>(it - knot_psi_rad_.begin(), 1) - 1, knot_psi_rad_.size() - 2);
+  const std::size_t k = segmentOf(knot_psi_rad_, psi);
   const double dpsi = psi - knot_psi_rad_[k];
   const double slope =
       (knot_radius_m_[k + 1] - knot_radius_m_[k]) / (knot_psi_rad_[k + 1] - knot_psi_rad_[k]);
@@ -88,9 +96,7 @@ double WinchDrum::coiledLength(double psi_rad) const
 double WinchDrum::woundAngleForCoiledLength(double coiled_m) const
 {
   const double c = std::min(std::max(coiled_m, 0.0), knot_coiled_m_.back());
-  auto it = std::upper_bound(knot_coiled_m_.begin(), knot_coiled_m_.end(), c);
-  const std::size_t k = std::min<std::size_t>(
-      std::max<std::ptrdiff_t>(it - knot_coiled_m_.begin(), 1) - 1, knot_coiled_m_.size() - 2);
+  const std::size_t k = segmentOf(knot_coiled_m_, c);
   // Solve r0 x + slope x^2 / 2 = c - c_k for x in [0, dpsi_k], in the cancellation-free form.
   const double r0 = knot_radius_m_[k];
   const double slope =

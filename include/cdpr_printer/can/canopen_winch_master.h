@@ -116,6 +116,8 @@ private:
   void handleProcessData(Drive& d, const Frame& frame, int64_t now_ns);
   void runTimers(int64_t now_ns, FrameBatch& out);
   void restartBoot(Drive& d, int64_t now_ns, FrameBatch& out);
+  /// Every drive from its boot-up (start, startStepped).
+  void bootAll(FrameBatch& out);
   void latch(const char* format, ...) __attribute__((format(printf, 2, 3)));
   void buildRpdos(int64_t now_ns, FrameBatch& out, bool from_sync);
   void superviseStop(int64_t now_ns);
