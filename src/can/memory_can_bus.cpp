@@ -62,11 +62,5 @@ BusResult MemoryCanBus::receive(Frame& frame, int64_t timeout_ns)
   return {};
 }
 
-std::size_t MemoryCanBus::pending() const
-{
-  std::lock_guard<std::mutex> lock(in_->mutex);
-  return in_->frames.size();
-}
-
 }  // namespace can
 }  // namespace cdpr_printer

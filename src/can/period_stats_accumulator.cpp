@@ -44,10 +44,5 @@ PeriodStatistics PeriodStatsAccumulator::get() const
   return s;
 }
 
-void PeriodStatsAccumulator::reset()
-{
-  *this = PeriodStatsAccumulator(nominal_s_);
-}
-
 }  // namespace can
 }  // namespace cdpr_printer

@@ -305,26 +305,5 @@ CatenarySolution solveCatenaryTwoPoint(double span_x_m, double span_z_m, double 
   return newtonTwoPoint(span_x_m, span_z_m, l0_m, cable, guess(0), guess(1));
 }
 
-CatenarySolution solveCatenaryTwoPoint(double span_x_m, double span_z_m, double l0_m,
-                                       const CableParameters& cable, double fx_guess_n,
-                                       double fz_guess_n)
-{
-  if (const char* err = checkInputs(span_x_m, span_z_m, l0_m, cable))
-  {
-    CatenarySolution sol;
-    sol.message = err;
-    return sol;
-  }
-  if (finite(fx_guess_n) && finite(fz_guess_n) && fx_guess_n > 0.0)
-  {
-    CatenarySolution sol = newtonTwoPoint(span_x_m, span_z_m, l0_m, cable, fx_guess_n, fz_guess_n);
-    if (sol.ok())
-    {
-      return sol;
-    }
-  }
-  return solveCatenaryTwoPoint(span_x_m, span_z_m, l0_m, cable);
-}
-
 }  // namespace core
 }  // namespace cdpr_printer

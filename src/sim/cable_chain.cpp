@@ -127,15 +127,13 @@ Eigen::Vector2d CableChain::coldStart(const Eigen::Vector2d& d) const
   return chord > 0.0 ? Eigen::Vector2d(-tension * d / chord) : Eigen::Vector2d(0.0, -tension);
 }
 
-bool CableChain::newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, DualEval* eval,
-                        int* iterations) const
+bool CableChain::newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, DualEval* eval) const
 {
   Eigen::Vector2d f = *f_io;
   DualEval cur;
   dual(f, d, &cur);
   bool converged = false;
-  int it = 0;
-  for (; it < kMaxNewtonIterations; ++it)
+  for (int it = 0; it < kMaxNewtonIterations; ++it)
   {
     const double res = cur.grad.norm();
     if (res < kClosureTolerance)
@@ -174,7 +172,6 @@ bool CableChain::newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, DualEva
     f = f_new;
     cur = trial;
   }
-  *iterations = it;
   *eval = cur;
   *f_io = f;
   return converged || cur.grad.norm() < 1e-10;
@@ -204,7 +201,6 @@ bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, doubl
   const Eigen::Vector2d d(dvec.dot(plane_dir_), dvec.z());
 
   bool converged = false;
-  int iterations = 0;
   DualEval eval;
   Eigen::Vector2d f = force_;
   // Starts, best first: the last solution moved to first order to the new ends and length
@@ -222,10 +218,9 @@ bool CableChain::solve(const Eigen::Vector3d& u, const Eigen::Vector3d& b, doubl
   for (int attempt = use_prediction ? 0 : (warm ? 1 : 2); attempt < 3 && !converged; ++attempt)
   {
     f = attempt == 0 ? predicted : (attempt == 1 ? force_ : coldStart(d));
-    converged = newton(d, &f, &eval, &iterations);
+    converged = newton(d, &f, &eval);
   }
   residual_m_ = eval.grad.norm();
-  iterations_ = iterations;
   if (!converged)
   {
     have_solution_ = false;

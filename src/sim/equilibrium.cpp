@@ -89,17 +89,6 @@ EquilibriumSolver::~EquilibriumSolver()
   nlopt_destroy(static_cast<nlopt_opt>(opt_));
 }
 
-void EquilibriumSolver::setSegments(int segments)
-{
-  config_.segments = std::min(std::max(segments, 2), kMaxChainSegments);
-  extrapolate_alpha_ = false;
-  have_last_stiffness_ = false;
-  for (auto& chain : chains_)
-  {
-    chain.setSegments(config_.segments);
-  }
-}
-
 void EquilibriumSolver::resetWarmStart()
 {
   have_solution_ = false;

@@ -31,15 +31,6 @@ HeightMap::HeightMap(double x_min, double y_min, double x_max, double y_max, dou
   queued_.assign(h_.size(), 0);
 }
 
-void HeightMap::clear()
-{
-  std::fill(h_.begin(), h_.end(), 0.0);
-  std::fill(queued_.begin(), queued_.end(), 0);
-  queue_head_ = queue_count_ = 0;
-  max_h_ = 0.0;
-  deposited_m3_ = 0.0;
-}
-
 bool HeightMap::cellOf(double x, double y, int* i, int* j) const
 {
   if (!std::isfinite(x) || !std::isfinite(y))

@@ -6,34 +6,6 @@ namespace cdpr_printer
 {
 namespace sim
 {
-const char* surfaceName(Surface surface)
-{
-  switch (surface)
-  {
-    case Surface::kNone:
-      return "none";
-    case Surface::kWallWest:
-      return "WEST";
-    case Surface::kWallEast:
-      return "EAST";
-    case Surface::kWallNorth:
-      return "NORTH";
-    case Surface::kWindowRecess:
-      return "EAST_window";
-    case Surface::kFloor:
-      return "floor";
-    case Surface::kCeiling:
-      return "ceiling";
-    case Surface::kHeap:
-      return "heap";
-    case Surface::kPerson:
-      return "person";
-    case Surface::kDrum:
-      return "drum";
-  }
-  return "?";
-}
-
 double intersectPlane(const Ray& ray, const Eigen::Vector3d& normal, double offset, double t_max)
 {
   const double denom = normal.dot(ray.direction);

@@ -88,7 +88,6 @@ void SimulatedDrive::emit(const Frame& frame, const FrameSink& sink)
   {
     return;
   }
-  frames_sent_++;
   sink(frame);
 }
 

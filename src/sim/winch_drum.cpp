@@ -122,11 +122,6 @@ bool WinchDrum::setReference(double motor_angle_rad, double payout_m)
   return true;
 }
 
-double WinchDrum::drumAngle(double motor_angle_rad) const
-{
-  return reduction_ * (motor_angle_rad - reference_motor_rad_);
-}
-
 double WinchDrum::payout(double motor_angle_rad, bool* clamped) const
 {
   const double psi = woundAngle(motor_angle_rad);

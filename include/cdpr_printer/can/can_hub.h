@@ -81,7 +81,6 @@ public:
   /// Executes a control command (the same text as on the control socket).
   std::string command(const std::string& text);
   HubStats stats() const;
-  const std::string& path() const { return path_; }
   static std::string controlPath(const std::string& socket_path) { return socket_path + ".ctl"; }
 
 private:

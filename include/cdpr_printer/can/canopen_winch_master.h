@@ -54,7 +54,6 @@ public:
   void setStampClock(std::function<int64_t()> clock) override { stamp_clock_ = std::move(clock); }
   CycleState latest() const override;
   std::string realtimeStatus() const override;
-  const WinchDriverConfig& config() const { return config_; }
 
   /// Lockstep use (a simulator in the same process steps the master): instead of start(),
   /// no thread is started and `clock_ns` is the machine clock (ns). The caller then runs

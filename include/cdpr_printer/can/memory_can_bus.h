@@ -32,8 +32,6 @@ public:
   /// Nothing to reopen: the ends stay connected.
   void reopen() override {}
   std::string describe() const override { return "memory://" + name_; }
-  /// Frames waiting to be received at this end.
-  std::size_t pending() const;
 
 private:
   struct Queue

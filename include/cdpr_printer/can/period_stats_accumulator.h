@@ -31,7 +31,6 @@ public:
   void add(double period_s, double lateness_s);
   void addLatenessOnly(double lateness_s);
   PeriodStatistics get() const;
-  void reset();
 
 private:
   double nominal_s_;

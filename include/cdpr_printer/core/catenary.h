@@ -71,12 +71,7 @@ struct CatenarySolution
 CatenarySolution solveCatenaryTwoPoint(double span_x_m, double span_z_m, double l0_m,
                                        const CableParameters& cable);
 
-/// Same from a guess (fx_guess > 0); falls back to the guess-free start if needed.
-CatenarySolution solveCatenaryTwoPoint(double span_x_m, double span_z_m, double l0_m,
-                                       const CableParameters& cable, double fx_guess_n,
-                                       double fz_guess_n);
-
-/// The guess-free starting point used above (exposed for tests and warm starts).
+/// The guess-free starting point used above.
 Eigen::Vector2d catenaryInitialGuess(double span_x_m, double span_z_m, double l0_m,
                                      const CableParameters& cable);
 

@@ -57,12 +57,6 @@ public:
   double naturalFrequency(int n, double tension_n, double length_m) const;
   /// Fault injection: a failed sensor stops answering (valid = false).
   void setFailed(int cable, bool failed) { failed_[cable] = failed; }
-  const std::array<double, core::kNumCables>& bias(int axis) const { return bias_[axis]; }
-  void reset()
-  {
-    clock_.reset();
-    started_ = false;
-  }
 
 private:
   CableAccelConfig config_;

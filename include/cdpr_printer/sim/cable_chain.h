@@ -82,7 +82,6 @@ public:
   void lengthDerivatives(double* first_j_per_m, double* second_n_per_m) const;
   /// Closure error |span(F) - (U - B)| of the last solve (m).
   double residual() const { return residual_m_; }
-  int newtonIterations() const { return iterations_; }
 
   /// Node k (k = 0 at B, k = segments() at U), world frame. Summed from B on each call
   /// (O(k)): the equilibrium itself never needs the nodes.
@@ -119,8 +118,7 @@ private:
   void dual(const Eigen::Vector2d& f, const Eigen::Vector2d& d, DualEval* out) const;
   Eigen::Vector2d coldStart(const Eigen::Vector2d& d) const;
   // Damped Newton on Psi from *f_io; true when the chain closes. *eval: the last point.
-  bool newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, DualEval* eval,
-              int* iterations) const;
+  bool newton(const Eigen::Vector2d& d, Eigen::Vector2d* f_io, DualEval* eval) const;
 
   double ea_n_ = 1.0;
   double w_n_per_m_ = 0.0;
@@ -133,7 +131,6 @@ private:
   // Height of U above the reference height of the last solve (m).
   double u_height_rel_m_ = 0.0;
   double residual_m_ = 0.0;
-  int iterations_ = 0;
   // Of the last solve: plane coordinates of U - B, Psi_FF and Psi_FL (the first-order
   // prediction of the next solve's force), dE/dL0 and d2E/dL0^2.
   Eigen::Vector2d d_plane_ = Eigen::Vector2d::Zero();

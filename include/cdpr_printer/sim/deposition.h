@@ -49,11 +49,8 @@ public:
   /// Relaxes until stable (no budget): for tests and before saving.
   void settle();
 
-  const HeightMap& map() const { return map_; }
   HeightMap& map() { return map_; }
-  const DepositionConfig& config() const { return config_; }
   double totalMass() const { return map_.totalVolume() * config_.bulk_density_kg_per_m3; }
-  double totalVolume() const { return map_.totalVolume(); }
   double lostMass() const { return lost_kg_; }
   double heightAt(double x, double y) const { return map_.heightAt(x, y); }
 

@@ -34,7 +34,6 @@ public:
   bool step(const DrumKinematics& kin, const Room& room, DistanceSample* out);
   /// Exact range (no noise), +inf outside [min, max].
   double trueRange(const DrumPose& pose, const Room& room) const;
-  void reset() { clock_.reset(); }
 
 private:
   DistanceSensorConfig config_;

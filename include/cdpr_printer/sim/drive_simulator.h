@@ -24,7 +24,6 @@ public:
   void step(double dt_s, const FrameSink& sink);
   std::size_t size() const { return drives_.size(); }
   SimulatedDrive& at(std::size_t i) { return drives_.at(i); }
-  const SimulatedDrive& at(std::size_t i) const { return drives_.at(i); }
   /// nullptr when no drive has this node ID.
   SimulatedDrive* find(uint8_t node_id);
 

@@ -39,7 +39,6 @@ public:
   DrumPendulum(const DrumDynamicsConfig& config, double gravity_m_per_s2, std::uint64_t seed);
 
   void setMassProperties(const DrumMassProperties& properties) { mass_ = properties; }
-  const DrumMassProperties& massProperties() const { return mass_; }
   /// Attitude drum -> world and body-frame angular velocity.
   void reset(const Eigen::Quaterniond& attitude, const Eigen::Vector3d& angular_velocity_body);
 
@@ -48,7 +47,6 @@ public:
   bool step(double t_s, double dt_s, const Eigen::Vector3d& pivot_acceleration_world);
 
   const Eigen::Quaterniond& attitude() const { return q_; }
-  const Eigen::Vector3d& angularVelocityBody() const { return omega_body_; }
   Eigen::Vector3d angularVelocityWorld() const { return q_ * omega_body_; }
   /// At the end of the last step (world frame).
   const Eigen::Vector3d& angularAccelerationWorld() const { return alpha_world_; }

@@ -57,14 +57,11 @@ public:
   const EnvironmentSample& environmentSample() const { return environment_sample_; }
 
   Room& room() { return room_; }
-  const Room& room() const { return room_; }
   Deposition& deposition() { return deposition_; }
-  const Deposition& deposition() const { return deposition_; }
   LidarSim& lidar(LidarId id) { return lidars_[id]; }
   ImuSim& imu() { return imu_; }
   CableAccelSim& cableAccel() { return cable_accel_; }
   DistanceSensorSim& distance() { return distance_; }
-  const SensorsConfig& config() const { return config_; }
 
 private:
   SensorsConfig config_;

@@ -32,11 +32,6 @@ class EnvironmentSim
 public:
   EnvironmentSim(const EnvironmentConfig& config, std::uint64_t seed);
   bool step(double t_s, EnvironmentSample* out);
-  void reset()
-  {
-    clock_.reset();
-    started_ = false;
-  }
 
 private:
   EnvironmentConfig config_;

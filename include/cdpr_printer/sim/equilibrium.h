@@ -114,9 +114,6 @@ public:
   Eigen::Vector3d exitPoint(int cable, const Eigen::Vector3d& b, double alpha,
                             double* azimuth) const;
 
-  /// Number of chain segments (drops the warm start).
-  void setSegments(int segments);
-  int segments() const { return config_.segments; }
   /// Forget every warm start (the next solve starts from the guess and straight cables).
   void resetWarmStart();
 
@@ -124,7 +121,6 @@ public:
   const CableChain& chain(int i) const { return chains_[i]; }
   const Eigen::Vector3d& pose() const { return pose_; }
   const core::Geometry& geometry() const { return geometry_; }
-  const ChainConfig& config() const { return config_; }
 
 private:
   enum class Mode

@@ -26,12 +26,8 @@ public:
 
   int nx() const { return nx_; }
   int ny() const { return ny_; }
-  double cellSize() const { return cell_; }
-  double xMin() const { return x0_; }
-  double yMin() const { return y0_; }
   double xMax() const { return x0_ + nx_ * cell_; }
   double yMax() const { return y0_ + ny_ * cell_; }
-  double tanRepose() const { return tan_repose_; }
 
   /// Cell of a point; false outside the map.
   bool cellOf(double x, double y, int* i, int* j) const;
@@ -63,7 +59,6 @@ public:
   RayHit castRay(const Ray& ray, double t_max) const;
 
   const std::vector<double>& heights() const { return h_; }
-  void clear();
 
 private:
   std::size_t index(int i, int j) const { return static_cast<std::size_t>(j) * nx_ + i; }

@@ -55,11 +55,6 @@ public:
   Eigen::Vector3d gyroBias() const;
   /// Fault injection: adds `spike` (IMU frame, m/s^2) to the next sample's acceleration.
   void injectAccelSpike(const Eigen::Vector3d& spike) { spike_ = spike; }
-  void reset()
-  {
-    clock_.reset();
-    started_ = false;
-  }
 
 private:
   ImuConfig config_;

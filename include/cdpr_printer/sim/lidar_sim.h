@@ -77,7 +77,6 @@ public:
   /// only starts). Returns true when a revolution was completed during this call; read it
   /// with latestScan(). No allocation.
   bool advance(double t_s, const DrumPose& pose, const Room& room);
-  bool hasScan() const { return scans_done_ > 0; }
   const LaserScanData& latestScan() const { return done_; }
 
   /// One whole revolution starting at t_start_s, each sample cast with pose_at(its time).

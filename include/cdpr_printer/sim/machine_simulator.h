@@ -127,12 +127,9 @@ public:
   double driveTime() const { return drive_time_s_; }
   const Plant& plant() const { return plant_; }
   Plant& plant() { return plant_; }
-  const DrumSensors& sensors() const { return sensors_; }
   DrumSensors& sensors() { return sensors_; }
-  const DriveSimulator& drives() const { return drives_; }
   DriveSimulator& drives() { return drives_; }
   const MachineConfig& config() const { return machine_config_; }
-  const core::Geometry& geometry() const { return geometry_; }
   /// Latest scan of a lidar with the faults applied (NaN bursts).
   const LaserScanData& scan(LidarId id) const { return scans_[id]; }
   double depositedMass() const { return deposited_kg_; }

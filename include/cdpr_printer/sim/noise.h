@@ -28,7 +28,6 @@ public:
   /// Standard normal (Box-Muller, cached second value).
   double gaussian();
   double gaussian(double sigma) { return sigma * gaussian(); }
-  bool bernoulli(double p) { return uniform() < p; }
 
 private:
   std::uint64_t s_[4];

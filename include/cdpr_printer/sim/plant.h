@@ -67,17 +67,10 @@ public:
   double time() const { return time_s_; }
   const Eigen::Vector3d& position() const { return b_; }
   const Eigen::Vector3d& velocity() const { return v_; }
-  const Eigen::Vector3d& acceleration() const { return a_; }
   /// Drum frame (origin B, z along the drum axis, up) to world.
   const Eigen::Quaterniond& drumAttitude() const { return pendulum_.attitude(); }
   Eigen::Vector3d angularVelocityWorld() const { return pendulum_.angularVelocityWorld(); }
-  const Eigen::Vector3d& angularVelocityBody() const { return pendulum_.angularVelocityBody(); }
-  const Eigen::Vector3d& angularAccelerationWorld() const
-  {
-    return pendulum_.angularAccelerationWorld();
-  }
   double drumTilt() const { return pendulum_.tilt(); }
-  double drumYaw() const { return pendulum_.yaw(); }
 
   /// Per cable (0-based, geometry order).
   double freeLength(int i) const { return solver_.cable(i).free_length_m; }
@@ -90,11 +83,6 @@ public:
   const CableState& cable(int i) const { return solver_.cable(i); }
   /// Chain shape: nodes from B (0) to U (segments()).
   const CableChain& chain(int i) const { return solver_.chain(i); }
-  /// Position, unit tangent (towards the pulley) and tension at unstrained arc length s from B.
-  CablePoint cablePointAt(int i, double s_from_b_m) const
-  {
-    return solver_.chain(i).pointAt(s_from_b_m);
-  }
   const WinchDrum& winch(int i) const { return winches_[i]; }
   const CableArray& motorAngles() const { return motor_rad_; }
 
@@ -108,7 +96,6 @@ public:
   void fillDrumKinematics(DrumKinematics* out) const;
 
   const EquilibriumResult& lastEquilibrium() const { return last_equilibrium_; }
-  const core::Geometry& geometry() const { return geometry_; }
   const PlantConfig& config() const { return config_; }
 
 private:

@@ -31,7 +31,6 @@ enum class Surface : std::uint8_t
   kDrum,
 };
 
-const char* surfaceName(Surface surface);
 
 struct Ray
 {

@@ -92,9 +92,6 @@ public:
   void forceLightBarrier(bool interrupted) { barrier_forced_ = interrupted; }
 
   const std::vector<Person>& people() const { return people_; }
-  const RoomConfig& config() const { return config_; }
-  const core::WallsConfig& walls() const { return walls_; }
-  double time() const { return t_s_; }
 
 private:
   void newTarget(Person& p);

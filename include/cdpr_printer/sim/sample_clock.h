@@ -31,8 +31,6 @@ public:
     }
     return true;
   }
-  void reset() { started_ = false; }
-  double period() const { return period_s_; }
 
 private:
   double period_s_;

@@ -67,7 +67,6 @@ public:
   SimulatedDrive(uint8_t node_id, const DriveModelParams& params = DriveModelParams());
 
   uint8_t nodeId() const { return node_id_; }
-  const DriveModelParams& params() const { return params_; }
 
   /// Power-on at `now_s`: initialisation, boot-up message, NMT pre-operational,
   /// CiA 402 switch on disabled.
@@ -99,7 +98,6 @@ public:
   uint16_t errorCode() const { return error_code_; }
   int8_t modeOfOperation() const { return mode_; }
   InjectedFault activeFault() const { return fault_; }
-  uint64_t framesSent() const { return frames_sent_; }
 
   /// Fault injection. Silence, heartbeat and transmit loss last `duration_s` (<= 0: until
   /// cleared).
@@ -169,7 +167,6 @@ private:
   InjectedFault fault_ = InjectedFault::kNone;
   double fault_until_s_ = 0.0;
   uint32_t fault_duration_ms_ = 0;
-  uint64_t frames_sent_ = 0;
   bool reset_emcy_pending_ = false;
 };
 

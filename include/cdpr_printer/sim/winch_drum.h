@@ -35,17 +35,13 @@ public:
   double motorAngleForPayout(double payout_m) const;
   /// True radius at which the cable leaves the drum: d payout / d drum angle (m).
   double effectiveRadius(double motor_angle_rad) const;
-  /// Winch drum angle (rad) for a motor angle (reduction applied, with the reference offset).
-  double drumAngle(double motor_angle_rad) const;
 
   /// Coil profile, as a function of the wound angle psi (rad of drum rotation from empty).
   double radiusAtWoundAngle(double psi_rad) const;
   double coiledLength(double psi_rad) const;
   double woundAngleForCoiledLength(double coiled_m) const;
-  double maxWoundAngle() const { return max_psi_rad_; }
 
   double cableLength() const { return cable_length_m_; }
-  double reduction() const { return reduction_; }
 
 private:
   double woundAngle(double motor_angle_rad) const;
