@@ -12,15 +12,40 @@ namespace sim
 {
 namespace
 {
-// Pay-out split of one cable (solvePayoutSplit): Newton iterations on mu, stop when the free
-// span's and the pulley side's potentials agree to this (relative; ~1e-12 m of cable).
-constexpr double kSplitTolerance = 1e-10;
-constexpr int kMaxSplitIterations = 40;
-
-// Tension of a cable whose q = T + T^2 / 2 EA is given (q > 0), without cancellation.
-double tensionFromQ(double q, double ea)
+bool validInput(const CableArray& lengths, double load_mass_kg, const Eigen::Vector3d& guess)
 {
-  return 2.0 * q / (1.0 + std::sqrt(1.0 + 2.0 * q / ea));
+  bool valid = guess.allFinite() && std::isfinite(load_mass_kg) && load_mass_kg >= 0.0;
+  for (double l : lengths)
+  {
+    valid = valid && std::isfinite(l) && l > 0.0;
+  }
+  return valid;
+}
+
+/// Status and message of a solve from how it ended (the chains at its last point).
+void judge(bool chain_failed, double force_tolerance_n, bool pulley_converged,
+           EquilibriumResult* result)
+{
+  if (chain_failed)
+  {
+    result->status = EquilibriumStatus::kNotConverged;
+    result->message = "a chain did not close (see CableChain::residual)";
+  }
+  else if (result->residual_force_n > force_tolerance_n)
+  {
+    result->status = EquilibriumStatus::kNotConverged;
+    result->message = "net force on B above force_tolerance_n";
+  }
+  else if (!pulley_converged)
+  {
+    result->status = EquilibriumStatus::kNotConverged;
+    result->message = "pulley exit points did not settle";
+  }
+  else
+  {
+    result->status = EquilibriumStatus::kOk;
+    result->message = "ok";
+  }
 }
 }  // namespace
 
@@ -64,17 +89,6 @@ EquilibriumSolver::~EquilibriumSolver()
   nlopt_destroy(static_cast<nlopt_opt>(opt_));
 }
 
-void EquilibriumSolver::setSegments(int segments)
-{
-  config_.segments = std::min(std::max(segments, 2), kMaxChainSegments);
-  extrapolate_alpha_ = false;
-  have_last_stiffness_ = false;
-  for (auto& chain : chains_)
-  {
-    chain.setSegments(config_.segments);
-  }
-}
-
 void EquilibriumSolver::resetWarmStart()
 {
   have_solution_ = false;
@@ -84,75 +98,6 @@ void EquilibriumSolver::resetWarmStart()
   {
     chain.resetWarmStart();
   }
-}
-
-EquilibriumSolver::NonFree EquilibriumSolver::nonFree(int cable, double wrap_m, double u_above_a_m,
-                                                      double mu) const
-{
-  // A cable on a fixed path (the wrap at the height of U, the vertical run from A down to
-  // A0) whose material slides freely: mu = -T - T^2 / 2 EA + w z is uniform along it, so
-  // q(z) = T + T^2 / 2 EA = w z - mu. Per unit of path: unstrained length 1 / sigma
-  // (sigma = 1 + T / EA = sqrt(1 + 2 q / EA)), complementary energy T. Where q <= 0 the path
-  // holds unstretched cable at zero tension (length 1, complementary energy q). The run's
-  // integrals over z are closed-form (q is linear in z).
-  const double ea = geometry_.cable.axial_stiffness_n;
-  const double w = geometry_.cable.weight_per_length_n_per_m;
-  NonFree out{0.0, 0.0, 0.0};
-  // Wrap (its material's weight counted at the height of U: the wheel is 7.5 cm tall).
-  const double q_wrap = w * u_above_a_m - mu;
-  if (q_wrap > 0.0)
-  {
-    const double t = tensionFromQ(q_wrap, ea);
-    const double sigma = 1.0 + t / ea;
-    out.length_m += wrap_m / sigma;
-    out.dlength_dmu += wrap_m / (ea * sigma * sigma * sigma);
-    out.phi_j += wrap_m * t;
-  }
-  else
-  {
-    out.length_m += wrap_m;
-    out.phi_j += wrap_m * q_wrap;
-  }
-  // Vertical run, z from -h (A0) to 0 (A).
-  const double h = vertical_run_m_[cable];
-  const double q_top = -mu;
-  const double q_bottom = q_top - w * h;
-  if (q_top <= 0.0)
-  {
-    out.length_m += h;
-    out.phi_j += 0.5 * h * (q_top + q_bottom);
-    return out;
-  }
-  // Stretched part: from the top down to where q reaches 0 (or to A0).
-  const double h_active = q_bottom > 0.0 ? h : q_top / w;
-  const double t_top = tensionFromQ(q_top, ea);
-  const double t_bottom = q_bottom > 0.0 ? tensionFromQ(q_bottom, ea) : 0.0;
-  const double s_top = 1.0 + t_top / ea;
-  const double s_bottom = 1.0 + t_bottom / ea;
-  // int dz / sigma = (EA / w)(s_top - s_bottom), s_top^2 - s_bottom^2 = 2 w h / EA.
-  const double active_length = 2.0 * h_active / (s_top + s_bottom);
-  out.length_m += active_length + (h - h_active);
-  out.dlength_dmu += active_length / (ea * s_top * s_bottom);
-  out.phi_j +=
-      active_length * (0.5 * (t_top + t_bottom) +
-                       (t_top * t_top + t_top * t_bottom + t_bottom * t_bottom) / (3.0 * ea));
-  if (q_bottom < 0.0)
-  {
-    out.phi_j += 0.5 * (h - h_active) * q_bottom;
-  }
-  return out;
-}
-
-double EquilibriumSolver::nonFreeLength(int cable, double exit_angle_rad,
-                                        double tension_at_u_n) const
-{
-  const double ea = geometry_.cable.axial_stiffness_n;
-  const double w = geometry_.cable.weight_per_length_n_per_m;
-  const double t = std::max(tension_at_u_n, 0.0);
-  const double r = geometry_.pulley_radius_m;
-  const double u_above_a = r * std::sin(exit_angle_rad);
-  const double mu = w * u_above_a - (t + 0.5 * t * t / ea);
-  return nonFree(cable, r * (M_PI - exit_angle_rad), u_above_a, mu).length_m;
 }
 
 Eigen::Vector3d EquilibriumSolver::exitPoint(int cable, const Eigen::Vector3d& b, double alpha,
@@ -218,81 +163,6 @@ double EquilibriumSolver::energy(const Eigen::Vector3d& b, Eigen::Vector3d* grad
     *grad = g;
   }
   return e;
-}
-
-bool EquilibriumSolver::solvePayoutSplit(int i, const Eigen::Vector3d& b, double* energy_j)
-{
-  // Find mu (pulley side's chemical potential, heights from A_i) such that the free span of
-  // L0 = P - L_nf(mu) has dE_chain/dL0 = mu: r(mu) = mu_chain(P - L_nf(mu)) - mu = 0. r falls
-  // strictly (dr/dmu = -E_chain'' L_nf' - 1 <= -1 up to a tiny term for very slack spans), so
-  // Newton safeguarded by a bracket always converges; warm-started it takes 1-2 chain solves.
-  const double w = geometry_.cable.weight_per_length_n_per_m;
-  const Eigen::Vector3d& a = geometry_.cables[i].pulley_axis_point;
-  const Eigen::Vector3d fallback(b.x() - a.x(), b.y() - a.y(), 0.0);
-  // Heights of the chain are from reference_height_m_, those of the pulley side from A.
-  const double shift = w * (a.z() - reference_height_m_);
-  CableChain& chain = chains_[i];
-  double mu = mu_[i];
-  double lo = -std::numeric_limits<double>::infinity();
-  double hi = std::numeric_limits<double>::infinity();
-  bool converged = false;
-  NonFree nf{0.0, 0.0, 0.0};
-  for (int it = 0; it < kMaxSplitIterations; ++it)
-  {
-    nf = nonFree(i, wrap_fixed_[i], u_above_a_fixed_[i], mu);
-    const double l0 = payout_fixed_[i] - nf.length_m;
-    if (!(l0 > 1e-3))
-    {
-      // Too little free span at this tension: more tension (lower mu) shortens the pulley side.
-      hi = mu;
-      mu = std::isfinite(lo) ? 0.5 * (lo + hi) : mu - std::max(1.0, std::abs(mu));
-      continue;
-    }
-    if (!chain.solve(u_fixed_[i], b, l0, fallback, reference_height_m_))
-    {
-      return false;
-    }
-    double d1 = 0.0;
-    double d2 = 0.0;
-    chain.lengthDerivatives(&d1, &d2);
-    const double residual = (d1 - shift) - mu;
-    const double scale = 1.0 + std::abs(mu);
-    if (std::abs(residual) <= kSplitTolerance * scale)
-    {
-      converged = true;
-      break;
-    }
-    if (residual > 0.0)
-    {
-      lo = mu;
-    }
-    else
-    {
-      hi = mu;
-    }
-    double slope = -d2 * nf.dlength_dmu - 1.0;
-    if (!(slope < -0.5))
-    {
-      slope = -1.0;
-    }
-    double next = mu - residual / slope;
-    if (!(next > lo && next < hi))
-    {
-      next = 0.5 * (lo + hi);
-    }
-    if (std::abs(next - mu) <= 4.0 * std::numeric_limits<double>::epsilon() * scale)
-    {
-      // Rounding floor of the potentials (~1e-13 N): as good as it gets.
-      converged = std::abs(residual) <= 1e3 * kSplitTolerance * scale;
-      break;
-    }
-    mu = next;
-  }
-  mu_[i] = mu;
-  // Pulley-side energy at the same mu (its length is exactly P - L0): Phi + mu L, plus the
-  // weight of its material moved from heights above A to heights above the reference.
-  *energy_j = chain.energy() + nf.phi_j + mu * nf.length_m + shift * nf.length_m;
-  return converged;
 }
 
 bool EquilibriumSolver::netForce(const Eigen::Vector3d& b, Eigen::Vector3d* force)
@@ -379,12 +249,7 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
 {
   EquilibriumResult result;
   result.pose = pose_;
-  bool valid = guess.allFinite() && std::isfinite(load_mass_kg) && load_mass_kg >= 0.0;
-  for (double l : lengths)
-  {
-    valid = valid && std::isfinite(l) && l > 0.0;
-  }
-  if (!valid)
+  if (!validInput(lengths, load_mass_kg, guess))
   {
     result.message = "NaN, infinite or non-positive length, mass or guess";
     return result;
@@ -393,9 +258,55 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
   evaluations_ = 0;
   chain_failed_ = false;
 
+  Eigen::Vector3d b = guess;
+  startExitAngles(mode, b);
+  mode_ = mode;
+  if (mode == Mode::kPayout)
+  {
+    payout_fixed_ = lengths;
+  }
+
+  bool pulley_converged = false;
+  bool points_ok = true;
+  Eigen::Vector3d grad = Eigen::Vector3d::Zero();
+  // A warm solve near the last solution starts from its stiffness.
+  const bool warm_stiffness = have_solution_ && have_last_stiffness_;
+  Eigen::Matrix3d stiffness = warm_stiffness ? last_stiffness_ : Eigen::Matrix3d::Zero();
+  bool have_stiffness = warm_stiffness;
+  int round = 0;
+  for (; round < config_.max_pulley_iterations && !pulley_converged; ++round)
+  {
+    if (!fixPulleySides(mode, b, lengths))
+    {
+      result.message = "pay-out shorter than the pulley wrap and vertical run";
+      return result;
+    }
+    // Energies relative to the start height: differences of ~1e-12 J stay resolvable.
+    reference_height_m_ = b.z();
+    points_ok = settle(round > 0 || warm_stiffness, &b, &grad, &stiffness, &have_stiffness);
+    pulley_converged = followExitAngles(b) < config_.pulley_tolerance_m;
+  }
+
+  // The chains are at b (last call of netForce); judge that point.
+  chain_failed_ = !points_ok;
+  extrapolate_alpha_ = mode == Mode::kPayout && pulley_converged && points_ok;
+  last_stiffness_ = stiffness;
+  have_last_stiffness_ = have_stiffness && points_ok;
+  pose_ = b;
+  have_solution_ = true;
+  updateCableStates();
+  result.pose = b;
+  result.residual_force_n = grad.norm();
+  result.pulley_iterations = round;
+  result.evaluations = evaluations_;
+  judge(chain_failed_, config_.force_tolerance_n, pulley_converged, &result);
+  return result;
+}
+
+void EquilibriumSolver::startExitAngles(Mode mode, const Eigen::Vector3d& b)
+{
   const double r = geometry_.pulley_radius_m;
   const double w = geometry_.cable.weight_per_length_n_per_m;
-  Eigen::Vector3d b = guess;
   if (!have_solution_)
   {
     // Exit angle of a straight cable from the wheel towards B; no tension yet.
@@ -426,123 +337,81 @@ EquilibriumResult EquilibriumSolver::solve(Mode mode, const CableArray& lengths,
   {
     alpha_before_ = alpha_;
   }
-  mode_ = mode;
-  if (mode == Mode::kPayout)
-  {
-    payout_fixed_ = lengths;
-  }
+}
 
-  nlopt_opt opt = static_cast<nlopt_opt>(opt_);
-  bool pulley_converged = false;
-  bool points_ok = true;
-  nlopt_result nlopt_status = NLOPT_SUCCESS;
-  Eigen::Vector3d grad = Eigen::Vector3d::Zero();
-  // A warm solve near the last solution starts from its stiffness.
-  const bool warm_stiffness = have_solution_ && have_last_stiffness_;
-  Eigen::Matrix3d stiffness = warm_stiffness ? last_stiffness_ : Eigen::Matrix3d::Zero();
-  bool have_stiffness = warm_stiffness;
+bool EquilibriumSolver::fixPulleySides(Mode mode, const Eigen::Vector3d& b,
+                                       const CableArray& lengths)
+{
+  const double r = geometry_.pulley_radius_m;
+  for (int i = 0; i < kNumCables; ++i)
+  {
+    u_fixed_[i] = exitPoint(i, b, alpha_[i], nullptr);
+    wrap_fixed_[i] = r * (M_PI - alpha_[i]);
+    u_above_a_fixed_[i] = r * std::sin(alpha_[i]);
+    l0_fixed_[i] = lengths[i];
+    // A pay-out must at least cover the pulley side stretched by 5 % (Dyneema breaks at
+    // ~3.5 %): the rest is the free span.
+    if (mode == Mode::kPayout &&
+        !(lengths[i] - (wrap_fixed_[i] + vertical_run_m_[i]) / 1.05 > 1e-3))
+    {
+      return false;
+    }
+  }
+  return true;
+}
+
+bool EquilibriumSolver::settle(bool try_newton_first, Eigen::Vector3d* b, Eigen::Vector3d* grad,
+                               Eigen::Matrix3d* stiffness, bool* have_stiffness)
+{
   // Net force (N) at which the Newton polish stops: far below force_tolerance_n.
   const double polish_target_n = 1e-3 * config_.force_tolerance_n;
-  int round = 0;
-  for (; round < config_.max_pulley_iterations && !pulley_converged; ++round)
+  if (try_newton_first)
   {
-    for (int i = 0; i < kNumCables; ++i)
+    // U moved by less than a few um since the last round, or B is near the last solution:
+    // Newton steps (with the stiffness of the previous round or solve if there is one)
+    // replace a fresh minimisation.
+    bool points_ok = netForce(*b, grad);
+    points_ok = points_ok && polish(b, grad, stiffness, have_stiffness, polish_target_n);
+    if (points_ok && grad->norm() <= polish_target_n)
     {
-      u_fixed_[i] = exitPoint(i, b, alpha_[i], nullptr);
-      wrap_fixed_[i] = r * (M_PI - alpha_[i]);
-      u_above_a_fixed_[i] = r * std::sin(alpha_[i]);
-      l0_fixed_[i] = lengths[i];
-      // A pay-out must at least cover the pulley side stretched by 5 % (Dyneema breaks at
-      // ~3.5 %): the rest is the free span.
-      if (mode == Mode::kPayout &&
-          !(lengths[i] - (wrap_fixed_[i] + vertical_run_m_[i]) / 1.05 > 1e-3))
-      {
-        result.message = "pay-out shorter than the pulley wrap and vertical run";
-        return result;
-      }
+      return true;
     }
-    // Energies relative to the start height: differences of ~1e-12 J stay resolvable.
-    reference_height_m_ = b.z();
-    bool need_minimisation = true;
-    if (round > 0 || warm_stiffness)
-    {
-      // U moved by less than a few um since the last round, or B is near the last solution:
-      // Newton steps (with the stiffness of the previous round or solve if there is one)
-      // replace a fresh minimisation.
-      points_ok = netForce(b, &grad);
-      points_ok = points_ok && polish(&b, &grad, &stiffness, &have_stiffness, polish_target_n);
-      need_minimisation = !(points_ok && grad.norm() <= polish_target_n);
-    }
-    if (need_minimisation)
-    {
-      double x[3] = {b.x(), b.y(), b.z()};
-      double f_min = 0.0;
-      chain_failed_ = false;
-      nlopt_status = nlopt_optimize(opt, x, &f_min);
-      if (nlopt_status < 0 && nlopt_status != NLOPT_ROUNDOFF_LIMITED)
-      {
-        // Keep the best point NLopt reports; convergence is judged on the net force below.
-        x[0] = std::isfinite(x[0]) ? x[0] : b.x();
-        x[1] = std::isfinite(x[1]) ? x[1] : b.y();
-        x[2] = std::isfinite(x[2]) ? x[2] : b.z();
-      }
-      b = Eigen::Vector3d(x[0], x[1], x[2]);
-      // Chains at the final point (NLopt's last evaluation need not be its best point).
-      points_ok = netForce(b, &grad);
-      // L-BFGS stalls at ~1e-4 N: below that the energy decrease of a step (~f^2 / 2k) is
-      // lost in the ~1e-13 J rounding noise of the chain energies. The force itself is
-      // smooth to ~1e-10 N: Newton on it, with a finite-difference stiffness.
-      have_stiffness = false;
-      points_ok = points_ok && polish(&b, &grad, &stiffness, &have_stiffness, polish_target_n);
-    }
+  }
+  double x[3] = {b->x(), b->y(), b->z()};
+  double f_min = 0.0;
+  chain_failed_ = false;
+  const nlopt_result nlopt_status = nlopt_optimize(static_cast<nlopt_opt>(opt_), x, &f_min);
+  if (nlopt_status < 0 && nlopt_status != NLOPT_ROUNDOFF_LIMITED)
+  {
+    // Keep the best point NLopt reports; convergence is judged on the net force below.
+    x[0] = std::isfinite(x[0]) ? x[0] : b->x();
+    x[1] = std::isfinite(x[1]) ? x[1] : b->y();
+    x[2] = std::isfinite(x[2]) ? x[2] : b->z();
+  }
+  *b = Eigen::Vector3d(x[0], x[1], x[2]);
+  // Chains at the final point (NLopt's last evaluation need not be its best point).
+  const bool points_ok = netForce(*b, grad);
+  // L-BFGS stalls at ~1e-4 N: below that the energy decrease of a step (~f^2 / 2k) is
+  // lost in the ~1e-13 J rounding noise of the chain energies. The force itself is
+  // smooth to ~1e-10 N: Newton on it, with a finite-difference stiffness.
+  *have_stiffness = false;
+  return points_ok && polish(b, grad, stiffness, have_stiffness, polish_target_n);
+}
 
-    // U from the direction of the cable at its end: moving U by dU turns a taut span by
-    // ~dU / L0, so this fixed point contracts by ~r / L0 per round (more for a very slack
-    // span, still < 1): plain iterations.
-    double max_du = 0.0;
-    for (int i = 0; i < kNumCables; ++i)
-    {
-      const double alpha_out = chains_[i].exitAngle();
-      tension_u_[i] = chains_[i].tensionAtU();
-      max_du = std::max(max_du, (exitPoint(i, b, alpha_out, nullptr) - u_fixed_[i]).norm());
-      alpha_[i] = alpha_out;
-    }
-    pulley_converged = max_du < config_.pulley_tolerance_m;
-  }
-
-  // The chains are at b (last call of netForce); judge that point.
-  chain_failed_ = !points_ok;
-  extrapolate_alpha_ = mode == Mode::kPayout && pulley_converged && points_ok;
-  last_stiffness_ = stiffness;
-  have_last_stiffness_ = have_stiffness && points_ok;
-  pose_ = b;
-  have_solution_ = true;
-  updateCableStates();
-  result.pose = b;
-  result.residual_force_n = grad.norm();
-  result.pulley_iterations = round;
-  result.evaluations = evaluations_;
-  if (chain_failed_)
+double EquilibriumSolver::followExitAngles(const Eigen::Vector3d& b)
+{
+  // U from the direction of the cable at its end: moving U by dU turns a taut span by
+  // ~dU / L0, so this fixed point contracts by ~r / L0 per round (more for a very slack
+  // span, still < 1): plain iterations.
+  double max_du = 0.0;
+  for (int i = 0; i < kNumCables; ++i)
   {
-    result.status = EquilibriumStatus::kNotConverged;
-    result.message = "a chain did not close (see CableChain::residual)";
+    const double alpha_out = chains_[i].exitAngle();
+    tension_u_[i] = chains_[i].tensionAtU();
+    max_du = std::max(max_du, (exitPoint(i, b, alpha_out, nullptr) - u_fixed_[i]).norm());
+    alpha_[i] = alpha_out;
   }
-  else if (result.residual_force_n > config_.force_tolerance_n)
-  {
-    result.status = EquilibriumStatus::kNotConverged;
-    result.message = "net force on B above force_tolerance_n";
-  }
-  else if (!pulley_converged)
-  {
-    result.status = EquilibriumStatus::kNotConverged;
-    result.message = "pulley exit points did not settle";
-  }
-  else
-  {
-    result.status = EquilibriumStatus::kOk;
-    result.message = "ok";
-  }
-  return result;
+  return max_du;
 }
 
 void EquilibriumSolver::updateCableStates()

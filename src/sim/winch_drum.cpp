@@ -1,5 +1,7 @@
 #include "cdpr_printer/sim/winch_drum.h"
 
+#include "cdpr_printer/sim/split_mix64.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -8,18 +10,17 @@ namespace cdpr_printer
 {
 namespace sim
 {
-std::uint64_t SplitMix64::next()
+namespace
 {
-  std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-double SplitMix64::uniform()
+/// The segment [k, k + 1] of the increasing knots that holds x (the first or the last one
+/// beyond the ends).
+std::size_t segmentOf(const std::vector<double>& knots, double x)
 {
-  return static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0);
+  auto it = std::upper_bound(knots.begin(), knots.end(), x);
+  return std::min<std::size_t>(std::max<std::ptrdiff_t>(it - knots.begin(), 1) - 1,
+                               knots.size() - 2);
 }
+}  // namespace
 
 WinchDrum::WinchDrum(const core::WinchConfig& winch, double cable_diameter_m,
                      const CoilingConfig& coiling, std::uint64_t seed)
@@ -77,9 +78,7 @@ WinchDrum::WinchDrum(const core::WinchConfig& winch, double cable_diameter_m,
 double WinchDrum::radiusAtWoundAngle(double psi_rad) const
 {
   const double psi = std::min(std::max(psi_rad, 0.0), max_psi_rad_);
-  auto it = std::upper_bound(knot_psi_rad_.begin(), knot_psi_rad_.end(), psi);
-  const std::size_t k = std::min<std::size_t>(
-      std::max<std::ptrdiff_t>(it - knot_psi_rad_.begin(), 1) - 1, knot_psi_rad_.size() - 2);
+  const std::size_t k = segmentOf(knot_psi_rad_, psi);
   const double t = (psi - knot_psi_rad_[k]) / (knot_psi_rad_[k + 1] - knot_psi_rad_[k]);
   return knot_radius_m_[k] + t * (knot_radius_m_[k + 1] - knot_radius_m_[k]);
 }
@@ -87,9 +86,7 @@ double WinchDrum::radiusAtWoundAngle(double psi_rad) const
 double WinchDrum::coiledLength(double psi_rad) const
 {
   const double psi = std::min(std::max(psi_rad, 0.0), max_psi_rad_);
-  auto it = std::upper_bound(knot_psi_rad_.begin(), knot_psi_rad_.end(), psi);
-  const std::size_t k = std::min<std::size_t>(
-      std::max<std::ptrdiff_t>(it - knot_psi_rad_.begin(), 1) - 1, knot_psi_rad_.size() - 2);
+  const std::size_t k = segmentOf(knot_psi_rad_, psi);
   const double dpsi = psi - knot_psi_rad_[k];
   const double slope =
       (knot_radius_m_[k + 1] - knot_radius_m_[k]) / (knot_psi_rad_[k + 1] - knot_psi_rad_[k]);
@@ -99,9 +96,7 @@ double WinchDrum::coiledLength(double psi_rad) const
 double WinchDrum::woundAngleForCoiledLength(double coiled_m) const
 {
   const double c = std::min(std::max(coiled_m, 0.0), knot_coiled_m_.back());
-  auto it = std::upper_bound(knot_coiled_m_.begin(), knot_coiled_m_.end(), c);
-  const std::size_t k = std::min<std::size_t>(
-      std::max<std::ptrdiff_t>(it - knot_coiled_m_.begin(), 1) - 1, knot_coiled_m_.size() - 2);
+  const std::size_t k = segmentOf(knot_coiled_m_, c);
   // Solve r0 x + slope x^2 / 2 = c - c_k for x in [0, dpsi_k], in the cancellation-free form.
   const double r0 = knot_radius_m_[k];
   const double slope =
@@ -125,11 +120,6 @@ bool WinchDrum::setReference(double motor_angle_rad, double payout_m)
   reference_motor_rad_ = motor_angle_rad;
   reference_psi_rad_ = woundAngleForCoiledLength(cable_length_m_ - payout_m);
   return true;
-}
-
-double WinchDrum::drumAngle(double motor_angle_rad) const
-{
-  return reduction_ * (motor_angle_rad - reference_motor_rad_);
 }
 
 double WinchDrum::payout(double motor_angle_rad, bool* clamped) const

@@ -81,7 +81,6 @@ public:
   /// Executes a control command (the same text as on the control socket).
   std::string command(const std::string& text);
   HubStats stats() const;
-  const std::string& path() const { return path_; }
   static std::string controlPath(const std::string& socket_path) { return socket_path + ".ctl"; }
 
 private:
@@ -96,6 +95,11 @@ private:
   void dropPeer(int fd, const std::string& why);
   void reject(int fd, const char* why);
   void handleControl(int fd);
+  // The commands' parts (mutex_ held): drop / corrupt N [ID]; drop_rate, delay, busoff with
+  // their one value; the stats line.
+  std::string countFaultCommand(const std::string& verb, const std::vector<std::string>& args);
+  std::string valueFaultCommand(const std::string& verb, const std::vector<std::string>& args);
+  std::string statsLine() const;
   void relay(int source_fd, const struct can_frame& raw, int64_t now_ns);
   void deliver(int source_fd, const struct can_frame& raw);
   void broadcast(const struct can_frame& raw);

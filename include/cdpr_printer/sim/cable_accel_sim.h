@@ -6,7 +6,9 @@
 #define CDPR_PRINTER_SIM_CABLE_ACCEL_SIM_H
 
 #include "cdpr_printer/core/config.h"
+#include "cdpr_printer/sim/gauss_markov.h"
 #include "cdpr_printer/sim/noise.h"
+#include "cdpr_printer/sim/sample_clock.h"
 #include "cdpr_printer/sim/sensor_types.h"
 
 #include <Eigen/Core>
@@ -55,12 +57,6 @@ public:
   double naturalFrequency(int n, double tension_n, double length_m) const;
   /// Fault injection: a failed sensor stops answering (valid = false).
   void setFailed(int cable, bool failed) { failed_[cable] = failed; }
-  const std::array<double, core::kNumCables>& bias(int axis) const { return bias_[axis]; }
-  void reset()
-  {
-    clock_.reset();
-    started_ = false;
-  }
 
 private:
   CableAccelConfig config_;

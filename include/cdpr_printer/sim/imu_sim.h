@@ -4,7 +4,9 @@
 #ifndef CDPR_PRINTER_SIM_IMU_SIM_H
 #define CDPR_PRINTER_SIM_IMU_SIM_H
 
+#include "cdpr_printer/sim/gauss_markov.h"
 #include "cdpr_printer/sim/noise.h"
+#include "cdpr_printer/sim/sample_clock.h"
 #include "cdpr_printer/sim/sensor_types.h"
 
 #include <Eigen/Core>
@@ -53,11 +55,6 @@ public:
   Eigen::Vector3d gyroBias() const;
   /// Fault injection: adds `spike` (IMU frame, m/s^2) to the next sample's acceleration.
   void injectAccelSpike(const Eigen::Vector3d& spike) { spike_ = spike; }
-  void reset()
-  {
-    clock_.reset();
-    started_ = false;
-  }
 
 private:
   ImuConfig config_;

@@ -16,22 +16,6 @@ namespace cdpr_printer
 {
 namespace sim
 {
-/// Deterministic uniform random numbers (SplitMix64): same sequence on every platform and
-/// standard library, unlike std::uniform_real_distribution.
-class SplitMix64
-{
-public:
-  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t next();
-  /// Uniform in [0, 1).
-  double uniform();
-  /// Uniform in [-1, 1).
-  double symmetric() { return 2.0 * uniform() - 1.0; }
-
-private:
-  std::uint64_t state_;
-};
-
 class WinchDrum
 {
 public:
@@ -51,17 +35,13 @@ public:
   double motorAngleForPayout(double payout_m) const;
   /// True radius at which the cable leaves the drum: d payout / d drum angle (m).
   double effectiveRadius(double motor_angle_rad) const;
-  /// Winch drum angle (rad) for a motor angle (reduction applied, with the reference offset).
-  double drumAngle(double motor_angle_rad) const;
 
   /// Coil profile, as a function of the wound angle psi (rad of drum rotation from empty).
   double radiusAtWoundAngle(double psi_rad) const;
   double coiledLength(double psi_rad) const;
   double woundAngleForCoiledLength(double coiled_m) const;
-  double maxWoundAngle() const { return max_psi_rad_; }
 
   double cableLength() const { return cable_length_m_; }
-  double reduction() const { return reduction_; }
 
 private:
   double woundAngle(double motor_angle_rad) const;
