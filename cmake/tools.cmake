@@ -13,11 +13,12 @@ add_library(cdpr_tool_options STATIC ${CDPR_TOOLS_DIR}/tool_options.cpp)
 target_include_directories(cdpr_tool_options PUBLIC ${CDPR_TOOLS_DIR})
 target_link_libraries(cdpr_tool_options PUBLIC Boost::program_options)
 
-# Request handling of cdpr_kinematics and cdpr_plant, shared by the programs and their tests.
+# Request handling of cdpr_kinematics and cdpr_plant, shared by the programs and their tests;
+# the kinematics one also words the machine's limits for every tool (cdpr_estimate too).
 add_library(cdpr_kinematics_requests STATIC ${CDPR_TOOLS_DIR}/kinematics_requests.cpp)
 target_link_libraries(cdpr_kinematics_requests PUBLIC cdpr_core cdpr_json_lines)
 add_library(cdpr_plant_requests STATIC ${CDPR_TOOLS_DIR}/plant_requests.cpp)
-target_link_libraries(cdpr_plant_requests PUBLIC cdpr_sim cdpr_core cdpr_json_lines)
+target_link_libraries(cdpr_plant_requests PUBLIC cdpr_sim cdpr_kinematics_requests cdpr_core cdpr_json_lines)
 
 set(CDPR_TOOL_BIN_DIR ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 add_executable(cdpr_kinematics ${CDPR_TOOLS_DIR}/cdpr_kinematics.cpp)
@@ -25,7 +26,8 @@ target_link_libraries(cdpr_kinematics cdpr_kinematics_requests cdpr_tool_options
 add_executable(cdpr_plant ${CDPR_TOOLS_DIR}/cdpr_plant.cpp)
 target_link_libraries(cdpr_plant cdpr_plant_requests cdpr_tool_options)
 add_executable(cdpr_estimate ${CDPR_TOOLS_DIR}/cdpr_estimate.cpp)
-target_link_libraries(cdpr_estimate cdpr_estimation cdpr_core cdpr_json_lines cdpr_tool_options)
+target_link_libraries(cdpr_estimate cdpr_estimation cdpr_kinematics_requests cdpr_core
+  cdpr_json_lines cdpr_tool_options)
 foreach(tool cdpr_kinematics cdpr_plant cdpr_estimate)
   set_target_properties(${tool} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CDPR_TOOL_BIN_DIR})
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

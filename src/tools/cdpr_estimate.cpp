@@ -10,7 +10,11 @@
 //     -> {"slack":k,"gamma_t":[4],"dL0":..}      (k = -1 when all four look taut)
 // SCAN = {"lidar":"north"|"south"|"vertical","angle_min":a,"angle_increment":da,"ranges":[...]}
 // with null, 0, inf, NaN (bare or as strings) meaning no return.
+// Impossible inputs are errors naming the limit, in cdpr_kinematics' words and from the same
+// geometry file: a pose outside the workspace, a mass outside platform.mass_range, an angle
+// gamma_m beyond +-pi/2, a height z outside workspace.z. Unknown keys are refused.
 #include "cdpr_printer/core/config.h"
+#include "cdpr_printer/core/yaml_reader.h"
 #include "cdpr_printer/estimation/estimation_config.h"
 #include "cdpr_printer/estimation/height_estimator.h"
 #include "cdpr_printer/estimation/scan.h"
@@ -20,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "json_lines.h"
+#include "kinematics_requests.h"
 #include "tool_options.h"
 
 #include <cctype>
@@ -37,18 +42,6 @@ using nlohmann::json;
 
 namespace
 {
-/// A request that cannot be answered; the message goes to {"error": ...}.
-class RequestError : public std::runtime_error
-{
-public:
-  using std::runtime_error::runtime_error;
-};
-
-std::string show(const json& j)
-{
-  return j.dump(-1, ' ', false, json::error_handler_t::replace);
-}
-
 /// JSON has no NaN or infinity: bare NaN, nan, inf, -inf, Infinity outside strings become null
 /// so that scans written by hand or by another language's printer are accepted.
 std::string bareNonFiniteToNull(const std::string& line)
@@ -105,62 +98,48 @@ std::string bareNonFiniteToNull(const std::string& line)
   return out;
 }
 
-void onlyKeys(const json& j, const std::string& where, std::initializer_list<const char*> allowed)
-{
-  for (auto it = j.begin(); it != j.end(); ++it)
-  {
-    bool known = false;
-    for (const char* a : allowed)
-    {
-      known = known || it.key() == a;
-    }
-    if (!known)
-    {
-      throw RequestError(where + ": unknown key \"" + it.key() + "\"");
-    }
-  }
-}
-
-const json& field(const json& j, const std::string& where, const char* key)
-{
-  if (!j.contains(key))
-  {
-    throw RequestError(where + ": missing \"" + key + "\"");
-  }
-  return j.at(key);
-}
-
-double finiteNumber(const json& j, const std::string& where)
-{
-  if (!j.is_number())
-  {
-    throw RequestError(where + " must be a number, not " + show(j));
-  }
-  const double v = j.get<double>();
-  if (!std::isfinite(v))
-  {
-    throw RequestError(where + " must be finite");
-  }
-  return v;
-}
+using tools::finiteNumber;
+using tools::finiteNumbers;
+using tools::onlyKeys;
+using tools::requestField;
+using tools::shown;
 
 Eigen::Vector3d gravity(const json& request)
 {
-  const json& g = field(request, "request", "gravity_drum");
-  if (!g.is_array() || g.size() != 3)
-  {
-    throw RequestError("gravity_drum must be [gx, gy, gz], not " + show(g));
-  }
-  Eigen::Vector3d v;
-  for (int k = 0; k < 3; ++k)
-  {
-    v[k] = finiteNumber(g[k], "gravity_drum[" + std::to_string(k) + "]");
-  }
+  const std::vector<double> g = finiteNumbers(requestField(request, "", "gravity_drum"),
+                                              "\"gravity_drum\" ([gx, gy, gz])", 3);
+  const Eigen::Vector3d v(g[0], g[1], g[2]);
   if (!(v.norm() > 1e-9))
   {
-    throw RequestError("gravity_drum must not be zero");
+    throw std::invalid_argument("\"gravity_drum\" must not be zero");
   }
   return v;
+}
+
+float parseRange(const json& r, const std::string& name)
+{
+  if (r.is_null())
+  {
+    return std::numeric_limits<float>::quiet_NaN();
+  }
+  if (r.is_number())
+  {
+    return static_cast<float>(r.get<double>());
+  }
+  if (r.is_string())
+  {
+    std::string s = r.get<std::string>();
+    for (char& c : s)
+    {
+      c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    }
+    if (s == "inf" || s == "+inf" || s == "infinity" || s == "nan" || s == "-inf")
+    {
+      return std::numeric_limits<float>::quiet_NaN();
+    }
+  }
+  throw std::invalid_argument(name + " = " + shown(r) +
+                              ": a range is a number, null, \"inf\" or \"NaN\"");
 }
 
 estimation::LaserScan parseScan(const json& j, const std::string& where,
@@ -168,66 +147,51 @@ estimation::LaserScan parseScan(const json& j, const std::string& where,
 {
   if (!j.is_object())
   {
-    throw RequestError(where + " must be an object, not " + show(j));
+    throw std::invalid_argument(where + " must be an object, not " + shown(j));
   }
   onlyKeys(j, where, {"lidar", "angle_min", "angle_increment", "ranges"});
   estimation::LaserScan scan;
-  const json& name = field(j, where, "lidar");
+  const json& name = requestField(j, where, "lidar");
   if (!name.is_string() || !estimation::parseLidarName(name.get<std::string>(), &scan.lidar))
   {
-    throw RequestError(where + ".lidar must be \"north\", \"south\" or \"vertical\", not " +
-                       show(name));
+    throw std::invalid_argument(where + ".lidar must be \"north\", \"south\" or \"vertical\", not " +
+                                shown(name));
   }
-  scan.angle_min = finiteNumber(field(j, where, "angle_min"), where + ".angle_min");
+  scan.angle_min = finiteNumber(requestField(j, where, "angle_min"), where + ".angle_min");
   scan.angle_increment =
-      finiteNumber(field(j, where, "angle_increment"), where + ".angle_increment");
+      finiteNumber(requestField(j, where, "angle_increment"), where + ".angle_increment");
   if (scan.angle_increment == 0.0 || std::abs(scan.angle_increment) > M_PI)
   {
-    throw RequestError(where + ".angle_increment must be non-zero and at most pi in magnitude");
+    throw std::invalid_argument(where +
+                                ".angle_increment must be non-zero and at most pi in magnitude");
   }
-  const json& ranges = field(j, where, "ranges");
+  const json& ranges = requestField(j, where, "ranges");
   if (!ranges.is_array() || ranges.empty() || ranges.size() > 100000)
   {
-    throw RequestError(where + ".ranges must be an array of 1 to 100000 ranges");
+    throw std::invalid_argument(where + ".ranges must be an array of 1 to 100000 ranges");
   }
   scan.range_min = lidar.range_min_m;
   scan.range_max = lidar.range_max_m;
   scan.ranges.reserve(ranges.size());
   for (std::size_t i = 0; i < ranges.size(); ++i)
   {
-    const json& r = ranges[i];
-    if (r.is_null())
-    {
-      scan.ranges.push_back(std::numeric_limits<float>::quiet_NaN());
-    }
-    else if (r.is_number())
-    {
-      scan.ranges.push_back(static_cast<float>(r.get<double>()));
-    }
-    else if (r.is_string())
-    {
-      std::string s = r.get<std::string>();
-      for (char& c : s)
-      {
-        c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-      }
-      if (s == "inf" || s == "+inf" || s == "infinity" || s == "nan" || s == "-inf")
-      {
-        scan.ranges.push_back(std::numeric_limits<float>::quiet_NaN());
-      }
-      else
-      {
-        throw RequestError(where + ".ranges[" + std::to_string(i) + "] = " + show(r) +
-                           ": a range is a number, null, \"inf\" or \"NaN\"");
-      }
-    }
-    else
-    {
-      throw RequestError(where + ".ranges[" + std::to_string(i) + "] = " + show(r) +
-                         ": a range is a number, null, \"inf\" or \"NaN\"");
-    }
+    scan.ranges.push_back(parseRange(ranges[i], where + ".ranges[" + std::to_string(i) + "]"));
   }
   return scan;
+}
+
+/// A cable accelerometer's angle with the horizontal: asin of a ratio, so within +-pi/2.
+double measuredAngle(const json& value, int cable)
+{
+  const std::string name = "\"gamma_m\"[" + std::to_string(cable) + "]";
+  const double gamma = finiteNumber(value, name);
+  if (!(std::abs(gamma) <= 0.5 * M_PI))
+  {
+    throw std::invalid_argument(name + " = " + core::formatNumber(gamma) +
+                                " rad is outside [-pi/2, pi/2] rad: the angle of the cable "
+                                "with the horizontal");
+  }
+  return gamma;
 }
 
 class Estimators
@@ -265,10 +229,10 @@ private:
   {
     onlyKeys(request, "localize", {"op", "scans", "gravity_drum", "yaw_range_deg"});
     const Eigen::Vector3d g = gravity(request);
-    const json& scans_json = field(request, "localize", "scans");
+    const json& scans_json = requestField(request, "localize", "scans");
     if (!scans_json.is_array() || scans_json.empty())
     {
-      throw RequestError("scans must be a non-empty array of scans");
+      throw std::invalid_argument("\"scans\" must be a non-empty array of scans");
     }
     std::vector<estimation::LaserScan> scans;
     scans.reserve(scans_json.size());
@@ -278,7 +242,7 @@ private:
       scans.push_back(parseScan(scans_json[k], where, config_.lidar));
       if (scans.back().lidar == estimation::LidarId::kVertical)
       {
-        throw RequestError(where + ".lidar: localize takes the horizontal lidars' scans");
+        throw std::invalid_argument(where + ".lidar: localize takes the horizontal lidars' scans");
       }
     }
     std::vector<estimation::ScanInput> inputs;
@@ -289,18 +253,14 @@ private:
     estimation::LocalizeOptions options;
     if (request.contains("yaw_range_deg"))
     {
-      const json& y = request.at("yaw_range_deg");
-      if (!y.is_array() || y.size() != 2)
+      const std::vector<double> y =
+          finiteNumbers(request.at("yaw_range_deg"), "\"yaw_range_deg\" ([lo, hi])", 2);
+      if (!(y[0] < y[1]) || y[0] < -180.0 || y[1] > 180.0)
       {
-        throw RequestError("yaw_range_deg must be [lo, hi], not " + show(y));
+        throw std::invalid_argument(
+            "\"yaw_range_deg\" must be [lo, hi] with -180 <= lo < hi <= 180 (deg)");
       }
-      const double lo = finiteNumber(y[0], "yaw_range_deg[0]");
-      const double hi = finiteNumber(y[1], "yaw_range_deg[1]");
-      if (!(lo < hi) || lo < -180.0 || hi > 180.0)
-      {
-        throw RequestError("yaw_range_deg must be [lo, hi] with -180 <= lo < hi <= 180");
-      }
-      options.yaw_range_rad = Eigen::Vector2d(lo, hi) * M_PI / 180.0;
+      options.yaw_range_rad = Eigen::Vector2d(y[0], y[1]) * M_PI / 180.0;
     }
     const estimation::LocalizeResult r = localizer_.localize(inputs, options);
     json candidates = json::array();
@@ -335,15 +295,21 @@ private:
     onlyKeys(request, "height", {"op", "scan", "gravity_drum"});
     const Eigen::Vector3d g = gravity(request);
     const estimation::LaserScan scan =
-        parseScan(field(request, "height", "scan"), "scan", config_.lidar);
+        parseScan(requestField(request, "height", "scan"), "scan", config_.lidar);
     if (scan.lidar != estimation::LidarId::kVertical)
     {
-      throw RequestError("scan.lidar: height takes the vertical lidar's scan");
+      throw std::invalid_argument("scan.lidar: height takes the vertical lidar's scan");
     }
     const estimation::HeightResult r = height_.estimate(scan, g);
     if (!r.ok)
     {
-      throw RequestError(r.message);
+      throw std::invalid_argument(r.message);
+    }
+    // A floor that far from the lidar puts B where the cables cannot hold it.
+    const std::string outside = tools::workspaceAxisText(model_, 2, r.z_m);
+    if (!outside.empty())
+    {
+      throw std::invalid_argument("outside workspace: the floor points give " + outside);
     }
     return json{{"z", r.z_m},
                 {"fictive_height", r.fictive_height_m},
@@ -355,30 +321,36 @@ private:
   json slack(const json& request)
   {
     onlyKeys(request, "slack", {"op", "pose", "mass", "gamma_m"});
-    const json& pose = field(request, "slack", "pose");
-    if (!pose.is_array() || pose.size() != 3)
+    const std::vector<double> pose =
+        finiteNumbers(requestField(request, "slack", "pose"), "\"pose\" ([x, y, z])", 3);
+    const Eigen::Vector3d b(pose[0], pose[1], pose[2]);
+    const std::string outside = tools::workspaceViolationText(model_, b);
+    if (!outside.empty())
     {
-      throw RequestError("pose must be [x, y, z], not " + show(pose));
+      throw std::invalid_argument("outside workspace: " + outside);
     }
-    const Eigen::Vector3d b(finiteNumber(pose[0], "pose[0]"), finiteNumber(pose[1], "pose[1]"),
-                            finiteNumber(pose[2], "pose[2]"));
-    const double mass = finiteNumber(field(request, "slack", "mass"), "mass");
-    const json& g = field(request, "slack", "gamma_m");
+    const double mass = tools::requestNumber(request, "mass");
+    if (!model_.massInRange(mass))
+    {
+      throw std::invalid_argument("beyond limits: " + tools::massLimitText(model_, mass));
+    }
+    const json& g = requestField(request, "slack", "gamma_m");
     if (!g.is_array() || g.size() != core::kNumCables)
     {
-      throw RequestError("gamma_m must be 4 angles (rad; null: no sensor), not " + show(g));
+      throw std::invalid_argument("\"gamma_m\" must be 4 angles (rad; null: no sensor), not " +
+                                  shown(g));
     }
     estimation::CableArray gamma_m{};
     for (int i = 0; i < core::kNumCables; ++i)
     {
       gamma_m[i] = g[i].is_null() ? std::numeric_limits<double>::quiet_NaN()
-                                  : finiteNumber(g[i], "gamma_m[" + std::to_string(i) + "]");
+                                  : measuredAngle(g[i], i);
     }
     const estimation::SlackAnswer a = estimation::classifySlack(
         model_, b, mass, gamma_m, slack_.enter_threshold_rad, slack_.max_extra_length_m);
     if (!a.ok)
     {
-      throw RequestError(a.message);
+      throw std::invalid_argument(a.message);
     }
     return json{{"slack", a.slack_cable},
                 {"gamma_t", a.gamma_t_rad},

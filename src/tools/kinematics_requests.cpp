@@ -17,12 +17,6 @@ namespace
 using core::formatNumber;
 using nlohmann::json;
 
-std::string massLimitText(const core::KinematicsModel& model, double mass_kg)
-{
-  return "mass " + formatNumber(mass_kg) + " kg is outside platform.mass_range [" +
-         formatNumber(model.min_mass_kg) + ", " + formatNumber(model.max_mass_kg) + "] kg";
-}
-
 std::string tensionLimitText(const core::KinematicsModel& model, int cable, double tension_n)
 {
   return "cable " + std::to_string(cable) + " needs " + formatNumber(tension_n) +
@@ -167,19 +161,38 @@ json dispatch(const std::string& op, const json& request, const core::Kinematics
 }
 }  // namespace
 
-std::string workspaceViolationText(const core::KinematicsModel& model, const Eigen::Vector3d& b)
+std::string massLimitText(double mass_kg, double min_kg, double max_kg)
 {
-  double limit = 0.0;
-  const int axis = model.workspaceViolation(b, &limit);
-  if (axis < 0)
+  return "mass " + formatNumber(mass_kg) + " kg is outside platform.mass_range [" +
+         formatNumber(min_kg) + ", " + formatNumber(max_kg) + "] kg";
+}
+
+std::string massLimitText(const core::KinematicsModel& model, double mass_kg)
+{
+  return massLimitText(mass_kg, model.min_mass_kg, model.max_mass_kg);
+}
+
+std::string workspaceAxisText(const core::KinematicsModel& model, int axis, double value)
+{
+  const double lo = model.workspace_min_m[axis];
+  const double hi = model.workspace_max_m[axis];
+  if (value >= lo && value <= hi)
   {
     return "";
   }
   const char* names[] = {"x", "y", "z"};
-  const bool below = b[axis] < limit;
-  return std::string("B ") + names[axis] + " = " + formatNumber(b[axis]) + " m is " +
+  const bool below = !(value >= lo);
+  return std::string("B ") + names[axis] + " = " + formatNumber(value) + " m is " +
          (below ? "below" : "above") + " the workspace's " + names[axis] +
-         (below ? " min " : " max ") + formatNumber(limit) + " m (workspace." + names[axis] + ")";
+         (below ? " min " : " max ") + formatNumber(below ? lo : hi) + " m (workspace." +
+         names[axis] + ")";
+}
+
+std::string workspaceViolationText(const core::KinematicsModel& model, const Eigen::Vector3d& b)
+{
+  double limit = 0.0;
+  const int axis = model.workspaceViolation(b, &limit);
+  return axis < 0 ? std::string() : workspaceAxisText(model, axis, b[axis]);
 }
 
 JsonLinesServer kinematicsServer(const core::KinematicsModel& model)

@@ -28,8 +28,15 @@ JsonLinesServer kinematicsServer(const core::KinematicsModel& model);
 /// Parses one input line and answers it as one line of JSON (no newline). Never throws.
 std::string handleKinematicsLine(const std::string& line, const core::KinematicsModel& model);
 
-/// "B y = 2.5 m is above the workspace's y max 2.2 m" (empty when B is inside).
+/// The machine's limits in the words of every tool's errors (cdpr_kinematics, cdpr_plant,
+/// cdpr_estimate), from the geometry file's values.
+/// "B y = 2.5 m is above the workspace's y max 2.2 m (workspace.y)" (empty when B is inside).
 std::string workspaceViolationText(const core::KinematicsModel& model, const Eigen::Vector3d& b);
+/// The same for one axis (0 x, 1 y, 2 z) of B, e.g. a height alone.
+std::string workspaceAxisText(const core::KinematicsModel& model, int axis, double value);
+/// "mass 1e+09 kg is outside platform.mass_range [10, 60] kg".
+std::string massLimitText(const core::KinematicsModel& model, double mass_kg);
+std::string massLimitText(double mass_kg, double min_kg, double max_kg);
 
 }  // namespace tools
 }  // namespace cdpr_printer

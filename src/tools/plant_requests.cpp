@@ -1,5 +1,7 @@
 #include "plant_requests.h"
 
+#include "kinematics_requests.h"
+
 #include "cdpr_printer/core/yaml_reader.h"
 
 #include <algorithm>
@@ -69,10 +71,9 @@ json handlePlantRequest(const json& request, sim::EquilibriumSolver* solver)
   const double mass = requestNumber(request, "mass");
   if (!(mass >= g.platform.min_load_mass_kg && mass <= g.platform.max_load_mass_kg))
   {
-    throw std::invalid_argument("beyond limits: mass " + formatNumber(mass) +
-                                " kg is outside platform.mass_range [" +
-                                formatNumber(g.platform.min_load_mass_kg) + ", " +
-                                formatNumber(g.platform.max_load_mass_kg) + "] kg");
+    throw std::invalid_argument("beyond limits: " +
+                                massLimitText(mass, g.platform.min_load_mass_kg,
+                                              g.platform.max_load_mass_kg));
   }
   Eigen::Vector3d guess(0.5 * (g.workspace.min_m + g.workspace.max_m));
   guess.z() = g.workspace.nominal_height_m;

@@ -297,3 +297,82 @@ TEST(EstimateCli, SlackNamesTheSaggingCableFromTheTautModelAngles)
   EXPECT_EQ(json::parse(out[1])["slack"].get<int>(), -1);
   EXPECT_TRUE(json::parse(out[2]).contains("error")) << out[2];
 }
+
+TEST(EstimateCli, DeepNestingAndHugeValuesAreRefusedShortAndTheNextLineIsRead)
+{
+  // 60000 nested arrays where an array is expected: the error echoes the value; the JSON
+  // library's dump (and copy) recurse once per level and overflowed the stack.
+  const std::string deep = std::string(60000, '[') + std::string(60000, ']');
+  const std::string good = R"({"op":"slack","pose":[0.3,0.4,1.0],"mass":40,"gamma_m":[0,0,0,0]})";
+  const std::string huge(1000000, 'x');
+  const std::vector<std::string> out =
+      run({R"({"op":"slack","pose":)" + deep + R"(,"mass":40,"gamma_m":[0,0,0,0]})", good,
+           R"({"op":"slack","pose":")" + huge + R"(","mass":40,"gamma_m":[0,0,0,0]})", good,
+           "{\"op\":\"height\",\"scan\":" + deep + "}"});
+  ASSERT_EQ(out.size(), 5u);
+  EXPECT_NE(out[0].find("nested deeper than 64 levels"), std::string::npos) << out[0].substr(0, 300);
+  EXPECT_TRUE(json::parse(out[1]).contains("slack")) << out[1];
+  ASSERT_TRUE(json::parse(out[2]).contains("error"));
+  EXPECT_NE(out[2].find("\\\"pose\\\""), std::string::npos) << out[2].substr(0, 300);
+  EXPECT_LT(out[2].size(), 800u) << out[2].substr(0, 300);
+  EXPECT_TRUE(json::parse(out[3]).contains("slack")) << out[3];
+  EXPECT_NE(out[4].find("nested deeper"), std::string::npos) << out[4].substr(0, 300);
+}
+
+TEST(EstimateCli, ImpossibleInputsAreRefusedNamingTheLimit)
+{
+  auto slack = [](const std::string& pose, const std::string& mass, const std::string& gamma)
+  {
+    return R"({"op":"slack","pose":)" + pose + R"(,"mass":)" + mass + R"(,"gamma_m":)" + gamma +
+           "}";
+  };
+  // A vertical scan reading 11.9 m on every ray: a floor 11.9 m below the lidar.
+  std::string far_floor = R"({"op":"height","gravity_drum":[0,0,-1],"scan":{"lidar":"vertical",)"
+                          R"("angle_min":-1.9,"angle_increment":0.01,"ranges":[)";
+  for (int i = 0; i < 70; ++i)
+  {
+    far_floor += std::string(i ? "," : "") + "11.9";
+  }
+  far_floor += "]}}";
+  const std::vector<std::string> lines = {
+      slack("[0.3,0.4,1.0]", "1e9", "[0,0,0,0]"),
+      slack("[0.3,0.4,1.0]", "5", "[0,0,0,0]"),
+      slack("[0.3,0.4,1.0]", "40", "[0,1e6,0,0]"),
+      slack("[0.3,0.4,2.5]", "40", "[0,0,0,0]"),
+      slack("[0.3,9.0,1.0]", "40", "[0,0,0,0]"),
+      far_floor,
+      R"({"op":"slack","pose":[0.3,0.4,1.0],"mass":40,"mass":1e9,"gamma_m":[0,0,0,0]})",
+      R"({"op":"slack","pose":[0.3,0.4,1.0],"mass":40,"gamma_m":[0,0,0,0],"op":"height"})",
+      slack("[0.3,0.4,1.0]", "40", "[0,0.2,-0.3,null]"),
+  };
+  const std::vector<std::string> out = run(lines);
+  ASSERT_EQ(out.size(), lines.size());
+  std::vector<std::string> errors;
+  for (std::size_t k = 0; k < out.size(); ++k)
+  {
+    const json a = json::parse(out[k]);
+    errors.push_back(a.value("error", ""));
+    if (k + 1 < out.size())
+    {
+      EXPECT_FALSE(errors[k].empty()) << lines[k].substr(0, 200) << " -> " << out[k];
+    }
+  }
+  EXPECT_NE(errors[0].find("mass 1000000000 kg is outside platform.mass_range [10, 60] kg"),
+            std::string::npos)
+      << errors[0];
+  EXPECT_NE(errors[1].find("platform.mass_range [10, 60] kg"), std::string::npos) << errors[1];
+  EXPECT_NE(errors[2].find("\"gamma_m\"[1] = 1000000 rad is outside [-pi/2, pi/2]"),
+            std::string::npos)
+      << errors[2];
+  EXPECT_NE(errors[3].find("B z = 2.5 m is above the workspace's z max 1.8 m"), std::string::npos)
+      << errors[3];
+  EXPECT_NE(errors[4].find("B y = 9 m is above the workspace's y max 2.2 m"), std::string::npos)
+      << errors[4];
+  EXPECT_NE(errors[5].find("is above the workspace's z max 1.8 m (workspace.z)"),
+            std::string::npos)
+      << errors[5];
+  EXPECT_NE(errors[6].find("key \"mass\" given twice"), std::string::npos) << errors[6];
+  EXPECT_NE(errors[7].find("key \"op\" given twice"), std::string::npos) << errors[7];
+  // Inside every limit, with one sensor missing: an answer.
+  EXPECT_TRUE(json::parse(out.back()).contains("slack")) << out.back();
+}

@@ -170,3 +170,37 @@ TEST(ToolsCli, DirectoryAsConfigNamesTheFile)
   EXPECT_EQ(d.status, 1);
   EXPECT_NE(d.err.find("is a directory"), std::string::npos) << d.err;
 }
+
+TEST(ToolsCli, EveryJsonLinesToolRefusesDeepNestingAndKeysGivenTwice)
+{
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  const std::string long_op(100000, 'q');
+  const ProgramRun kin =
+      run("cdpr_kinematics", "",
+          "{\"op\":\"ik\",\"pose\":" + deep + ",\"mass\":35}\n" +
+              "{\"op\":\"ik\",\"pose\":[0,0.3,1.0],\"mass\":35,\"mass\":1e6}\n" +
+              "{\"op\":\"" + long_op + "\"}\n" +
+              "{\"op\":\"ik\",\"pose\":[0,0.3,1.0],\"mass\":35}\n");
+  EXPECT_EQ(kin.status, 0) << kin.err;
+  const std::vector<nlohmann::json> k = lines(kin.out);
+  ASSERT_EQ(k.size(), 4u);
+  EXPECT_NE(k[0].value("error", "").find("nested deeper than 64 levels"), std::string::npos)
+      << k[0].dump().substr(0, 300);
+  EXPECT_NE(k[1].value("error", "").find("key \"mass\" given twice in one object"),
+            std::string::npos)
+      << k[1];
+  EXPECT_LT(k[2].value("error", "").size(), 700u);
+  EXPECT_TRUE(k[3].contains("solutions")) << k[3];
+  const ProgramRun plant =
+      run("cdpr_plant", "",
+          "{\"op\":\"equilibrium\",\"L0\":" + deep + ",\"mass\":35}\n" +
+              "{\"op\":\"equilibrium\",\"L0\":[4.665,4.6663,4.723,4.75],\"L0\":[1,1,1,1],"
+              "\"mass\":35}\n" +
+              kPlantRequest);
+  EXPECT_EQ(plant.status, 0) << plant.err;
+  const std::vector<nlohmann::json> p = lines(plant.out);
+  ASSERT_EQ(p.size(), 3u);
+  EXPECT_NE(p[0].value("error", "").find("nested deeper"), std::string::npos);
+  EXPECT_NE(p[1].value("error", "").find("key \"L0\" given twice"), std::string::npos) << p[1];
+  EXPECT_FALSE(p[2].contains("error")) << p[2];
+}

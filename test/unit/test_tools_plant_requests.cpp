@@ -58,11 +58,11 @@ TEST(PlantRequests, FieldErrorsNameTheKey)
 {
   sim::EquilibriumSolver solver(referenceGeometry(), shippedPlantConfig().chain);
   EXPECT_EQ(answer(&solver, R"({"op":"equilibrium","L0":[1,1,1,1],"mass":"35"})")["error"],
-            "\"mass\" must be a number, not string");
+            "\"mass\" must be a number, not \"35\"");
   EXPECT_EQ(answer(&solver, R"({"op":"equilibrium","L0":[1,"a",1,1],"mass":35})")["error"],
-            "\"L0\"[1] must be a number, not string");
+            "\"L0\"[1] must be a number, not \"a\"");
   EXPECT_EQ(answer(&solver, R"({"op":"equilibrium","L0":[1,1,1],"mass":35})")["error"],
-            "\"L0\" must be an array of 4 numbers");
+            "\"L0\" must be an array of 4 numbers, not [1,1,1]");
   EXPECT_EQ(answer(&solver, R"({"op":"equilibrium","mass":35})")["error"],
             "missing \"L0\" (free spans) or \"payout\" (A0 to B)");
   EXPECT_EQ(answer(&solver, R"({"L0":[1,1,1,1],"mass":35})")["error"],
