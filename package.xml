@@ -25,6 +25,7 @@
   <depend>tf2_ros</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
+  <depend>libyaml-dev</depend>
   <depend>boost</depend>
   <depend>nlopt</depend>
   <depend>nlohmann-json-dev</depend>

@@ -11,3 +11,5 @@ cdpr_add_unit_tests(control cdpr_control cdpr_core)
 if(TARGET test_control_trajectory)
   target_link_libraries(test_control_trajectory nlohmann_json::nlohmann_json)
 endif()
+
+cdpr_add_benchmark(trajectory_benchmark cdpr_control cdpr_core)

@@ -2,7 +2,8 @@
 file(GLOB CDPR_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
 add_library(cdpr_core ${CDPR_CORE_SOURCES})
 target_include_directories(cdpr_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${EIGEN3_INCLUDE_DIR})
-target_link_libraries(cdpr_core PUBLIC yaml-cpp)
+target_include_directories(cdpr_core SYSTEM PRIVATE ${CDPR_LIBYAML_INCLUDE_DIR})
+target_link_libraries(cdpr_core PUBLIC yaml-cpp PRIVATE ${CDPR_LIBYAML_LIBRARY})
 target_compile_definitions(cdpr_core PRIVATE
   CDPR_PRINTER_CONFIG_DIR="${CDPR_CONFIG_DIR}")
 

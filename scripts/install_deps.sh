@@ -15,7 +15,7 @@ packages=(
   ros-diagnostic-msgs ros-std-srvs libstd-srvs-dev
   libdiagnostic-updater-dev libtf2-ros-dev libtf2-dev libtf2-geometry-msgs-dev
   liblaser-geometry-dev libnodelet-dev librviz-dev
-  libeigen3-dev libyaml-cpp-dev libboost-dev libboost-program-options-dev
+  libeigen3-dev libyaml-cpp-dev libyaml-dev libboost-dev libboost-program-options-dev
   libnlopt-cxx-dev libpcl-dev libbenchmark-dev libgtest-dev libgmock-dev googletest
   nlohmann-json3-dev
   python3-numpy python3-scipy python3-matplotlib python3-yaml python3-pytest xvfb

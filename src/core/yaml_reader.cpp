@@ -1,10 +1,14 @@
 #include "cdpr_printer/core/yaml_reader.h"
 
+#include "cdpr_printer/core/yaml_document.h"
+
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 namespace cdpr_printer
@@ -25,7 +29,10 @@ std::string quote(const YAML::Node& node)
   }
   YAML::Emitter out;
   out << YAML::Flow << node;
-  return out.c_str();
+  // A whole section can be the value of an error: the beginning says which one.
+  constexpr std::size_t kMaxQuoted = 200;
+  const std::string text = out.c_str();
+  return text.size() <= kMaxQuoted ? text : text.substr(0, kMaxQuoted) + "...";
 }
 
 std::string joinPath(const std::string& path, const std::string& key)
@@ -47,37 +54,37 @@ bool quoted(const YAML::Node& node)
   return node.IsScalar() && node.Tag() == "!";
 }
 
-// yaml-cpp keeps every duplicate key of a map and answers lookups with the first: a second
-// value would be silently ignored.
-void rejectDuplicateKeys(const YAML::Node& node, const std::string& file, const std::string& path)
+// Why a node is not a finite number as the configuration files write one ("" if it is).
+std::string numberProblem(const YAML::Node& node, double* value)
 {
-  if (node.IsMap())
+  if (!node.IsScalar())
   {
-    std::vector<std::pair<std::string, int>> seen;
-    for (const auto& item : node)
-    {
-      const std::string key = item.first.IsScalar() ? item.first.Scalar() : quote(item.first);
-      const int line = item.first.Mark().line + 1;
-      for (const auto& previous : seen)
-      {
-        if (previous.first == key)
-        {
-          throw ConfigError(file, joinPath(path, key), "line " + std::to_string(line),
-                            "duplicate key (first at line " + std::to_string(previous.second) +
-                                ")");
-        }
-      }
-      seen.emplace_back(key, line);
-      rejectDuplicateKeys(item.second, file, joinPath(path, key));
-    }
+    return "must be a number";
   }
-  else if (node.IsSequence())
+  if (quoted(node))
   {
-    for (std::size_t i = 0; i < node.size(); ++i)
-    {
-      rejectDuplicateKeys(node[i], file, path + "[" + std::to_string(i) + "]");
-    }
+    return "must be a number, not a quoted string";
   }
+  // Plain decimal numbers directly (yaml-cpp's decode goes through a stringstream: most of
+  // the time of reading 30000 trajectory points); every other spelling through decode.
+  const std::string& text = node.Scalar();
+  const bool plain_decimal =
+      !text.empty() && text.find_first_not_of("0123456789.eE+-") == std::string::npos &&
+      text[0] != '+';
+  const char* end = text.data() + text.size();
+  const std::from_chars_result r =
+      plain_decimal ? std::from_chars(text.data(), end, *value) : std::from_chars_result{};
+  if (!(plain_decimal && r.ec == std::errc() && r.ptr == end) &&
+      !YAML::convert<double>::decode(node, *value))
+  {
+    return "must be a number";
+  }
+  // yaml-cpp reads ".nan" and ".inf" as doubles: reject them here.
+  if (!std::isfinite(*value))
+  {
+    return "must be finite";
+  }
+  return "";
 }
 
 std::size_t editDistance(const std::string& a, const std::string& b)
@@ -172,42 +179,26 @@ YamlReader YamlReader::fromFile(const std::string& path)
   {
     throw ConfigError(path, "(file)", path, "cannot be opened: no such file");
   }
-  YAML::Node root;
-  try
+  // Refused before reading: the parser would take minutes on a file of millions of values.
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  if (!error && size > kMaxYamlBytes)
   {
-    root = YAML::LoadFile(path);
+    throw ConfigError(path, "(file)", std::to_string(size) + " bytes",
+                      "too long for a configuration file (at most " +
+                          std::to_string(kMaxYamlBytes) + " bytes)");
   }
-  catch (const YAML::BadFile&)
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  if (!in || !(text << in.rdbuf()))
   {
     throw ConfigError(path, "(file)", path, "cannot be opened");
   }
-  catch (const YAML::Exception& e)
-  {
-    throw ConfigError(path, "(file)", "line " + std::to_string(e.mark.line + 1),
-                      "YAML syntax error: " + e.msg);
-  }
-  catch (const std::exception& e)
-  {
-    throw ConfigError(path, "(file)", path, std::string("cannot be read: ") + e.what());
-  }
-  rejectDuplicateKeys(root, path, "");
-  return YamlReader(root, path);
+  return YamlReader(parseYamlDocument(text.str(), path), path);
 }
 
 YamlReader YamlReader::fromString(const std::string& text, const std::string& source_name)
 {
-  YAML::Node root;
-  try
-  {
-    root = YAML::Load(text);
-  }
-  catch (const YAML::Exception& e)
-  {
-    throw ConfigError(source_name, "(file)", "line " + std::to_string(e.mark.line + 1),
-                      "YAML syntax error: " + e.msg);
-  }
-  rejectDuplicateKeys(root, source_name, "");
-  return YamlReader(root, source_name);
+  return YamlReader(parseYamlDocument(text, source_name), source_name);
 }
 
 std::string YamlReader::keyPath(const std::string& key) const
@@ -350,23 +341,11 @@ void YamlReader::fail(const std::string& key, double value, const std::string& r
 double YamlReader::number(const std::string& key) const
 {
   YAML::Node child = get(key);
-  if (!child.IsScalar())
-  {
-    fail(key, "must be a number");
-  }
-  if (quoted(child))
-  {
-    fail(key, "must be a number, not a quoted string");
-  }
   double value = 0.0;
-  if (!YAML::convert<double>::decode(child, value))
+  const std::string problem = numberProblem(child, &value);
+  if (!problem.empty())
   {
-    fail(key, "must be a number");
-  }
-  // yaml-cpp reads ".nan" and ".inf" as doubles: reject them here.
-  if (!std::isfinite(value))
-  {
-    fail(key, "must be finite");
+    fail(key, problem);
   }
   return value;
 }
@@ -463,28 +442,27 @@ std::string YamlReader::text(const std::string& key, const std::string& default_
 
 Eigen::VectorXd YamlReader::vector(const std::string& key, int n) const
 {
-  YAML::Node child = get(key);
-  if (!child.IsSequence() || static_cast<int>(child.size()) != n)
+  return derived(get(key), keyPath(key)).asVector(n);
+}
+
+Eigen::VectorXd YamlReader::asVector(int n) const
+{
+  const auto fail_here = [&](const std::string& reason)
+  { throw ConfigError(file_, path_.empty() ? "(root)" : path_, quote(node_), reason); };
+  if (!node_.IsSequence() || static_cast<int>(node_.size()) != n)
   {
-    fail(key, "must be a sequence of " + std::to_string(n) + " numbers");
+    fail_here("must be a sequence of " + std::to_string(n) + " numbers");
   }
   Eigen::VectorXd values(n);
-  for (int i = 0; i < n; ++i)
+  int i = 0;
+  for (const YAML::Node& element : node_)
   {
-    double value = 0.0;
-    if (!child[i].IsScalar() || !YAML::convert<double>::decode(child[i], value))
+    const std::string problem = numberProblem(element, &values[i]);
+    if (!problem.empty())
     {
-      fail(key, "element " + std::to_string(i) + " must be a number");
+      fail_here("element " + std::to_string(i) + " " + problem);
     }
-    if (quoted(child[i]))
-    {
-      fail(key, "element " + std::to_string(i) + " must be a number, not a quoted string");
-    }
-    if (!std::isfinite(value))
-    {
-      fail(key, "element " + std::to_string(i) + " must be finite");
-    }
-    values[i] = value;
+    ++i;
   }
   return values;
 }

@@ -7,8 +7,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <Eigen/Dense>
+
 #include <cmath>
+#include <cstdio>
 #include <fstream>
+#include <random>
 
 using cdpr_printer::control::ClosestPointTracker;
 using cdpr_printer::control::loadTrajectoryFile;
@@ -32,6 +36,22 @@ std::string fileWithPoints(const std::string& points, const std::string& extra =
 {
   return "trajectory:\n  name: \"t\"\n  points: " + points +
          "\n  speed: 0.03\n  layers: 2\n  first_layer_height: 1.0\n  layer_rise: 0.0\n" + extra;
+}
+
+// n points of the epitrochoid (a cos t + b cos kt, 0.2 + a sin t + b sin kt) as a YAML
+// sequence, one [x, y] per line.
+std::string epitrochoidPoints(int n, double a = 0.4, double b = 1.2, int k = 6)
+{
+  std::string s = "\n";
+  char line[80];
+  for (int i = 0; i < n; ++i)
+  {
+    const double t = 2.0 * M_PI * i / n;
+    std::snprintf(line, sizeof(line), "    - [%.6f, %.6f]\n", a * std::cos(t) + b * std::cos(k * t),
+                  0.2 + a * std::sin(t) + b * std::sin(k * t));
+    s += line;
+  }
+  return s;
 }
 
 std::string circlePoints(double r, int n, double cx = 0.0, double cy = 0.2)
@@ -234,4 +254,138 @@ TEST(TrajectoryFile, TheControllerRostestsCurvesLoadWithTheirRelaxedChecks)
   // The artist's constraint (two crossings) refuses it.
   EXPECT_THROW(loadTrajectoryFile(dir + "controller_figure_eight.yaml", test::referenceGeometry()),
                ConfigError);
+}
+
+TEST(Trajectory, SplineEqualsTheDenseSolutionOfItsSystem)
+{
+  // The cyclic tridiagonal solve against a dense LU of the same periodic system, on small
+  // curves with irregular spacing (down to the 3-point minimum).
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(-0.3, 0.3);
+  for (int n : {3, 4, 5, 8, 13, 40})
+  {
+    std::vector<Eigen::Vector2d> p;
+    for (int i = 0; i < n; ++i)
+    {
+      const double a = 2.0 * M_PI * (i + jitter(rng)) / n;
+      p.emplace_back((1.0 + jitter(rng)) * std::cos(a), (1.0 + jitter(rng)) * std::sin(a));
+    }
+    std::vector<double> h(n), knots(n + 1, 0.0);
+    for (int i = 0; i < n; ++i)
+    {
+      h[i] = (p[(i + 1) % n] - p[i]).norm();
+      knots[i + 1] = knots[i] + h[i];
+    }
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+    Eigen::MatrixXd rhs(n, 2);
+    for (int i = 0; i < n; ++i)
+    {
+      const int prev = (i + n - 1) % n, next = (i + 1) % n;
+      a(i, prev) += h[prev];
+      a(i, i) += 2.0 * (h[prev] + h[i]);
+      a(i, next) += h[i];
+      rhs.row(i) = 6.0 * ((p[next] - p[i]) / h[i] - (p[i] - p[prev]) / h[prev]).transpose();
+    }
+    const Eigen::MatrixXd m = a.partialPivLu().solve(rhs);
+    const cdpr_printer::control::PeriodicSpline spline(p);
+    for (int i = 0; i < n; ++i)
+    {
+      const int next = (i + 1) % n;
+      for (double f : {0.0, 0.3, 0.77})
+      {
+        // The cubic between p_i and p_next from the dense M (second derivatives).
+        const double u = f * h[i];
+        const Eigen::Vector2d mi = m.row(i).transpose(), mn = m.row(next).transpose();
+        const Eigen::Vector2d b = (p[next] - p[i]) / h[i] - h[i] * (2.0 * mi + mn) / 6.0;
+        const Eigen::Vector2d expected =
+            p[i] + u * (b + u * (0.5 * mi + u * (mn - mi) / (6.0 * h[i])));
+        const Eigen::Vector2d second = mi + u * (mn - mi) / h[i];
+        EXPECT_LT((spline.position(knots[i] + u) - expected).norm(), 1e-12) << n << " " << i;
+        EXPECT_LT((spline.secondDerivative(knots[i] + u) - second).norm(), 1e-9) << n << " " << i;
+      }
+    }
+  }
+}
+
+TEST(TrajectoryFile, QuotedNumbersInPointsAreRefusedAsInEveryOtherFile)
+{
+  TrajectoryChecks relaxed;
+  relaxed.min_self_intersections = 0;
+  const auto& g = test::referenceGeometry();
+  for (const char* points : {"[[\"1.6\", 0.2], [0, 1], [-1, 0], [0, -0.8]]",
+                             "[[1.6, 0.2], [0, '1'], [-1, 0], [0, -0.8]]"})
+  {
+    try
+    {
+      loadTrajectoryString(fileWithPoints(points), "quoted.yaml", g, relaxed);
+      ADD_FAILURE() << "accepted: " << points;
+    }
+    catch (const ConfigError& e)
+    {
+      EXPECT_NE(e.key().find("trajectory.points["), std::string::npos) << e.what();
+      EXPECT_NE(e.reason().find("not a quoted string"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_NO_THROW(loadTrajectoryString(fileWithPoints("[[1.6, 0.2], [0, 1], [-1, 0], [0, -0.8]]"),
+                                       "plain.yaml", g, relaxed));
+}
+
+TEST(TrajectoryFile, MoreThanTheMaximumOfPointsIsRefusedBeforeAnythingElse)
+{
+  // One point too many, two of them coinciding: the count is what the error names (it is
+  // checked before any point is looked at).
+  std::string points = epitrochoidPoints(cdpr_printer::control::kMaxTrajectoryPoints + 1);
+  points += "    - [0.5, 0.5]\n    - [0.5, 0.5]\n";
+  try
+  {
+    loadTrajectoryString(fileWithPoints(points), "long.yaml", test::referenceGeometry());
+    ADD_FAILURE() << "accepted";
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "trajectory.points");
+    EXPECT_EQ(e.value(), "30003 points");
+    EXPECT_NE(e.reason().find("at most 30000 points"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrajectoryFile, TheMaximumOfPointsLoads)
+{
+  // 30000 points of a 45 m curve (1.5 mm apart) pass every check of the artist's
+  // constraints; benchmark/trajectory_benchmark.cpp times it.
+  const TrajectoryConfig c = loadTrajectoryString(
+      fileWithPoints(epitrochoidPoints(cdpr_printer::control::kMaxTrajectoryPoints)), "max.yaml",
+      test::referenceGeometry());
+  ASSERT_EQ(c.points.size(), 30000u);
+  EXPECT_NEAR(Trajectory(c.points).length_m(), 45.3, 0.1);
+}
+
+TEST(TrajectoryFile, AnAliasBombUnderAnExtraKeyIsRefusedWhileParsing)
+{
+  // Nine levels of ten aliases: 10^9 values once expanded; walking them took > 300 s.
+  std::string bomb = "lol:\n  a: &a [\"lol\", \"lol\", \"lol\", \"lol\", \"lol\", \"lol\", "
+                     "\"lol\", \"lol\", \"lol\", \"lol\"]\n";
+  std::string previous = "a";
+  for (const char* level : {"b", "c", "d", "e", "f", "g", "h", "i"})
+  {
+    bomb += std::string("  ") + level + ": &" + level + " [";
+    for (int k = 0; k < 10; ++k)
+    {
+      bomb += (k ? ", *" : "*") + previous;
+    }
+    bomb += "]\n";
+    previous = level;
+  }
+  try
+  {
+    loadTrajectoryString(fileWithPoints(circlePoints(1.0, 12)) + bomb, "bomb.yaml",
+                         test::referenceGeometry());
+    ADD_FAILURE() << "accepted";
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_EQ(e.file(), "bomb.yaml");
+    EXPECT_NE(e.key().find("lol."), std::string::npos) << e.what();
+    EXPECT_NE(e.reason().find("more than 200000 values"), std::string::npos) << e.what();
+  }
 }

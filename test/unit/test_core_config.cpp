@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -349,6 +351,138 @@ TEST(YamlReader, AssigningAReaderRebindsItAndLeavesTheFileAlone)
   EXPECT_DOUBLE_EQ(section.number("y"), 2.0);
   EXPECT_TRUE(root.has("a"));
   EXPECT_EQ(section.keyPath("y"), "b.y");
+}
+
+// Nested aliases: `levels` levels of ten, 10^levels values once expanded.
+std::string aliasBomb(int levels)
+{
+  std::string text = "bomb:\n  l0: &l0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int level = 1; level < levels; ++level)
+  {
+    const std::string name = "l" + std::to_string(level);
+    const std::string alias = "*l" + std::to_string(level - 1);
+    text += "  " + name + ": &" + name + " [" + alias;
+    for (int k = 1; k < 10; ++k)
+    {
+      text += ", " + alias;
+    }
+    text += "]\n";
+  }
+  return text;
+}
+
+ConfigError parseError(const std::string& text)
+{
+  try
+  {
+    YamlReader::fromString(text, "t.yaml");
+  }
+  catch (const ConfigError& e)
+  {
+    return e;
+  }
+  ADD_FAILURE() << "accepted: " << text.substr(0, 200);
+  return ConfigError("", "", "", "");
+}
+
+TEST(YamlReader, AliasesAreCountedExpandedAndCyclesRefused)
+{
+  // A million values behind a few lines: refused while parsing, where the alias is.
+  const ConfigError bomb = parseError("a: 1\n" + aliasBomb(6));
+  EXPECT_EQ(bomb.file(), "t.yaml");
+  EXPECT_EQ(bomb.key(), "bomb.l5[0]");
+  EXPECT_EQ(bomb.value(), "line 8");
+  EXPECT_NE(bomb.reason().find("more than 200000 values"), std::string::npos) << bomb.what();
+  // Ordinary aliases stay as they were: a shared section.
+  const YamlReader r = YamlReader::fromString(
+      "base: &base {x: 1, y: 2}\ncopy: *base\n" + aliasBomb(4), "t.yaml");
+  EXPECT_DOUBLE_EQ(r.child("copy").number("y"), 2.0);
+  EXPECT_EQ(r.child("bomb").sequence("l3").size(), 10u);
+  // An alias inside what it names would make every walk over the tree endless.
+  const ConfigError cycle = parseError("a: &a [1, *a]\n");
+  EXPECT_EQ(cycle.key(), "a[1]");
+  EXPECT_NE(cycle.reason().find("cycle"), std::string::npos) << cycle.what();
+  const ConfigError map_cycle = parseError("a: &m {b: {c: *m}}\n");
+  EXPECT_EQ(map_cycle.key(), "a.b.c");
+}
+
+TEST(YamlReader, OversizedFilesAndDocumentsAreRefusedBeforeWalkingThem)
+{
+  const ConfigError big = parseError("a: \"" + std::string(5u << 20, 'x') + "\"\n");
+  EXPECT_EQ(big.key(), "(file)");
+  EXPECT_NE(big.reason().find("too long for a configuration file"), std::string::npos);
+  const std::string path = ::testing::TempDir() + "cdpr_big_config.yaml";
+  {
+    std::ofstream out(path);
+    out << "a: [";
+    for (int i = 0; i < 2500000; ++i)
+    {
+      out << "1,";
+    }
+    out << "1]\n";
+  }
+  try
+  {
+    YamlReader::fromFile(path);
+    ADD_FAILURE() << "accepted";
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_EQ(e.value(), "5000007 bytes");
+    EXPECT_NE(e.reason().find("at most 4194304 bytes"), std::string::npos) << e.what();
+  }
+  // 300000 values in a small file: refused at the 200001st (the map, its key and the list
+  // come first).
+  std::string many = "a: [";
+  for (int i = 0; i < 300000; ++i)
+  {
+    many += "1,";
+  }
+  const ConfigError values = parseError(many + "1]\n");
+  EXPECT_EQ(values.key(), "a[199997]");
+  // A long value quoted in an error is cut: the start says which one it is.
+  const YamlReader r = YamlReader::fromString("a: {b: [" + std::string(3000, '7') + "]}\n", "t.yaml");
+  try
+  {
+    r.rejectUnknownKeys();
+    ADD_FAILURE() << "a was not reported";
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_LT(e.value().size(), 250u);
+    EXPECT_EQ(e.value().substr(0, 6), "{b: [7");
+  }
+}
+
+TEST(YamlReader, DuplicateKeysNameBothLines)
+{
+  const ConfigError e = parseError("a: 1\nsub:\n  x: 1\n  y: 2\n  x: 3\n");
+  EXPECT_EQ(e.key(), "sub.x");
+  EXPECT_EQ(e.value(), "line 5");
+  EXPECT_EQ(e.reason(), "duplicate key (first at line 3)");
+  const ConfigError in_list = parseError("l:\n  - {p: 1, p: 2}\n");
+  EXPECT_EQ(in_list.key(), "l[0].p");
+}
+
+TEST(YamlReader, NumbersAreStrictInVectorsAndSequences)
+{
+  const YamlReader r =
+      YamlReader::fromString("v: [1, \"2\", 3]\npts: [[1, 2], [3, '4'], [5, .nan]]\n", "t.yaml");
+  EXPECT_THROW(r.vector("v", 3), ConfigError);
+  const std::vector<YamlReader> pts = r.sequence("pts");
+  EXPECT_EQ(pts[0].asVector(2), Eigen::Vector2d(1, 2));
+  try
+  {
+    pts[1].asVector(2);
+    ADD_FAILURE() << "a quoted '4' was read";
+  }
+  catch (const ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "pts[1]");
+    EXPECT_EQ(e.reason(), "element 1 must be a number, not a quoted string");
+  }
+  EXPECT_THROW(pts[2].asVector(2), ConfigError);
+  EXPECT_THROW(pts[0].asVector(3), ConfigError);
 }
 
 }  // namespace

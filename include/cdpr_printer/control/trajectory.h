@@ -32,6 +32,8 @@ public:
   Eigen::Vector2d derivative(double t) const;
   Eigen::Vector2d secondDerivative(double t) const;
   const std::vector<double>& knots() const { return knots_; }
+  /// The point of the curve with the smallest (largest) coordinate `axis` (0 x, 1 y), exact.
+  Eigen::Vector2d extremePoint(int axis, bool largest) const;
 
 private:
   struct Segment
@@ -42,6 +44,11 @@ private:
   int segmentOf(double t) const;
   std::vector<double> knots_;
   std::vector<Segment> coefficients_;
+  // Segment at the start of each of n equal parameter buckets: segmentOf in O(1) for an
+  // even spacing (a binary search over 30000 knots for each of the millions of evaluations
+  // of a load took most of its time).
+  std::vector<int> bucket_first_;
+  double bucket_width_ = 1.0;
 };
 
 /// What the controller needs of the curve, by arc length s (wrapped into [0, length)).
@@ -103,6 +110,10 @@ private:
   double lateral_error_m_ = 0.0;
 };
 
+/// Most points a trajectory file may hold (more are refused before any computation). With the
+/// points at least 1 mm apart, 30000 points are a curve of 30 m or more.
+constexpr int kMaxTrajectoryPoints = 30000;
+
 /// A trajectory file (config/trajectories/*.yaml), validated on load.
 struct TrajectoryConfig
 {
@@ -130,7 +141,8 @@ struct TrajectoryChecks
 };
 
 /// Reads `trajectory:` (name, points, speed, layers, first_layer_height, layer_rise) and
-/// checks it against the machine: core::ConfigError naming file, key, value and reason.
+/// checks it against the machine: core::ConfigError naming file, key, value and reason. Points
+/// are [x, y] of unquoted finite numbers, 4 to kMaxTrajectoryPoints of them.
 TrajectoryConfig loadTrajectoryFile(const std::string& path, const core::Geometry& geometry,
                                     const TrajectoryChecks& checks = TrajectoryChecks());
 TrajectoryConfig loadTrajectoryString(const std::string& text, const std::string& source_name,

@@ -1,8 +1,11 @@
 // Checked access to YAML configuration files. Every loader of the project
 // (geometry, driver, simulator) reads through this, so every bad value is
-// reported the same way: file, key, value, reason (ConfigError). Parsing rejects duplicate
-// keys; rejectUnknownKeys() rejects every key that no accessor asked for (a misspelt key
-// would otherwise silently leave a default in place).
+// reported the same way: file, key, value, reason (ConfigError). Parsing (yaml_document.h)
+// rejects duplicate keys, alias cycles, files over kMaxYamlBytes and documents of more than
+// kMaxYamlValues values with the aliases expanded (an alias bomb is refused while parsing);
+// rejectUnknownKeys() rejects every key that no accessor asked for (a misspelt key would
+// otherwise silently leave a default in place). Numbers are strict everywhere: a quoted
+// "1.6" is a string, not a number.
 #ifndef CDPR_PRINTER_CORE_YAML_READER_H
 #define CDPR_PRINTER_CORE_YAML_READER_H
 
@@ -33,7 +36,7 @@ public:
   YamlReader& operator=(const YamlReader& other);
 
   /// Parses a file / a string (ConfigError on I/O or syntax errors, a directory, duplicate
-  /// keys in a map).
+  /// keys in a map, the limits of yaml_document.h).
   static YamlReader fromFile(const std::string& path);
   static YamlReader fromString(const std::string& text, const std::string& source_name);
 
@@ -61,6 +64,8 @@ public:
   std::string text(const std::string& key, const std::string& default_value) const;
   /// Sequence of exactly n finite numbers.
   Eigen::VectorXd vector(const std::string& key, int n) const;
+  /// This node itself as such a sequence (an element of sequence(), e.g. one [x, y] point).
+  Eigen::VectorXd asVector(int n) const;
   Eigen::Vector3d vector3(const std::string& key) const;
   /// [lo, hi] with lo < hi.
   Eigen::Vector2d interval(const std::string& key) const;
