@@ -22,7 +22,7 @@ wall_localizer:
   max_gap: 0.12                 # m between successive points of a cluster (+ gap_sigma noise sigmas)
   gap_sigma: 4.0
   max_missing_rays: 4           # rays without a return bridged inside a cluster
-  alignment_stride: 14          # points between the three points of the alignment test
+  alignment_angle_deg: 7.0      # between the three points of the alignment test (14 rays of 0.5 deg)
   alignment_sigma: 4.0          # deviation from their chord allowed, in noise sigmas
   min_cluster_points: 15
   min_cluster_length: 0.4       # m

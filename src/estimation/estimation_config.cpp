@@ -123,7 +123,12 @@ WallLocalizerConfig loadWallLocalizerConfig(const YamlReader& root)
   c.max_gap_m = positiveOr(r, "max_gap", c.max_gap_m);
   c.gap_sigma = nonNegativeOr(r, "gap_sigma", c.gap_sigma);
   c.max_missing_rays = static_cast<int>(r.integer("max_missing_rays", 0, 100, c.max_missing_rays));
-  c.alignment_stride = static_cast<int>(r.integer("alignment_stride", 1, 200, c.alignment_stride));
+  if (r.has("alignment_stride"))
+  {
+    r.fail("alignment_stride", "replaced by alignment_angle_deg, the same test at any scan "
+                               "density (14 rays of 0.5 deg: 7 deg)");
+  }
+  c.alignment_angle_rad = degreesOr(r, "alignment_angle_deg", 0.1, 45.0, c.alignment_angle_rad);
   c.alignment_sigma = positiveOr(r, "alignment_sigma", c.alignment_sigma);
   c.min_cluster_points =
       static_cast<int>(r.integer("min_cluster_points", 3, 100000, c.min_cluster_points));

@@ -112,8 +112,11 @@ void clusterPoints(const std::vector<PlanarPoint>& points, double angle_incremen
   }
   auto at = [&](int j) -> const PlanarPoint& { return points[(start + j) % n]; };
 
-  // Proximity runs [run_begin, j] in the rotated order; each one split at corners.
-  const int stride = config.alignment_stride;
+  // Proximity runs [run_begin, j] in the rotated order; each one split at corners. The
+  // stride of the alignment test is an angle: with a fixed count of points the three points
+  // drew closer on denser scans until the noise hid every corner (above ~1750 rays a turn).
+  const int stride =
+      std::max(1, static_cast<int>(std::lround(config.alignment_angle_rad / da)));
   auto emit = [&](int b, int e)  // inclusive, rotated order
   {
     const int count = e - b + 1;

@@ -90,16 +90,21 @@ inline estimation::LaserScan toScan(const sim::LaserScanData& d, estimation::Lid
   return s;
 }
 
-/// One revolution of a lidar starting at t0_s, each ray cast with pose_at(its time).
+/// One revolution of a lidar starting at t0_s, each ray cast with pose_at(its time);
+/// `rays` per revolution (0: the shipped lidar's 720).
 inline estimation::LaserScan simulateScan(estimation::LidarId id, double t0_s,
                                           const std::function<sim::DrumPose(double)>& pose_at,
                                           const sim::Room& room, std::uint64_t seed,
-                                          bool noisy = true)
+                                          bool noisy = true, int rays = 0)
 {
   sim::LidarConfig c = simLidar(id);
   if (!noisy)
   {
     c = noiseless(c);
+  }
+  if (rays > 0)
+  {
+    c.points_per_revolution = rays;
   }
   sim::LidarSim lidar(c, seed);
   sim::LaserScanData data;

@@ -1,6 +1,7 @@
 // Clustering and line fits on scans built by hand (walls as lines, a person as a circle,
 // dropouts, the +-pi seam) and on simulated ones.
 #include "cdpr_printer/estimation/lines.h"
+#include "cdpr_printer/estimation/wall_localizer.h"
 #include "cdpr_printer/estimation/scan.h"
 #include "cdpr_printer/sim/noise.h"
 
@@ -9,6 +10,7 @@
 #include "test_estimation_scan_sim.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 using namespace cdpr_printer;
@@ -273,4 +275,66 @@ TEST(Lines, SimulatedScanOfTheRoomGivesItsWalls)
   EXPECT_EQ(west, 1);
   EXPECT_GE(east, 1);  // the window's recess may split it
   EXPECT_EQ(north, 1);
+}
+
+TEST(WallLocalizer, AnyScanDensityFindsTheWalls)
+{
+  // The same room scanned with 720 to 8000 rays per turn, perfect and with the datasheet
+  // noise: the corner test looks at a fixed angle, not a fixed count of points (at 14 points,
+  // above ~1750 rays the three points of the test were too close to tell a corner).
+  const core::Geometry& g = test::referenceGeometry();
+  const LidarEstimationConfig& c = test::shippedEstimationConfig();
+  WallLocalizer localizer(g, c.lidar, c.wall_localizer);
+  const sim::Room room(g, test::emptyRoom(), 1);
+  const sim::DrumPose pose = test::drumPose(Eigen::Vector3d(-0.4, 0.7, 1.2), 3.0 * M_PI / 180.0,
+                                            0.3 * M_PI / 180.0, -0.2 * M_PI / 180.0);
+  for (int rays : {720, 1440, 2160, 4000, 8000})
+  {
+    for (bool noisy : {false, true})
+    {
+      std::vector<LaserScan> scans;
+      for (int k = 0; k < 3; ++k)
+      {
+        for (LidarId id : {LidarId::kNorth, LidarId::kSouth})
+        {
+          scans.push_back(test::simulateScan(
+              id, k * 1.0, [&](double) { return pose; }, room, 40 + 7 * k + static_cast<int>(id),
+              noisy, rays));
+        }
+      }
+      std::vector<ScanInput> inputs;
+      for (const LaserScan& s : scans)
+      {
+        inputs.push_back(ScanInput{&s, test::gravityDrum(pose)});
+      }
+      const LocalizeResult r = localizer.localize(inputs, LocalizeOptions());
+      ASSERT_TRUE(r.ok) << rays << " rays, noisy " << noisy << ": " << r.message;
+      const Candidate& best = r.candidates.front();
+      EXPECT_EQ(best.c.wall, Wall::kNorth) << rays;
+      EXPECT_TRUE(best.d.wall == Wall::kWest || best.d.wall == Wall::kEast) << rays;
+      const double error = std::hypot(best.pose.x + 0.4, best.pose.y - 0.7);
+      EXPECT_LT(error, noisy ? 0.008 : 1e-4) << rays << " rays, noisy " << noisy;
+      EXPECT_LT(std::abs(best.pose.yaw - test::yawOf(pose)), 0.2 * M_PI / 180.0) << rays;
+      std::printf("%5d rays, %s: (x, y) error %.3f mm\n", rays, noisy ? "noisy  " : "perfect",
+                  error * 1e3);
+    }
+  }
+}
+
+TEST(WallLocalizer, TheOldStrideInPointsIsRefusedWithItsReplacement)
+{
+  try
+  {
+    loadLidarEstimationConfigString("wall_localizer:\n  alignment_stride: 14\n", "old.yaml");
+    ADD_FAILURE() << "alignment_stride accepted";
+  }
+  catch (const core::ConfigError& e)
+  {
+    EXPECT_EQ(e.key(), "wall_localizer.alignment_stride");
+    EXPECT_NE(e.reason().find("alignment_angle_deg"), std::string::npos) << e.what();
+  }
+  EXPECT_NEAR(loadLidarEstimationConfigString("wall_localizer:\n  alignment_angle_deg: 3.5\n",
+                                              "new.yaml")
+                  .wall_localizer.alignment_angle_rad,
+              3.5 * M_PI / 180.0, 1e-12);
 }

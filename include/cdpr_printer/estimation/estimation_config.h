@@ -56,9 +56,11 @@ struct WallLocalizerConfig
   double max_gap_m = 0.12;
   double gap_sigma = 4.0;
   int max_missing_rays = 4;
-  /// Alignment of three successive points p[i - k], p[i], p[i + k] (k = alignment_stride):
-  /// p[i] farther from the chord than alignment_sigma noise sigmas is a corner.
-  int alignment_stride = 14;
+  /// Alignment of three points p[i - k], p[i], p[i + k], k rays = alignment_angle apart:
+  /// p[i] farther from the chord than alignment_sigma noise sigmas is a corner. An angle,
+  /// so that the test sees the same corner at any scan density (the deviation at a corner
+  /// and the range noise both grow with the range).
+  double alignment_angle_rad = 7.0 * M_PI / 180.0;
   double alignment_sigma = 4.0;
   int min_cluster_points = 15;
   double min_cluster_length_m = 0.4;

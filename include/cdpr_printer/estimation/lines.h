@@ -1,7 +1,7 @@
 // Segmentation of a planar scan into straight clusters and their line fits.
 // Clusters: proximity of successive points (gaps scaled by the range noise, missing rays)
-// and alignment of three successive points at a stride long enough to see through the
-// noise; a cluster across the scan's +-pi seam is one cluster. Lines: total least squares,
+// and alignment of three points a fixed angle apart, wide enough to see through the noise
+// at any scan density; a cluster across the scan's +-pi seam is one cluster. Lines: total least squares,
 // refitted without the points beyond a few robust sigmas (a person in front of a wall),
 // with the variance of the point-to-line distances as their quality.
 #ifndef CDPR_PRINTER_ESTIMATION_LINES_H
