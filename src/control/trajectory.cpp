@@ -136,18 +136,38 @@ int Trajectory::selfIntersections() const
 {
   const std::vector<Eigen::Vector2d> p = sample(std::max(0.005, length_m_ / 4000.0));
   const int n = static_cast<int>(p.size());
-  int crossings = 0;
+  // Sweep over the segments sorted by their smallest x: only pairs whose boxes overlap are
+  // tested (all n^2 / 2 pairs of the 4000 segments took most of a file's load).
+  struct Box
+  {
+    double x0, x1, y0, y1;
+    int segment;
+  };
+  std::vector<Box> boxes(n);
   for (int i = 0; i < n; ++i)
   {
     const Eigen::Vector2d& a = p[i];
-    const Eigen::Vector2d& a2 = p[(i + 1) % n];
-    for (int j = i + 2; j < n; ++j)
+    const Eigen::Vector2d& b = p[(i + 1) % n];
+    boxes[i] = Box{std::min(a.x(), b.x()), std::max(a.x(), b.x()), std::min(a.y(), b.y()),
+                   std::max(a.y(), b.y()), i};
+  }
+  std::sort(boxes.begin(), boxes.end(), [](const Box& l, const Box& r) { return l.x0 < r.x0; });
+  int crossings = 0;
+  for (int k = 0; k < n; ++k)
+  {
+    for (int m = k + 1; m < n && boxes[m].x0 <= boxes[k].x1; ++m)
     {
-      if (i == 0 && j == n - 1)
+      if (boxes[m].y0 > boxes[k].y1 || boxes[k].y0 > boxes[m].y1)
       {
-        continue;  // neighbours across the closing point
+        continue;
       }
-      crossings += segmentsCross(a, a2, p[j], p[(j + 1) % n]) ? 1 : 0;
+      const int i = std::min(boxes[k].segment, boxes[m].segment);
+      const int j = std::max(boxes[k].segment, boxes[m].segment);
+      if (j < i + 2 || (i == 0 && j == n - 1))
+      {
+        continue;  // neighbours, also across the closing point
+      }
+      crossings += segmentsCross(p[i], p[i + 1], p[j], p[(j + 1) % n]) ? 1 : 0;
     }
   }
   return crossings;
