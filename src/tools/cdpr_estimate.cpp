@@ -309,7 +309,7 @@ private:
     const std::string outside = tools::workspaceAxisText(model_, 2, r.z_m);
     if (!outside.empty())
     {
-      throw std::invalid_argument("outside workspace: the floor points give " + outside);
+      throw std::invalid_argument("outside workspace (from the floor points): " + outside);
     }
     return json{{"z", r.z_m},
                 {"fictive_height", r.fictive_height_m},
