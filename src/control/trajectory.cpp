@@ -2,10 +2,11 @@
 
 #include "cdpr_printer/core/yaml_reader.h"
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace cdpr_printer
@@ -41,102 +42,8 @@ bool segmentsCross(const Eigen::Vector2d& p, const Eigen::Vector2d& p2, const Ei
   // Half-open on both: a crossing exactly at a shared sample counts once.
   return t >= 0.0 && t < 1.0 && u >= 0.0 && u < 1.0;
 }
+
 }  // namespace
-
-PeriodicSpline::PeriodicSpline(const std::vector<Eigen::Vector2d>& points)
-{
-  const int n = static_cast<int>(points.size());
-  if (n < 3)
-  {
-    throw std::invalid_argument("a closed spline needs at least 3 points, got " +
-                                std::to_string(n));
-  }
-  std::vector<double> h(n);
-  knots_.assign(n + 1, 0.0);
-  for (int i = 0; i < n; ++i)
-  {
-    h[i] = (points[(i + 1) % n] - points[i]).norm();
-    if (!(h[i] > 1e-9))
-    {
-      throw std::invalid_argument("points " + std::to_string(i) + " and " +
-                                  std::to_string((i + 1) % n) + " coincide");
-    }
-    knots_[i + 1] = knots_[i] + h[i];
-  }
-  // Second derivatives M_i of the periodic spline: a cyclic tridiagonal system, solved dense
-  // (it is done once, at load time).
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
-  Eigen::MatrixXd rhs(n, 2);
-  for (int i = 0; i < n; ++i)
-  {
-    const int prev = (i + n - 1) % n;
-    const int next = (i + 1) % n;
-    a(i, prev) += h[prev];
-    a(i, i) += 2.0 * (h[prev] + h[i]);
-    a(i, next) += h[i];
-    const Eigen::Vector2d slope_next = (points[next] - points[i]) / h[i];
-    const Eigen::Vector2d slope_prev = (points[i] - points[prev]) / h[prev];
-    rhs.row(i) = 6.0 * (slope_next - slope_prev).transpose();
-  }
-  const Eigen::MatrixXd m = a.partialPivLu().solve(rhs);
-  coefficients_.resize(n);
-  for (int i = 0; i < n; ++i)
-  {
-    const int next = (i + 1) % n;
-    const Eigen::Vector2d mi = m.row(i).transpose();
-    const Eigen::Vector2d mn = m.row(next).transpose();
-    Segment& s = coefficients_[i];
-    s.a = points[i];
-    s.b = (points[next] - points[i]) / h[i] - h[i] * (2.0 * mi + mn) / 6.0;
-    s.c = 0.5 * mi;
-    s.d = (mn - mi) / (6.0 * h[i]);
-  }
-}
-
-double PeriodicSpline::wrap(double t) const
-{
-  const double p = period();
-  double w = std::fmod(t, p);
-  if (w < 0.0)
-  {
-    w += p;
-  }
-  return w >= p ? 0.0 : w;
-}
-
-int PeriodicSpline::segmentOf(double t) const
-{
-  const auto it = std::upper_bound(knots_.begin(), knots_.end(), t);
-  const int i = static_cast<int>(it - knots_.begin()) - 1;
-  return std::max(0, std::min(segments() - 1, i));
-}
-
-Eigen::Vector2d PeriodicSpline::position(double t) const
-{
-  t = wrap(t);
-  const int i = segmentOf(t);
-  const Segment& s = coefficients_[i];
-  const double u = t - knots_[i];
-  return s.a + u * (s.b + u * (s.c + u * s.d));
-}
-
-Eigen::Vector2d PeriodicSpline::derivative(double t) const
-{
-  t = wrap(t);
-  const int i = segmentOf(t);
-  const Segment& s = coefficients_[i];
-  const double u = t - knots_[i];
-  return s.b + u * (2.0 * s.c + 3.0 * u * s.d);
-}
-
-Eigen::Vector2d PeriodicSpline::secondDerivative(double t) const
-{
-  t = wrap(t);
-  const int i = segmentOf(t);
-  const Segment& s = coefficients_[i];
-  const double u = t - knots_[i];
-  return 2.0 * s.c + 6.0 * u * s.d;
-}
 
 Trajectory::Trajectory(const std::vector<Eigen::Vector2d>& points) : spline_(points)
 {
@@ -229,18 +136,38 @@ int Trajectory::selfIntersections() const
 {
   const std::vector<Eigen::Vector2d> p = sample(std::max(0.005, length_m_ / 4000.0));
   const int n = static_cast<int>(p.size());
-  int crossings = 0;
+  // Sweep over the segments sorted by their smallest x: only pairs whose boxes overlap are
+  // tested (all n^2 / 2 pairs of the 4000 segments took most of a file's load).
+  struct Box
+  {
+    double x0, x1, y0, y1;
+    int segment;
+  };
+  std::vector<Box> boxes(n);
   for (int i = 0; i < n; ++i)
   {
     const Eigen::Vector2d& a = p[i];
-    const Eigen::Vector2d& a2 = p[(i + 1) % n];
-    for (int j = i + 2; j < n; ++j)
+    const Eigen::Vector2d& b = p[(i + 1) % n];
+    boxes[i] = Box{std::min(a.x(), b.x()), std::max(a.x(), b.x()), std::min(a.y(), b.y()),
+                   std::max(a.y(), b.y()), i};
+  }
+  std::sort(boxes.begin(), boxes.end(), [](const Box& l, const Box& r) { return l.x0 < r.x0; });
+  int crossings = 0;
+  for (int k = 0; k < n; ++k)
+  {
+    for (int m = k + 1; m < n && boxes[m].x0 <= boxes[k].x1; ++m)
     {
-      if (i == 0 && j == n - 1)
+      if (boxes[m].y0 > boxes[k].y1 || boxes[k].y0 > boxes[m].y1)
       {
-        continue;  // neighbours across the closing point
+        continue;
       }
-      crossings += segmentsCross(a, a2, p[j], p[(j + 1) % n]) ? 1 : 0;
+      const int i = std::min(boxes[k].segment, boxes[m].segment);
+      const int j = std::max(boxes[k].segment, boxes[m].segment);
+      if (j < i + 2 || (i == 0 && j == n - 1))
+      {
+        continue;  // neighbours, also across the closing point
+      }
+      crossings += segmentsCross(p[i], p[i + 1], p[j], p[(j + 1) % n]) ? 1 : 0;
     }
   }
   return crossings;
@@ -255,7 +182,8 @@ double Trajectory::minRadiusOfCurvature_m() const
     const double t = spline_.period() * i / n;
     const Eigen::Vector2d d1 = spline_.derivative(t);
     const Eigen::Vector2d d2 = spline_.secondDerivative(t);
-    max_curvature = std::max(max_curvature, std::abs(cross2(d1, d2)) / std::pow(d1.norm(), 3));
+    const double speed = d1.norm();
+    max_curvature = std::max(max_curvature, std::abs(cross2(d1, d2)) / (speed * speed * speed));
   }
   return max_curvature > 0.0 ? 1.0 / max_curvature : std::numeric_limits<double>::infinity();
 }
@@ -400,18 +328,26 @@ TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geomet
     throw core::ConfigError(root.file(), points_key, flow(points),
                             "must be a sequence of at least 4 [x, y] points");
   }
-  for (std::size_t i = 0; i < points.size(); ++i)
+  // Refused before any work on them: every node that loads the file would stall.
+  if (points.size() > static_cast<std::size_t>(kMaxTrajectoryPoints))
   {
-    const YAML::Node p = points[i];
-    const std::string key = points_key + "[" + std::to_string(i) + "]";
-    double x = 0.0, y = 0.0;
-    if (!p.IsSequence() || p.size() != 2 || !p[0].IsScalar() || !p[1].IsScalar() ||
-        !YAML::convert<double>::decode(p[0], x) || !YAML::convert<double>::decode(p[1], y) ||
-        !std::isfinite(x) || !std::isfinite(y))
+    throw core::ConfigError(root.file(), points_key, std::to_string(points.size()) + " points",
+                            "at most " + std::to_string(kMaxTrajectoryPoints) +
+                                " points (the spline passes smoothly between fewer)");
+  }
+  c.points.reserve(points.size());
+  for (const core::YamlReader& p : t.sequence("points"))
+  {
+    try
     {
-      throw core::ConfigError(root.file(), key, flow(p), "must be [x, y], two finite numbers (m)");
+      const Eigen::VectorXd xy = p.asVector(2);
+      c.points.emplace_back(xy[0], xy[1]);
     }
-    c.points.emplace_back(x, y);
+    catch (const core::ConfigError& e)
+    {
+      throw core::ConfigError(e.file(), e.key(), e.value(),
+                              "must be [x, y], two finite numbers (m): " + e.reason());
+    }
   }
   for (std::size_t i = 0; i < c.points.size(); ++i)
   {
@@ -428,10 +364,12 @@ TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geomet
   const Trajectory curve(c.points);
   const core::WorkspaceConfig& ws = geometry.workspace;
   const double margin = checks.workspace_margin_m;
-  for (const Eigen::Vector2d& p : curve.sample(0.01))
+  // The exact extremes of the cubic pieces: the cost does not grow with the curve's length.
+  for (int axis = 0; axis < 2; ++axis)
   {
-    for (int axis = 0; axis < 2; ++axis)
+    for (bool largest : {false, true})
     {
+      const Eigen::Vector2d p = curve.spline().extremePoint(axis, largest);
       const char* name = axis == 0 ? "x" : "y";
       if (p[axis] < ws.min_m[axis] + margin || p[axis] > ws.max_m[axis] - margin)
       {

@@ -5,6 +5,7 @@
 #ifndef CDPR_PRINTER_CONTROL_TRAJECTORY_H
 #define CDPR_PRINTER_CONTROL_TRAJECTORY_H
 
+#include "cdpr_printer/control/periodic_spline.h"
 #include "cdpr_printer/control/trajectory_limits.h"
 #include "cdpr_printer/core/config.h"
 
@@ -17,34 +18,6 @@ namespace cdpr_printer
 {
 namespace control
 {
-/// Periodic cubic spline through p_0 .. p_{n-1} (and back to p_0), knots at the cumulative
-/// chord lengths: C2 everywhere, period = perimeter of the polygon.
-class PeriodicSpline
-{
-public:
-  /// At least 3 distinct successive points (std::invalid_argument otherwise).
-  explicit PeriodicSpline(const std::vector<Eigen::Vector2d>& points);
-
-  double period() const { return knots_.back(); }
-  int segments() const { return static_cast<int>(coefficients_.size()); }
-  /// Parameter wrapped into [0, period).
-  double wrap(double t) const;
-  Eigen::Vector2d position(double t) const;
-  Eigen::Vector2d derivative(double t) const;
-  Eigen::Vector2d secondDerivative(double t) const;
-  const std::vector<double>& knots() const { return knots_; }
-
-private:
-  struct Segment
-  {
-    // p(u) = a + b u + c u^2 + d u^3, u = t - knot of the segment.
-    Eigen::Vector2d a, b, c, d;
-  };
-  int segmentOf(double t) const;
-  std::vector<double> knots_;
-  std::vector<Segment> coefficients_;
-};
-
 /// What the controller needs of the curve, by arc length s (wrapped into [0, length)).
 class Trajectory
 {
@@ -104,6 +77,10 @@ private:
   double lateral_error_m_ = 0.0;
 };
 
+/// Most points a trajectory file may hold (more are refused before any computation). With the
+/// points at least 1 mm apart, 30000 points are a curve of 30 m or more.
+constexpr int kMaxTrajectoryPoints = 30000;
+
 /// A trajectory file (config/trajectories/*.yaml), validated on load.
 struct TrajectoryConfig
 {
@@ -136,7 +113,8 @@ struct TrajectoryChecks
 };
 
 /// Reads `trajectory:` (name, points, speed, layers, first_layer_height, layer_rise) and
-/// checks it against the machine: core::ConfigError naming file, key, value and reason.
+/// checks it against the machine: core::ConfigError naming file, key, value and reason. Points
+/// are [x, y] of unquoted finite numbers, 4 to kMaxTrajectoryPoints of them.
 TrajectoryConfig loadTrajectoryFile(const std::string& path, const core::Geometry& geometry,
                                     const TrajectoryChecks& checks = TrajectoryChecks());
 TrajectoryConfig loadTrajectoryString(const std::string& text, const std::string& source_name,
