@@ -49,6 +49,7 @@ public:
   /// Relaxes until stable (no budget): for tests and before saving.
   void settle();
 
+  const HeightMap& map() const { return map_; }
   HeightMap& map() { return map_; }
   double totalMass() const { return map_.totalVolume() * config_.bulk_density_kg_per_m3; }
   double lostMass() const { return lost_kg_; }

@@ -58,6 +58,7 @@ public:
 
   Room& room() { return room_; }
   Deposition& deposition() { return deposition_; }
+  const Deposition& deposition() const { return deposition_; }
   LidarSim& lidar(LidarId id) { return lidars_[id]; }
   ImuSim& imu() { return imu_; }
   CableAccelSim& cableAccel() { return cable_accel_; }

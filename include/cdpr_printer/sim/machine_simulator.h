@@ -127,6 +127,7 @@ public:
   double driveTime() const { return drive_time_s_; }
   const Plant& plant() const { return plant_; }
   Plant& plant() { return plant_; }
+  const DrumSensors& sensors() const { return sensors_; }
   DrumSensors& sensors() { return sensors_; }
   DriveSimulator& drives() { return drives_; }
   const MachineConfig& config() const { return machine_config_; }
