@@ -74,6 +74,8 @@ structure:
   ridge_half_width: 0.018       # m, one layer's ridge each side of the track (flow / speed /
                                 # density as a heap at the angle of repose); k layers: sqrt(k) x
   track_margin: 0.02            # m beyond it: B's x-y error, the rays' footprint
+  height_map_cell: 0.02         # m, cells of the measured structure (layer_NNN.pcd), <= 0.02
+  height_map_returns: 8         # a cell is the mean of its last this many returns
 
 # Cable accelerometers -> which cable is slack and by how much (slack_detector node).
 slack_detector:

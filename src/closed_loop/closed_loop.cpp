@@ -504,12 +504,8 @@ void ClosedLoop::publish(const control::ControllerCommand& command)
   layer_ = s.layer;
   for (int k = height_->layersToEnd(s.layer, done); k > 0; --k)
   {
-    // Its points now (the next layer starts empty), the powder once the plant is idle.
-    ended_layers_.push_back(EndedLayer{height_->model().layer(), {}});
-    for (const pcl::PointXYZ& p : height_->model().cloud())
-    {
-      ended_layers_.back().points.emplace_back(p.x, p.y, p.z);
-    }
+    // The measured structure now, the powder once the plant is idle.
+    ended_layers_.push_back(EndedLayer{height_->model().layer(), height_->model().heightMap()});
     if (options_.pcd_directory.empty())
     {
       height_->model().nextLayer();

@@ -3,6 +3,7 @@
 #include "cdpr_printer/closed_loop/closed_loop.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <utility>
 
@@ -72,10 +73,20 @@ LayerEstimateError& ClosedLoop::layerError(int layer)
 
 void ClosedLoop::scoreEndedLayers()
 {
+  const sim::HeightMap& powder = machine_->sensors().deposition().map();
   for (const EndedLayer& ended : ended_layers_)
   {
-    layerError(ended.layer).structure =
-        scoreStructure(ended.points, machine_->sensors().deposition().map());
+    layerError(ended.layer).structure = scoreStructure(ended.model, powder);
+    if (!options_.pcd_directory.empty())
+    {
+      char name[32];
+      std::snprintf(name, sizeof(name), "/truth_%03d.pcd", ended.layer);
+      std::string error;
+      if (!est::writePcd(options_.pcd_directory + name, powderPoints(powder), &error))
+      {
+        std::fprintf(stderr, "cdpr_simulate: %s\n", error.c_str());
+      }
+    }
   }
   ended_layers_.clear();
 }

@@ -212,6 +212,8 @@ StructureConfig loadStructureConfig(const YamlReader& root)
   c.track_revisit_time_s = r.inRange("track_revisit_time", 1.0, 1e6, c.track_revisit_time_s);
   c.ridge_half_width_m = r.inRange("ridge_half_width", 0.0, 1.0, c.ridge_half_width_m);
   c.track_margin_m = r.inRange("track_margin", 0.0, 1.0, c.track_margin_m);
+  c.height_map_cell_m = r.inRange("height_map_cell", 0.002, 0.02, c.height_map_cell_m);
+  c.height_map_returns = static_cast<int>(r.integer("height_map_returns", 1, 1000, c.height_map_returns));
   r.rejectUnknownKeys();
   return c;
 }

@@ -52,11 +52,9 @@ NearKnownStructure HeightSession::nearLaidTrack(double t_ref_s)
 
 void HeightSession::addToModel(const LaserScan& scan, const Eigen::Vector3d& g, double t_mid)
 {
-  structure_event_ = StructureEvent::kNotDue;
-  if (!model_.due(t_mid))
-  {
-    return;
-  }
+  // Every scan measures the structure's height map; one every period_s also goes into the
+  // layer's cloud.
+  const bool due = model_.due(t_mid);
   structure_event_ = StructureEvent::kNoState;
   if (motion_.size() == 0)
   {
@@ -75,8 +73,8 @@ void HeightSession::addToModel(const LaserScan& scan, const Eigen::Vector3d& g, 
   {
     return;
   }
-  model_.addScan(world_, t_mid);
-  structure_event_ = StructureEvent::kAdded;
+  model_.addScan(world_, t_mid, due);
+  structure_event_ = due ? StructureEvent::kAdded : StructureEvent::kNotDue;
 }
 
 }  // namespace estimation

@@ -1,7 +1,6 @@
 #include "cdpr_printer/estimation/structure_model.h"
 
 #include <pcl/filters/voxel_grid.h>
-#include <pcl/io/pcd_io.h>
 
 #include <algorithm>
 #include <cmath>
@@ -43,14 +42,31 @@ Eigen::Vector3d worldPoint(const SpacePoint& pt, const DrumMotionSample& at_poin
                          at_point.b_world.z() + pt.p.z());
 }
 
+namespace
+{
+// The printing area: the workspace's x-y range widened by the margin.
+Eigen::Vector2d areaX(const core::Geometry& geometry, const StructureConfig& config)
+{
+  const core::WorkspaceConfig& ws = geometry.workspace;
+  return Eigen::Vector2d(ws.min_m.x() - config.xy_margin_m, ws.max_m.x() + config.xy_margin_m);
+}
+
+Eigen::Vector2d areaY(const core::Geometry& geometry, const StructureConfig& config)
+{
+  const core::WorkspaceConfig& ws = geometry.workspace;
+  return Eigen::Vector2d(ws.min_m.y() - config.xy_margin_m, ws.max_m.y() + config.xy_margin_m);
+}
+}  // namespace
+
 StructureModel::StructureModel(const core::Geometry& geometry, const StructureConfig& config)
   : config_(config)
   , cloud_(new pcl::PointCloud<pcl::PointXYZ>)
+  , height_map_(areaX(geometry, config), areaY(geometry, config), config.height_map_cell_m,
+                config.height_map_returns)
   , last_scan_s_(-std::numeric_limits<double>::infinity())
 {
-  const core::WorkspaceConfig& ws = geometry.workspace;
-  x_range_ = Eigen::Vector2d(ws.min_m.x() - config.xy_margin_m, ws.max_m.x() + config.xy_margin_m);
-  y_range_ = Eigen::Vector2d(ws.min_m.y() - config.xy_margin_m, ws.max_m.y() + config.xy_margin_m);
+  x_range_ = areaX(geometry, config);
+  y_range_ = areaY(geometry, config);
   cells_x_ = static_cast<int>(std::ceil((x_range_[1] - x_range_[0]) / config.track_cell_m));
   cells_y_ = static_cast<int>(std::ceil((y_range_[1] - y_range_[0]) / config.track_cell_m));
   passes_.assign(static_cast<std::size_t>(cells_x_) * cells_y_, 0);
@@ -118,23 +134,30 @@ bool StructureModel::due(double t_s) const
   return t_s - last_scan_s_ >= config_.period_s - 0.05;
 }
 
-int StructureModel::addScan(const std::vector<Eigen::Vector3d>& world_points, double t_s)
+int StructureModel::addScan(const std::vector<Eigen::Vector3d>& world_points, double t_s, bool to_cloud)
 {
-  last_scan_s_ = t_s;
   int kept = 0;
   for (const Eigen::Vector3d& p : world_points)
   {
     if (p.allFinite() && p.x() >= x_range_[0] && p.x() <= x_range_[1] && p.y() >= y_range_[0] &&
         p.y() <= y_range_[1] && p.z() >= config_.z_range_m[0] && p.z() <= config_.z_range_m[1])
     {
-      cloud_->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
-                                      static_cast<float>(p.z())));
+      height_map_.add(p);
+      if (to_cloud)
+      {
+        cloud_->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                        static_cast<float>(p.z())));
+      }
       ++kept;
     }
   }
-  ++scans_;
-  // One scan every few seconds: filtering the whole layer each time keeps cloud() thinned.
-  filter();
+  if (to_cloud)
+  {
+    last_scan_s_ = t_s;
+    ++scans_;
+    // One scan every few seconds: filtering the whole layer each time keeps cloud() thinned.
+    filter();
+  }
   return kept;
 }
 
@@ -156,34 +179,23 @@ void StructureModel::filter()
 bool StructureModel::endLayer(const std::string& directory, std::string* path, std::string* error)
 {
   filter();
+  const std::string dir = directory.empty() ? std::string(".") : directory;
   char name[64];
-  std::snprintf(name, sizeof(name), "layer_%03d.pcd", layer_);
-  *path = (directory.empty() ? std::string(".") : directory) + "/" + name;
-  try
+  std::snprintf(name, sizeof(name), "/layer_%03d.pcd", layer_);
+  *path = dir + name;
+  if (!writePcd(*path, height_map_.points(), error))
   {
-    int status = 0;
-    if (cloud_->empty())
-    {
-      // PCL refuses to write an empty binary cloud; an empty layer file still says the layer
-      // ended.
-      pcl::PointCloud<pcl::PointXYZ> empty;
-      empty.width = 0;
-      empty.height = 1;
-      status = pcl::io::savePCDFileASCII(*path, empty);
-    }
-    else
-    {
-      status = pcl::io::savePCDFileBinary(*path, *cloud_);
-    }
-    if (status != 0)
-    {
-      *error = "cannot write " + *path;
-      return false;
-    }
+    return false;
   }
-  catch (const std::exception& e)
+  std::snprintf(name, sizeof(name), "/scans_%03d.pcd", layer_);
+  std::vector<Eigen::Vector3f> scans;
+  scans.reserve(cloud_->size());
+  for (const pcl::PointXYZ& p : *cloud_)
   {
-    *error = "cannot write " + *path + ": " + e.what();
+    scans.emplace_back(p.x, p.y, p.z);
+  }
+  if (!writePcd(dir + name, scans, error))
+  {
     return false;
   }
   nextLayer();

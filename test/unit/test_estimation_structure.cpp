@@ -8,6 +8,9 @@
 #include <gtest/gtest.h>
 #include <pcl/io/pcd_io.h>
 
+#include <fstream>
+#include <iterator>
+
 #include "test_estimation_scan_sim.h"
 
 #include <cmath>
@@ -71,21 +74,53 @@ TEST(StructureModel, ScansOfAHeapBuildItsCloudPerLayer)
     }
   }
   EXPECT_GE(on_ridge, 10);
-  // End of layer: the file holds the cloud, the next layer starts empty.
+  // End of layer: layer_001.pcd holds the height map (the ridge's top at its place, cells of
+  // 2 cm, nothing below the floor), scans_001.pcd this layer's cloud; the next layer starts
+  // empty.
   const std::size_t size = model.cloud().size();
   const std::string dir = ::testing::TempDir();
   std::string path, error;
   ASSERT_TRUE(model.endLayer(dir, &path, &error)) << error;
   EXPECT_NE(path.find("layer_001.pcd"), std::string::npos);
   pcl::PointCloud<pcl::PointXYZ> read;
-  ASSERT_EQ(pcl::io::loadPCDFile(path, read), 0);
+  ASSERT_EQ(pcl::io::loadPCDFile(dir + "/scans_001.pcd", read), 0);
   EXPECT_EQ(read.size(), size);
+  pcl::PointCloud<pcl::PointXYZ> height_map;
+  ASSERT_EQ(pcl::io::loadPCDFile(path, height_map), 0);
+  ASSERT_GT(height_map.size(), 0u);
+  EXPECT_EQ(static_cast<int>(height_map.size()), model.heightMap().cellsSeen());
+  // The 1 cm ridge shares its 2 cm cells with the floor beside it: their mean is between.
+  int ridge_cells = 0, floor_cells = 0;
+  const double x0 = g.workspace.min_m.x() - config.structure.xy_margin_m;
+  for (const pcl::PointXYZ& p : height_map.points)
+  {
+    EXPECT_GE(p.z, 0.0f);
+    const double i = (p.x - x0) / config.structure.height_map_cell_m - 0.5;
+    EXPECT_NEAR(i, std::round(i), 1e-3) << "not a cell's centre: x = " << p.x;
+    if (std::abs(p.x - 0.51) < 0.002 && std::abs(p.y) < 0.4)
+    {
+      EXPECT_GT(p.z, 0.02f) << p.y;
+      EXPECT_LT(p.z, 0.085f) << p.y;
+      ++ridge_cells;
+    }
+    if (std::abs(p.x - 0.51) > 0.1 && std::abs(p.y) < 0.4)
+    {
+      EXPECT_LT(p.z, 0.01f) << p.x << ", " << p.y;
+      ++floor_cells;
+    }
+  }
+  EXPECT_GE(ridge_cells, 10);
+  EXPECT_GE(floor_cells, 10);
   EXPECT_EQ(model.layer(), 2);
   EXPECT_EQ(model.cloud().size(), 0u);
   EXPECT_TRUE(model.endLayer(dir, &path, &error)) << error;  // an empty layer is a file too
   EXPECT_NE(path.find("layer_002.pcd"), std::string::npos);
-  std::remove((dir + "/layer_001.pcd").c_str());
-  std::remove((dir + "/layer_002.pcd").c_str());
+  ASSERT_EQ(pcl::io::loadPCDFile(path, read), 0);
+  EXPECT_EQ(read.size(), height_map.size());  // the structure stays measured
+  for (const char* name : {"layer_001", "layer_002", "scans_001", "scans_002"})
+  {
+    std::remove((dir + "/" + name + ".pcd").c_str());
+  }
   // An unwritable directory: said, and the layer is kept.
   model.addScan({Vector3d(0.0, 0.0, 0.1)}, 100.0);
   EXPECT_FALSE(model.endLayer("/nonexistent/dir", &path, &error));
@@ -116,9 +151,11 @@ TEST(StructureModel, VoxelFilterBoundsTheCloud)
   EXPECT_LT(model.cloud().size(), 2000u);
   ASSERT_TRUE(model.endLayer(::testing::TempDir(), &path, &error)) << error;
   pcl::PointCloud<pcl::PointXYZ> read;
-  ASSERT_EQ(pcl::io::loadPCDFile(path, read), 0);
+  const std::string scans = ::testing::TempDir() + "/scans_001.pcd";
+  ASSERT_EQ(pcl::io::loadPCDFile(scans, read), 0);
   EXPECT_LE(read.size(), 20u);
   std::remove(path.c_str());
+  std::remove(scans.c_str());
 }
 
 TEST(StructureModel, TheLaidTrackWidensWithItsLayers)
@@ -181,4 +218,59 @@ TEST(HeightSession, LayersEndWhenTheControllerFinishesThem)
   EXPECT_EQ(session.layersToEnd(2, true), 1);  // the last layer, the print finished
   session.model().nextLayer();
   EXPECT_EQ(session.layersToEnd(2, true), 0);
+}
+
+TEST(StructureHeightMap, EachCellFollowsItsLatestReturnsAndTheFloorIsZero)
+{
+  StructureHeightMap map(Eigen::Vector2d(-1.0, 1.0), Eigen::Vector2d(0.0, 0.5), 0.02, 4);
+  EXPECT_EQ(map.nx(), 100);
+  EXPECT_EQ(map.ny(), 25);
+  double z = 0.0;
+  EXPECT_FALSE(map.heightAt(0.1, 0.1, &z));
+  // Layer 1: 1 cm of powder in the cell at (0.11, 0.11); the floor's noise beside it.
+  for (int k = 0; k < 10; ++k)
+  {
+    map.add(Eigen::Vector3d(0.111, 0.111, 0.010 + (k % 2 ? 0.002 : -0.002)));
+    map.add(Eigen::Vector3d(0.151, 0.111, k % 2 ? 0.003 : -0.005));
+  }
+  ASSERT_TRUE(map.heightAt(0.105, 0.115, &z));
+  EXPECT_NEAR(z, 0.010, 1e-3);
+  ASSERT_TRUE(map.heightAt(0.15, 0.11, &z));
+  EXPECT_EQ(z, 0.0);  // mean -1 mm: the floor
+  // Later layers raise the cell to 3 cm: the mean of its last 4 returns follows.
+  for (int k = 0; k < 8; ++k)
+  {
+    map.add(Eigen::Vector3d(0.111, 0.111, 0.030));
+  }
+  ASSERT_TRUE(map.heightAt(0.11, 0.11, &z));
+  EXPECT_NEAR(z, 0.030, 0.002);
+  // Outside the area, NaN: ignored.
+  map.add(Eigen::Vector3d(5.0, 0.1, 0.2));
+  map.add(Eigen::Vector3d(0.5, 0.1, NAN));
+  EXPECT_EQ(map.cellsSeen(), 2);
+  const std::vector<Eigen::Vector3f> points = map.points();
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_NEAR(points[0].x(), 0.11f, 1e-6);
+  EXPECT_NEAR(points[0].y(), 0.11f, 1e-6);
+  EXPECT_THROW(StructureHeightMap(Eigen::Vector2d(0, 1), Eigen::Vector2d(0, 1), 0.0, 4),
+               std::invalid_argument);
+}
+
+TEST(StructureHeightMap, WritesAPcdOfFloatXyz)
+{
+  const std::string path = ::testing::TempDir() + "/height_map_test.pcd";
+  std::string error;
+  ASSERT_TRUE(writePcd(path, {Eigen::Vector3f(0.01f, 0.03f, 0.0f), Eigen::Vector3f(0.03f, 0.03f, 0.02f)},
+                       &error))
+      << error;
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("VERSION 0.7"), std::string::npos) << text;
+  EXPECT_NE(text.find("FIELDS x y z\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("SIZE 4 4 4\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("TYPE F F F\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("POINTS 2\n"), std::string::npos) << text;
+  std::remove(path.c_str());
+  EXPECT_FALSE(writePcd("/nonexistent/dir/x.pcd", {}, &error));
+  EXPECT_NE(error.find("/nonexistent/dir/x.pcd"), std::string::npos) << error;
 }

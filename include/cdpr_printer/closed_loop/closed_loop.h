@@ -240,11 +240,12 @@ private:
   // the valve) and the deposited powder under the true valve at the truth's time (m).
   double fictive_height_m_ = std::numeric_limits<double>::quiet_NaN();
   double truth_powder_m_ = std::numeric_limits<double>::quiet_NaN();
-  // Layers the controller has finished: the model's points then, scored once the plant is idle.
+  // Layers the controller has finished: the measured height map then, scored (and the powder
+  // written as truth_NNN.pcd) once the plant is idle.
   struct EndedLayer
   {
     int layer;
-    std::vector<Eigen::Vector3f> points;
+    estimation::StructureHeightMap model;
   };
   std::vector<EndedLayer> ended_layers_;
   long refills_ = 0;

@@ -1,5 +1,6 @@
-// The referee of the structure model: the model's points of a layer against the simulator's
-// deposited powder at the same moment. Truth is read here to score, never to steer.
+// The referee of the structure model: the measured height map at the end of a layer against
+// the simulator's deposited powder at the same moment. Truth is read here to score, never to
+// steer.
 #ifndef CDPR_PRINTER_CLOSED_LOOP_STRUCTURE_SCORE_H
 #define CDPR_PRINTER_CLOSED_LOOP_STRUCTURE_SCORE_H
 
@@ -8,15 +9,17 @@
 #include <limits>
 #include <vector>
 
+#include "cdpr_printer/estimation/structure_height_map.h"
 #include "cdpr_printer/sim/deposition.h"
+
+#include <string>
 
 namespace cdpr_printer
 {
 namespace closed_loop
 {
-/// The model as a height map on the powder map's own cells (the median z of the model's
-/// points in each cell; a cell where the floor is seen has a height near 0), compared over
-/// the cells the powder covers by more than the threshold. NaN where there is nothing to
+/// The model's height at the centre of each powder cell the powder covers by more than the
+/// threshold, compared with the powder there (a cell the model has never seen is not covered). NaN where there is nothing to
 /// measure (no covered cell, no covered cell the model has).
 struct StructureScore
 {
@@ -28,8 +31,12 @@ struct StructureScore
 };
 
 /// Allocates (once per layer): not for the 10 ms loop.
-StructureScore scoreStructure(const std::vector<Eigen::Vector3f>& model_points_world,
-                              const sim::HeightMap& powder, double min_powder_m = 0.001);
+StructureScore scoreStructure(const estimation::StructureHeightMap& model, const sim::HeightMap& powder,
+                              double min_powder_m = 0.001);
+
+/// The powder as points: one per cell thicker than min_powder_m, at the cell's centre and the
+/// powder's top (world frame, m): truth_NNN.pcd.
+std::vector<Eigen::Vector3f> powderPoints(const sim::HeightMap& powder, double min_powder_m = 0.001);
 
 }  // namespace closed_loop
 }  // namespace cdpr_printer

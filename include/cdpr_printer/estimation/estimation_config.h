@@ -158,6 +158,10 @@ struct StructureConfig
   double track_revisit_time_s = 60.0;
   double ridge_half_width_m = 0.018;
   double track_margin_m = 0.02;
+  /// The measured structure's height map (layer_NNN.pcd): cells of this side (m, at most
+  /// 0.02), each the mean of its last height_map_returns returns.
+  double height_map_cell_m = 0.02;
+  int height_map_returns = 8;
 };
 
 /// Loaders of one section each; `root` is the file's top level. A missing section gives the

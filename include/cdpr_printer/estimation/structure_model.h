@@ -9,6 +9,7 @@
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/estimation/estimation_config.h"
 #include "cdpr_printer/estimation/scan.h"
+#include "cdpr_printer/estimation/structure_height_map.h"
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -41,8 +42,9 @@ public:
   /// True when a scan stamped t_s is due (one every period_s).
   bool due(double t_s) const;
   /// Adds the points inside the printing area (x-y: workspace + margin, z in z_range) of a scan
-  /// taken at t_s; returns how many were kept.
-  int addScan(const std::vector<Eigen::Vector3d>& world_points, double t_s);
+  /// taken at t_s to the height map, and to this layer's cloud when to_cloud (a scan every
+  /// period_s: see due()); returns how many were inside.
+  int addScan(const std::vector<Eigen::Vector3d>& world_points, double t_s, bool to_cloud = true);
 
   /// B's vertical projection at t_s (a valid state): the valve lays powder there. A cell counts
   /// one more pass when B comes back to it after track_revisit_time.
@@ -57,8 +59,12 @@ public:
   int layer() const { return layer_; }
   int scansInLayer() const { return scans_; }
 
-  /// Writes the layer's cloud to `directory`/layer_NNN.pcd (binary) and starts the next
-  /// layer. False with the reason when the file cannot be written (the layer is kept).
+  /// The structure measured so far, all layers (every kept point of every scan added).
+  const StructureHeightMap& heightMap() const { return height_map_; }
+
+  /// Writes the structure's height map to `directory`/layer_NNN.pcd and this layer's cloud of
+  /// scans to `directory`/scans_NNN.pcd (binary PCD), and starts the next layer. False with
+  /// the reason when a file cannot be written (the layer is kept).
   bool endLayer(const std::string& directory, std::string* path, std::string* error);
   /// Starts the next layer without writing the current one (the footprint stays).
   void nextLayer();
@@ -71,6 +77,7 @@ private:
   StructureConfig config_;
   Eigen::Vector2d x_range_, y_range_;
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud_;
+  StructureHeightMap height_map_;
   double last_scan_s_;
   int layer_ = 1;
   int scans_ = 0;
