@@ -75,7 +75,8 @@ structure:
                                 # density as a heap at the angle of repose); k layers: sqrt(k) x
   track_margin: 0.02            # m beyond it: B's x-y error, the rays' footprint
   height_map_cell: 0.02         # m, cells of the measured structure (layer_NNN.pcd), <= 0.02
-  height_map_returns: 8         # a cell is the mean of its last this many returns
+  height_map_returns: 8         # a cell is the mean of its last this many returns,
+  height_map_min_returns: 3     # known once it has this many (one return: ~1 cm of noise)
 
 # Cable accelerometers -> which cable is slack and by how much (slack_detector node).
 slack_detector:

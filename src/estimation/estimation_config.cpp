@@ -214,6 +214,8 @@ StructureConfig loadStructureConfig(const YamlReader& root)
   c.track_margin_m = r.inRange("track_margin", 0.0, 1.0, c.track_margin_m);
   c.height_map_cell_m = r.inRange("height_map_cell", 0.002, 0.02, c.height_map_cell_m);
   c.height_map_returns = static_cast<int>(r.integer("height_map_returns", 1, 1000, c.height_map_returns));
+  c.height_map_min_returns = static_cast<int>(
+      r.integer("height_map_min_returns", 1, c.height_map_returns, c.height_map_min_returns));
   r.rejectUnknownKeys();
   return c;
 }

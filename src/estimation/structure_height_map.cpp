@@ -13,10 +13,14 @@ namespace cdpr_printer
 namespace estimation
 {
 StructureHeightMap::StructureHeightMap(const Eigen::Vector2d& x_range_m, const Eigen::Vector2d& y_range_m,
-                                       double cell_m, int returns_kept)
-  : x_range_m_(x_range_m), y_range_m_(y_range_m), cell_m_(cell_m), returns_kept_(returns_kept)
+                                       double cell_m, int returns_kept, int min_returns)
+  : x_range_m_(x_range_m)
+  , y_range_m_(y_range_m)
+  , cell_m_(cell_m)
+  , returns_kept_(returns_kept)
+  , min_returns_(min_returns)
 {
-  if (!(cell_m > 0.0) || returns_kept < 1 || !(x_range_m[1] > x_range_m[0]) ||
+  if (!(cell_m > 0.0) || returns_kept < 1 || min_returns < 1 || min_returns > returns_kept || !(x_range_m[1] > x_range_m[0]) ||
       !(y_range_m[1] > y_range_m[0]))
   {
     throw std::invalid_argument("structure height map: needs a positive cell, at least one "
@@ -47,7 +51,7 @@ void StructureHeightMap::add(const Eigen::Vector3d& p)
   {
     return;
   }
-  if (count_[k] == 0)
+  if (count_[k] + 1 == min_returns_)
   {
     ++seen_;
   }
@@ -60,7 +64,7 @@ void StructureHeightMap::add(const Eigen::Vector3d& p)
 bool StructureHeightMap::heightAt(double x_m, double y_m, double* z_m) const
 {
   int k = 0;
-  if (!cellOf(x_m, y_m, &k) || count_[k] == 0)
+  if (!cellOf(x_m, y_m, &k) || count_[k] < min_returns_)
   {
     return false;
   }
@@ -77,7 +81,7 @@ std::vector<Eigen::Vector3f> StructureHeightMap::points() const
     for (int i = 0; i < nx_; ++i)
     {
       const std::size_t k = static_cast<std::size_t>(j) * nx_ + i;
-      if (count_[k] > 0)
+      if (count_[k] >= min_returns_)
       {
         out.emplace_back(static_cast<float>(x_range_m_[0] + (i + 0.5) * cell_m_),
                          static_cast<float>(y_range_m_[0] + (j + 0.5) * cell_m_),

@@ -62,7 +62,7 @@ StructureModel::StructureModel(const core::Geometry& geometry, const StructureCo
   : config_(config)
   , cloud_(new pcl::PointCloud<pcl::PointXYZ>)
   , height_map_(areaX(geometry, config), areaY(geometry, config), config.height_map_cell_m,
-                config.height_map_returns)
+                config.height_map_returns, config.height_map_min_returns)
   , last_scan_s_(-std::numeric_limits<double>::infinity())
 {
   x_range_ = areaX(geometry, config);

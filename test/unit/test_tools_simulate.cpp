@@ -6,11 +6,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -173,14 +176,61 @@ const char* const kLayerKeys[] = {
     "structure_peak_error_mm", "structure_coverage", "rss_mb"};
 }  // namespace
 
+/// The points of a PCD v0.7 file of float x y z (binary or ascii): empty when it is not one.
+static std::vector<std::array<float, 3>> readPcd(const std::string& path)
+{
+  std::ifstream in(path, std::ios::binary);
+  std::string line, data;
+  long points = -1;
+  bool fields = false, types = false;
+  while (std::getline(in, line))
+  {
+    fields = fields || line == "FIELDS x y z";
+    types = types || line == "TYPE F F F";
+    if (line.rfind("POINTS ", 0) == 0)
+    {
+      points = std::stol(line.substr(7));
+    }
+    if (line.rfind("DATA ", 0) == 0)
+    {
+      data = line.substr(5);
+      break;
+    }
+  }
+  std::vector<std::array<float, 3>> out;
+  if (!fields || !types || points < 0)
+  {
+    return out;
+  }
+  out.resize(static_cast<std::size_t>(points));
+  for (std::array<float, 3>& p : out)
+  {
+    if (data == "binary")
+    {
+      in.read(reinterpret_cast<char*>(p.data()), sizeof(float) * 3);
+    }
+    else
+    {
+      in >> p[0] >> p[1] >> p[2];
+    }
+  }
+  if (!in)
+  {
+    out.clear();
+  }
+  return out;
+}
+
 TEST(CdprSimulate, TheJsonSummaryOfAFinishedLayer)
 {
   // One layer of the circle (3.8 m, ~160 s of machine time): finished, every key, the layer
-  // with its clearance and its structure against the powder.
+  // with its clearance and its structure against the powder; the structure model's height
+  // map and the powder as PCD files.
   const std::string path = "/tmp/cdpr_simulate_test_" + std::to_string(::getpid()) + ".json";
+  const std::string pcd_dir = "/tmp/cdpr_simulate_test_pcd_" + std::to_string(::getpid());
   const ProgramRun r = run(simulate("--trajectory " + kCircle +
                                     " --min-self-intersections 0 --seed 3 --no-progress "
-                                    "--json-summary " + path));
+                                    "--pcd-dir " + pcd_dir + " --json-summary " + path));
   const nlohmann::json j = readJson(path);
   ASSERT_TRUE(j.is_object()) << r.err;
   for (const char* key : kSummaryKeys)
@@ -217,8 +267,39 @@ TEST(CdprSimulate, TheJsonSummaryOfAFinishedLayer)
   EXPECT_TRUE(layer["clearance_error_rms_mm"].is_number()) << layer.dump();
   // The layer ended: its structure was measured (the powder covers the ridge's cells).
   EXPECT_GT(layer["structure_cells"].get<long>(), 100) << layer.dump();
-  EXPECT_GE(layer["structure_coverage"].get<double>(), 0.0);
+  EXPECT_GE(layer["structure_coverage"].get<double>(), 0.1) << layer.dump();  // the circle: seen on one side
   EXPECT_LE(layer["structure_coverage"].get<double>(), 1.0);
+  EXPECT_LT(layer["structure_rms_mm"].get<double>(), 10.0) << layer.dump();
+  // layer_001.pcd: one point per cell of at most 2 cm, z >= 0 (the floor at 0), the ridge
+  // in it; truth_001.pcd: the powder's cells over 1 mm, as many as the summary counts.
+  const auto model = readPcd(pcd_dir + "/layer_001.pcd");
+  const auto truth = readPcd(pcd_dir + "/truth_001.pcd");
+  ASSERT_GT(model.size(), 100u);
+  ASSERT_EQ(static_cast<long>(truth.size()), layer["structure_cells"].get<long>());
+  float model_top = 0.0f, truth_top = 0.0f;
+  for (const auto& p : model)
+  {
+    EXPECT_GE(p[2], 0.0f);
+    model_top = std::max(model_top, p[2]);
+  }
+  for (const auto& p : truth)
+  {
+    EXPECT_GT(p[2], 0.001f);
+    truth_top = std::max(truth_top, p[2]);
+  }
+  for (std::size_t k = 1; k < model.size(); ++k)
+  {
+    const float dx = std::abs(model[k][0] - model[0][0]), dy = std::abs(model[k][1] - model[0][1]);
+    const float cell = 0.02f;
+    EXPECT_NEAR(dx / cell, std::round(dx / cell), 1e-2) << "not on the 2 cm grid";
+    EXPECT_NEAR(dy / cell, std::round(dy / cell), 1e-2) << "not on the 2 cm grid";
+    if (HasFailure())
+    {
+      break;
+    }
+  }
+  EXPECT_NEAR(model_top, truth_top, 0.01);
+  EXPECT_EQ(std::system(("rm -rf " + pcd_dir).c_str()), 0);
 }
 
 TEST(CdprSimulate, TheJsonSummaryIsWrittenWhenTheRunIsStoppedOrFails)

@@ -159,9 +159,11 @@ struct StructureConfig
   double ridge_half_width_m = 0.018;
   double track_margin_m = 0.02;
   /// The measured structure's height map (layer_NNN.pcd): cells of this side (m, at most
-  /// 0.02), each the mean of its last height_map_returns returns.
+  /// 0.02), each the mean of its last height_map_returns returns, known from
+  /// height_map_min_returns on.
   double height_map_cell_m = 0.02;
   int height_map_returns = 8;
+  int height_map_min_returns = 3;
 };
 
 /// Loaders of one section each; `root` is the file's top level. A missing section gives the

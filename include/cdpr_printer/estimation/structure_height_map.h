@@ -20,9 +20,10 @@ class StructureHeightMap
 {
 public:
   /// Cells of cell_m over [x_range] x [y_range] (m); a cell's height is the running mean of
-  /// its last `returns_kept` returns (a window that slides as a capped running mean).
+  /// its last `returns_kept` returns (a window that slides as a capped running mean), known
+  /// once it has `min_returns` (a single return carries the range noise, ~1 cm).
   StructureHeightMap(const Eigen::Vector2d& x_range_m, const Eigen::Vector2d& y_range_m,
-                     double cell_m, int returns_kept);
+                     double cell_m, int returns_kept, int min_returns = 1);
 
   /// One return at world (x, y, z); ignored outside the area or when not finite.
   void add(const Eigen::Vector3d& p_world);
@@ -44,6 +45,7 @@ private:
   Eigen::Vector2d x_range_m_, y_range_m_;
   double cell_m_;
   int returns_kept_;
+  int min_returns_;
   int nx_ = 0, ny_ = 0;
   int seen_ = 0;
   std::vector<float> mean_z_m_;
