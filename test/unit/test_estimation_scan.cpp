@@ -230,6 +230,10 @@ TEST(EstimationConfig, BadValuesNameFileKeyValueAndReason)
        "height_estimator.wide_cone_half_angle_deg", "10", "narrower than cone_half_angle_deg"},
       {"lidar: {level_at_start: -1}", "lidar.level_at_start", "-1", "must be in [0,"},
       {"structure: 3", "structure", "3", "map"},
+      {"structure: {height_map_cell: 0.05}", "structure.height_map_cell", "0.05", "must be in [0.002, 0.02]"},
+      {"structure: {height_map_returns: 2.5}", "structure.height_map_returns", "2.5", "integer"},
+      {"structure: {height_map_returns: 4, height_map_min_returns: 5}", "structure.height_map_min_returns",
+       "5", "integer in [1, 4]"},
   };
   for (const Case& c : cases)
   {
