@@ -23,6 +23,9 @@
     <param name="duration" value="$(arg duration)"/>
     <param name="structure_file" value="$(arg structure_file)"/>
     <param name="seed" value="$(arg seed)"/>
+    <!-- The paced driver may hold a SYNC up to its pace_max_wait (2 s wall) for a lagging
+         consumer: only a longer silence means the driver is gone and the machine runs on. -->
+    <param name="free_run_after" value="5.0"/>
   </node>
   <node pkg="cdpr_printer" type="winch_driver" name="winch_driver" output="screen" required="true">
     <param name="config" value="$(find cdpr_printer)/config/winch_driver.yaml"/>

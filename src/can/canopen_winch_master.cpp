@@ -33,6 +33,15 @@ CanopenWinchMaster::CanopenWinchMaster(const WinchDriverConfig& config, std::uni
   }
   enable_requested_ = config_.enable_on_start;
   fillState(latest_);
+  if (config_.paced)
+  {
+    pacer_ = std::make_unique<SyncPacer>(config_.sync_period_s, config_.time_scale,
+                                         config_.pace_max_wait_s);
+    // Every operational drive answered the previous SYNC (their encoders stay fresh).
+    drives_consumer_ = pacer_->addConsumer("drives", 0);
+    // While moving, the controller commands once per state: a few SYNCs of lag at most.
+    command_consumer_ = pacer_->addConsumer("commands", 3);
+  }
 }
 
 CanopenWinchMaster::~CanopenWinchMaster()
@@ -53,7 +62,7 @@ void CanopenWinchMaster::start()
   }
   sendAll(out);
   receive_thread_ = std::thread([this] { receiveLoop(); });
-  sync_thread_ = std::thread([this] { syncLoop(); });
+  sync_thread_ = std::thread([this] { pacer_ ? syncLoopPaced() : syncLoop(); });
 }
 
 void CanopenWinchMaster::stop()
@@ -61,6 +70,10 @@ void CanopenWinchMaster::stop()
   if (!running_.exchange(false))
   {
     return;
+  }
+  if (pacer_)
+  {
+    pacer_->wake();
   }
   if (sync_thread_.joinable())
   {
@@ -102,6 +115,11 @@ int64_t CanopenWinchMaster::nowNs() const
   if (stepped_clock_)
   {
     return stepped_clock_();
+  }
+  if (pacer_)
+  {
+    // The machine clock of a paced simulation: the SYNC count.
+    return clock_epoch_ns_ + static_cast<int64_t>(paced_syncs_.load()) * toNs(config_.sync_period_s);
   }
   const int64_t wall = detail::monotonicNowNs();
   if (config_.time_scale == 1.0)
@@ -161,6 +179,38 @@ void CanopenWinchMaster::syncLoop()
       deadline += ((now - deadline) / period + 1) * period;
     }
   }
+}
+
+void CanopenWinchMaster::syncLoopPaced()
+{
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    realtime_status_ = "paced by the simulated machine's consumers (SYNC count = machine clock)";
+  }
+  while (running_)
+  {
+    const uint64_t next = paced_syncs_.load() + 1;
+    pacer_->waitForTurn(next, running_);
+    if (!running_)
+    {
+      break;
+    }
+    paced_syncs_.store(next);
+    const int64_t now = nowNs();
+    syncCycle(now, now);
+    pacer_->sent(next, detail::monotonicNowNs());
+  }
+}
+
+PaceStatistics CanopenWinchMaster::paceStatistics() const
+{
+  return pacer_ ? pacer_->statistics() : PaceStatistics();
+}
+
+uint64_t CanopenWinchMaster::syncSequence() const
+{
+  std::lock_guard<std::mutex> lock(mutex_);
+  return sync_sequence_;
 }
 
 void CanopenWinchMaster::startStepped(std::function<int64_t()> clock_ns)

@@ -68,6 +68,7 @@ CommandResult CanopenWinchMaster::setCommand(const double* velocities_rad_s, int
         {
           command_rad_s_[i] = velocities_rad_s[i];
         }
+        reportCommand(velocities_rad_s, count, enable);
         command_enable_ = enable;
         command_ns_ = nowNs();
         have_command_ = true;
@@ -93,6 +94,27 @@ CommandResult CanopenWinchMaster::setCommand(const double* velocities_rad_s, int
   }
   sendAll(out);
   return result;
+}
+
+void CanopenWinchMaster::reportCommand(const double* velocities_rad_s, int count, bool enable)
+{
+  if (!pacer_)
+  {
+    return;
+  }
+  bool moving = false;
+  for (int i = 0; i < count; ++i)
+  {
+    moving = moving || (enable && velocities_rad_s[i] != 0.0);
+  }
+  if (moving)
+  {
+    pacer_->report(command_consumer_, sync_sequence_);
+  }
+  else
+  {
+    pacer_->leave(command_consumer_);
+  }
 }
 
 void CanopenWinchMaster::reject(CommandResult result, const char* format, ...)

@@ -22,7 +22,12 @@ void CanopenWinchMaster::syncCycle(int64_t wake, int64_t deadline)
     next_heartbeat_ns_ = deadline;
   }
   const Frame sync = makeSync();
-  bus_->send(sync);
+  // Paced, the cycle is open before the SYNC goes out: a reply can never beat its own cycle
+  // (a SYNC thread preempted right after the send would otherwise lose it).
+  if (!pacer_)
+  {
+    bus_->send(sync);
+  }
   const int64_t real = stepped_clock_ ? wake : stamp_clock_ ? stamp_clock_() : detail::realtimeNowNs();
   FrameBatch out;
   bool publish_late = false;
@@ -62,6 +67,10 @@ void CanopenWinchMaster::syncCycle(int64_t wake, int64_t deadline)
         next_heartbeat_ns_ = wake + hb_period;
       }
     }
+  }
+  if (pacer_)
+  {
+    bus_->send(sync);
   }
   sendAll(out);
   if (publish_late)
@@ -143,6 +152,10 @@ bool CanopenWinchMaster::closeCycleIfDue(int64_t now_ns, bool force, CycleState&
   if (all_in)
   {
     last_reply_ns_ = std::max(last_reply_ns_, sync_mono_ns_);
+    if (pacer_)
+    {
+      pacer_->report(drives_consumer_, sync_sequence_);
+    }
   }
   else
   {

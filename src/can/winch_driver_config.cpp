@@ -52,6 +52,16 @@ void validateBus(const WinchDriverConfig& c)
          "must be 1 on " + c.bus_url +
              ": an accelerated master clock is only for the simulator on a unix:// bus");
   }
+  if (c.paced && parseBusUrl(c.bus_url).scheme != BusUrl::Scheme::kUnix)
+  {
+    fail(c, "paced", "true",
+         "must be false on " + c.bus_url +
+             ": a machine clock paced by its consumers is only for the simulator on a unix:// bus");
+  }
+  if (!(c.pace_max_wait_s >= 0.01 && c.pace_max_wait_s <= 60.0))
+  {
+    fail(c, "pace_max_wait", num(c.pace_max_wait_s), "must be in [0.01, 60] wall s");
+  }
 }
 
 /// The drives' and the master's node IDs: valid and all different.
@@ -223,6 +233,8 @@ WinchDriverConfig parseWinchDriverConfig(const core::YamlReader& root,
       r.inRange("command_clock_tolerance", 0.0, 1.0, c.command_clock_tolerance_s);
   c.stop_confirm_timeout_s = r.inRange("stop_confirm_timeout", 0.0, 5.0, c.stop_confirm_timeout_s);
   c.time_scale = r.inRange("time_scale", 0.1, 100.0, 1.0);
+  c.paced = r.boolean("paced", false);
+  c.pace_max_wait_s = r.inRange("pace_max_wait", 0.01, 60.0, c.pace_max_wait_s);
   if (r.has("realtime"))
   {
     const core::YamlReader rt = r.child("realtime");

@@ -2,8 +2,10 @@
 // Subscribes /winch/command, publishes /winch/state once per SYNC, diagnostics, and
 // the std_srvs/Trigger services /winch/enable, /winch/disable, /winch/recover.
 // All the work is in can::CanopenWinchMaster; this file only wires it to ROS.
+#include <cdpr_printer/CdprState.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <ros/ros.h>
+#include <rosgraph_msgs/Clock.h>
 #include <std_srvs/Trigger.h>
 
 #include <algorithm>
@@ -49,14 +51,27 @@ public:
     if (::ros::Time::isSimTime())
     {
       // The simulator's /clock at the SYNC is the time its drives read the encoders.
-      master_.setStampClock([] { return static_cast<int64_t>(::ros::Time::now().toNSec()); });
+      master_.setStampClock([this] { return simNow().toNSec(); });
+    }
+    if (can::SyncPacer* pacer = master_.pacer())
+    {
+      // The next SYNC waits for the simulator's step of this one (its /clock) and for the
+      // kinematics state of the one before: the chain the machine-time watchdogs watch.
+      clock_consumer_ = pacer->addConsumer("clock", 0);
+      state_consumer_ = pacer->addConsumer("kinematics state", 1);
+      const auto fast = ::ros::TransportHints().tcpNoDelay();
+      clock_sub_ = nh.subscribe("/clock", 20, &WinchDriverNode::onClock, this, fast);
+      state_sub_ = nh.subscribe("cdpr/state", 20, &WinchDriverNode::onState, this, fast);
+      updater_.add("pace", this, &WinchDriverNode::diagnosePace);
     }
     diag_timer_ = pnh.createTimer(::ros::Duration(1.0),
                                   [this](const ::ros::TimerEvent&) { updater_.update(); });
     master_.start();
-    ROS_INFO("winch_driver: %zu drives on %s, SYNC %.1f ms, command timeout %.0f ms",
+    ROS_INFO("winch_driver: %zu drives on %s, SYNC %.1f ms, command timeout %.0f ms, %s",
              config.node_ids.size(), config.bus_url.c_str(), config.sync_period_s * 1e3,
-             config.command_timeout_s * 1e3);
+             config.command_timeout_s * 1e3,
+             config.paced ? "paced (machine clock = SYNC count, at most time_scale x wall)"
+                          : "SYNC on the monotonic clock");
   }
 
   ~WinchDriverNode() { master_.stop(); }
@@ -82,7 +97,7 @@ private:
   {
     // The master validates (NaN, limits, stamp): a bad command zeroes the drives at once.
     cros::MotorCommand command;
-    cros::fromMessage(*msg, ::ros::Time::now(), command);
+    cros::fromMessage(*msg, simNow(), command);
     const can::CommandResult r = master_.setCommand(command.velocities_rad_s.data(), core::kNumCables,
                                                     command.enable, command.age_s);
     if (r != can::CommandResult::kAccepted)
@@ -90,6 +105,29 @@ private:
       ROS_WARN_THROTTLE(1.0, "winch_driver: command rejected (%s), drives hold zero",
                         can::toString(r));
     }
+  }
+
+  /// ROS time; paced, the newest /clock this node received (the one its pace waited for).
+  ::ros::Time simNow() const
+  {
+    const int64_t c = clock_ns_.load();
+    return c > 0 ? ::ros::Time().fromNSec(static_cast<uint64_t>(c)) : ::ros::Time::now();
+  }
+
+  void onClock(const rosgraph_msgs::Clock::ConstPtr& msg)
+  {
+    const int64_t ns = static_cast<int64_t>(msg->clock.toNSec());
+    if (ns > clock_ns_.load())
+    {
+      clock_ns_.store(ns);
+      // /clock moves only when the simulator has stepped: on the newest SYNC.
+      master_.pacer()->report(clock_consumer_, master_.syncSequence());
+    }
+  }
+
+  void onState(const cdpr_printer::CdprState::ConstPtr& msg)
+  {
+    master_.pacer()->report(state_consumer_, msg->sequence);
   }
 
   bool answer(const can::ServiceResult& r, std_srvs::Trigger::Response& res, const char* what)
@@ -159,6 +197,24 @@ private:
     d.add("cycle overruns", s.cycle_overruns);
   }
 
+  /// The pace of the simulated machine (sim_score prints these values in its summary).
+  void diagnosePace(diagnostic_updater::DiagnosticStatusWrapper& d)
+  {
+    const can::PaceStatistics p = master_.paceStatistics();
+    d.summary(DiagnosticStatus::OK, "machine clock paced by its consumers");
+    d.addf("machine time (s)", "%.3f", p.machine_s);
+    d.addf("wall time (s)", "%.3f", p.wall_s);
+    d.addf("real-time factor mean", "%.3f", p.rtf_mean);
+    d.addf("real-time factor lowest (10 s)", "%.3f", p.rtf_lowest);
+    d.addf("waited for consumers (s)", "%.3f", p.waited_s);
+    d.addf("longest wait (s)", "%.3f", p.longest_wait_s);
+    for (int i = 0; i < p.consumer_count; ++i)
+    {
+      d.addf(std::string("waited for ") + p.names[i] + " (s)", "%.3f", p.consumer_waited_s[i]);
+      d.addf(std::string("given up ") + p.names[i], "%llu", static_cast<unsigned long long>(p.gone[i]));
+    }
+  }
+
   void diagnoseDrive(diagnostic_updater::DiagnosticStatusWrapper& d, std::size_t i)
   {
     const can::CycleState s = master_.latest();
@@ -191,6 +247,9 @@ private:
   ::ros::Subscriber command_sub_;
   ::ros::ServiceServer enable_srv_, disable_srv_, recover_srv_;
   ::ros::Timer diag_timer_;
+  ::ros::Subscriber clock_sub_, state_sub_;
+  int clock_consumer_ = -1, state_consumer_ = -1;
+  std::atomic<int64_t> clock_ns_{0};
   diagnostic_updater::Updater updater_;
   cdpr_printer::WinchState state_msg_;
   std::atomic<can::SafetyState> last_safety_{can::SafetyState::kStarting};

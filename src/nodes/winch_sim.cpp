@@ -150,13 +150,13 @@ public:
         }
         for (const sim::DriveSample& sample : samples)
         {
-          stepAndPublish(sample, &next_structure_s_, false);
+          stepAndPublish(sample, &next_structure_s_);
         }
         next = ::ros::WallTime::now();
         continue;
       }
       next += ::ros::WallDuration(period_s);
-      stepAndPublish(stepper_->freeRunSample(sink_), &next_structure_s_, true);
+      stepAndPublish(stepper_->freeRunSample(sink_), &next_structure_s_);
       ++steps;
       const ::ros::WallTime now = ::ros::WallTime::now();
       if (now < next)
@@ -203,8 +203,10 @@ private:
 
   ::ros::Time stamp(double t_s) const { return ::ros::Time(time_offset_s_ + t_s); }
 
-  /// /clock never goes back: on SYNC it is the drives' time (the bus thread), in free run
-  /// the plant's (the stepping thread).
+  /// /clock never goes back. It is the plant's time after its step, published once the
+  /// step's messages are out: a node that sees the clock has (on its way) what the machine
+  /// did until then, the light barrier included, and a paced master waits for it before its
+  /// next SYNC (the next SYNC reads the encoders at this time: the master stamps it so).
   void publishClock(double t_s)
   {
     std::lock_guard<std::mutex> lock(clock_mutex_);
@@ -224,11 +226,10 @@ private:
     while (running_ && ::ros::ok())
     {
       const can::BusResult r = bus_->receive(frame, 20000000);
-      double drives_time_s = 0.0;
-      if (r.ok() && stepper_->onFrame(frame, sink_, &drives_time_s))
+      if (r.ok())
       {
-        // The next SYNC reads the encoders at this time: the master stamps it with /clock.
-        publishClock(drives_time_s);
+        // /clock follows when the plant has caught up with this step (stepAndPublish).
+        stepper_->onFrame(frame, sink_);
       }
       else if (r.status == can::BusStatus::kClosed)
       {
@@ -238,7 +239,7 @@ private:
     }
   }
 
-  void stepAndPublish(const sim::DriveSample& sample, double* next_structure_s, bool publish_clock)
+  void stepAndPublish(const sim::DriveSample& sample, double* next_structure_s)
   {
     sim::MachineStepResult r;
     {
@@ -289,10 +290,6 @@ private:
                            time_offset_s_ + t, "world", &structure_msg_);
         structure_pub_.publish(structure_msg_);
       }
-      if (publish_clock)
-      {
-        publishClock(t);
-      }
       for (int id = 0; id < sim::kNumLidars; ++id)
       {
         if (r.sensors.scan[id])
@@ -321,6 +318,7 @@ private:
       barrier.data = r.sensors.light_barrier_interrupted;
       barrier_pub_.publish(barrier);
       truth_pub_.publish(truth_msg_);
+      publishClock(t);
     }  // lock: message buffers are shared by the SYNC-driven and the free-running steps
   }
 

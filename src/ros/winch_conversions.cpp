@@ -3,6 +3,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include <ros/param.h>
+
+#include "cdpr_printer/can/can_bus.h"
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/core/yaml_reader.h"
 #include "cdpr_printer/ros/parameters.h"
@@ -135,6 +138,20 @@ can::WinchDriverConfig loadWinchDriverParameters(const ::ros::NodeHandle& nh)
   config.enable_on_start = boolParam(nh, "enable_on_start", config.enable_on_start);
   // The range is the config file's; validateWinchDriverConfig says why a value is refused.
   config.time_scale = doubleParam(nh, "time_scale", config.time_scale, 0.1, 100.0);
+  // The simulator on simulated time is paced by default; the real machine never is.
+  bool sim_time = false;
+  ::ros::param::get("/use_sim_time", sim_time);
+  bool unix_bus = false;
+  try
+  {
+    unix_bus = can::parseBusUrl(config.bus_url).scheme == can::BusUrl::Scheme::kUnix;
+  }
+  catch (const can::BusError&)
+  {
+    // validateWinchDriverConfig names the bad URL
+  }
+  config.paced = boolParam(nh, "paced", config.paced || (unix_bus && sim_time));
+  config.pace_max_wait_s = doubleParam(nh, "pace_max_wait", config.pace_max_wait_s, 0.01, 60.0);
   can::validateWinchDriverConfig(config);
   return config;
 }

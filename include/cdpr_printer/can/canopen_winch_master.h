@@ -29,6 +29,7 @@
 #include "cdpr_printer/can/remote_node.h"
 #include "cdpr_printer/can/cia402_drive.h"
 #include "cdpr_printer/can/pdo_mapping.h"
+#include "cdpr_printer/can/sync_pacer.h"
 #include "cdpr_printer/can/winch_driver_config.h"
 #include "cdpr_printer/can/winch_drives.h"
 
@@ -69,6 +70,14 @@ public:
   /// its real-time wall length when time-scaled (like the loss detection, see lossScale()).
   double commandTimeoutS() const;
 
+  /// Paced (config.paced): the pacer, for the caller to add its consumers (the clock, the
+  /// state) and report them; nullptr otherwise. The master itself reports the drives (all
+  /// operational drives answered a SYNC) and the commands (a motion command received).
+  SyncPacer* pacer() { return pacer_.get(); }
+  PaceStatistics paceStatistics() const;
+  /// The newest SYNC sent (its sequence; 0 before the first).
+  uint64_t syncSequence() const;
+
 private:
   struct Drive
   {
@@ -89,6 +98,8 @@ private:
   };
 
   void syncLoop();
+  /// Paced: a SYNC when the pacer says so; the machine clock is the SYNC count.
+  void syncLoopPaced();
   void receiveLoop();
   /// One SYNC cycle at machine time `wake` (deadline: when it was due): what the SYNC thread
   /// does at each deadline, called directly in stepped mode.
@@ -121,6 +132,8 @@ private:
   void buildRpdos(int64_t now_ns, FrameBatch& out, bool from_sync);
   void superviseStop(int64_t now_ns);
   bool heartbeatAllowed(int64_t now_ns) const;
+  /// Paced: a motion command is the controller keeping up; a rest command withdraws it.
+  void reportCommand(const double* velocities_rad_s, int count, bool enable);
   void reject(CommandResult result, const char* format, ...) __attribute__((format(printf, 3, 4)));
   /// Closes the open cycle into `out` when all replies are in or its reply time is over
   /// (`force`: now). Returns true if it closed one.
@@ -184,6 +197,11 @@ private:
   std::thread sync_thread_;
   int64_t clock_epoch_ns_ = 0;
   std::thread receive_thread_;
+  // Paced mode.
+  std::unique_ptr<SyncPacer> pacer_;
+  int drives_consumer_ = -1;
+  int command_consumer_ = -1;
+  std::atomic<uint64_t> paced_syncs_{0};
 };
 
 }  // namespace can

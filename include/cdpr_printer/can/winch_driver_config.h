@@ -58,6 +58,14 @@ struct WinchDriverConfig
   /// every period and timeout above stays in machine time while the master runs time_scale
   /// times faster.
   double time_scale = 1.0;
+  /// Simulation only (unix://): the machine clock is the SYNC count (machine time =
+  /// SYNCs x sync_period) and a SYNC waits for its wall deadline (sync_period / time_scale)
+  /// and for the consumers to catch up (can::SyncPacer), so that a busy computer slows the
+  /// machine down instead of firing its watchdogs. false: the SYNC thread runs on the
+  /// monotonic clock (the real machine).
+  bool paced = false;
+  /// Paced: wall seconds a due SYNC waits for a lagging consumer before it counts as gone.
+  double pace_max_wait_s = 2.0;
   RealtimeRequest realtime;
   // From the machine geometry (core::Geometry), not from this file.
   int encoder_counts_per_turn = 4096;
