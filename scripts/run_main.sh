@@ -7,6 +7,8 @@
 set -euo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CDPR_BUILD_DIR:-$top/build}
+# A misspelt argument (layer:=3) is an error before anything is installed or started.
+/usr/bin/python3 "$top/scripts/check_launch_args.py" "$top/launch/demo.launch" "$@" || exit $?
 
 bash "$top/scripts/build.sh"
 set +u
