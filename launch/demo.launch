@@ -14,7 +14,10 @@
   <arg name="bag" default="$(env PWD)/cdpr_main_job.bag"/>
   <arg name="min_self_intersections" default="2"/>
   <arg name="bus_path" default="$(optenv CDPR_SOCKET_DIR /tmp)/cdpr_demo_can.sock"/>
-  <arg name="wall_timeout" default="900"/>
+  <!-- The run fails when machine time has not advanced for stall_timeout wall seconds; a
+       slower run on a busy computer goes on. wall_timeout (0: none) is a hard wall limit. -->
+  <arg name="stall_timeout" default="120"/>
+  <arg name="wall_timeout" default="0"/>
   <include file="$(find cdpr_printer)/launch/sim.launch">
     <arg name="trajectory" value="$(arg trajectory)"/>
     <arg name="layers" value="$(arg layers)"/>
@@ -30,6 +33,7 @@
     <param name="trajectory" value="$(arg trajectory)"/>
     <param name="min_self_intersections" value="$(arg min_self_intersections)"/>
     <param name="wall_timeout" value="$(arg wall_timeout)"/>
+    <param name="stall_timeout" value="$(arg stall_timeout)"/>
     <param name="layers" value="$(arg layers)"/>
   </node>
 </launch>

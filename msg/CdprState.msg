@@ -33,6 +33,7 @@ bool slack_from_accelerometers     # false: taken from the FK forces (sensor fal
 bool fk_certified                  # Kantorovich certificate of this FK
 float64 fk_radius_m                # radius of the certified ball
 float64 fk_time_us                 # time of the FK (and its certificate)
+float64 fk_cpu_time_us             # the same on the estimator thread's CPU clock (preemption excluded)
 uint32 fk_uncertified_count        # consecutive FK results that did not certify
 float64 lidar_fix_age_s            # since the last (x, y) fix; +inf before the first
 float64 height_fix_age_s           # since the last z fix; +inf before the first

@@ -777,6 +777,7 @@ control::EstimateSample toEstimateSample(const est::EstimatedState& s)
   e.slack_cable = s.slack_cable;
   e.fk_certified = s.fk_certified;
   e.fk_time_us = s.fk_time_us;
+  e.fk_cpu_time_us = s.fk_cpu_time_us;
   return e;
 }
 

@@ -208,6 +208,7 @@ void RunScorer::addEstimate(const EstimateSample& e)
   ++states_;
   certified_ += e.fk_certified ? 1 : 0;
   fk_time_us_.add(e.fk_time_us);
+  fk_cpu_time_us_.add(e.fk_cpu_time_us);
   fk_quantiles_us_.add(e.fk_time_us);
   if (!e.valid)
   {
@@ -355,6 +356,8 @@ std::vector<std::pair<std::string, double>> RunScorer::values() const
           {"drum_radius_error_rms_m", radius_error_.rms()},
           {"fk_time_mean_us", fk_time_us_.mean()},
           {"fk_time_max_us", fk_time_us_.maxAbs()},
+          {"fk_cpu_time_mean_us", fk_cpu_time_us_.mean()},
+          {"fk_cpu_time_max_us", fk_cpu_time_us_.maxAbs()},
           {"passed", passed() ? 1.0 : 0.0}};
 }
 
@@ -413,6 +416,8 @@ std::string RunScorer::summary(double sim_s, double wall_s) const
       100.0 * slackRate(), slack_checked_, 1e3 * goals_.slack_min_extra_m);
   add("FK                          %9.1f us mean, %.1f us max, %.2f %% certified",
       fk_time_us_.mean(), fk_time_us_.maxAbs(), states_ ? 100.0 * certified_ / states_ : 0.0);
+  add("FK on the thread's CPU      %9.1f us mean, %.1f us max (the line above is wall clock)",
+      fk_cpu_time_us_.mean(), fk_cpu_time_us_.maxAbs());
   std::string stops;
   int total = 0;
   for (const auto& s : stops_)

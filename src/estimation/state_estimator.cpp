@@ -1,3 +1,4 @@
+#include "cdpr_printer/core/thread_cpu_clock.h"
 #include "cdpr_printer/estimation/state_estimator.h"
 
 #include "cdpr_printer/core/ik.h"
@@ -813,6 +814,7 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
         l0[k] = freeSpanFromPayout(model_, k, payout_m_[k], cable_[k]);
       }
       const auto fk_start = std::chrono::steady_clock::now();
+      const double fk_cpu_start_us = core::threadCpuNowUs();
       core::FkResult fk = core::solveFk(model_, l0, mass_kg_, fk_state_);
       auto accepted = [](const core::FkResult& r)
       {
@@ -844,6 +846,7 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
       st.fk_time_us = std::chrono::duration<double, std::micro>(
                           std::chrono::steady_clock::now() - fk_start)
                           .count();
+      st.fk_cpu_time_us = core::threadCpuNowUs() - fk_cpu_start_us;
       st.fk_iterations = fk.iterations;
       // B cannot jump: a result beyond the speed bound (an encoder glitch, a wrong root) is
       // refused like an uncertified one.

@@ -29,6 +29,7 @@
 #include <mutex>
 #include <thread>
 
+#include "cdpr_printer/core/thread_cpu_clock.h"
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/core/fk.h"
 #include "cdpr_printer/core/kinematics.h"
@@ -91,6 +92,8 @@ public:
                 100.0 * fk_certified_ / n, fk_certified_, cycles_, fk_radius_max_);
     std::printf("FK time                   %8.1f us mean, %.1f us max\n", fk_time_sum_us_ / n,
                 fk_time_max_us_);
+    std::printf("FK on the thread's CPU    %8.1f us mean, %.1f us max (the line above is wall clock)\n",
+                fk_cpu_sum_us_ / n, fk_cpu_max_us_);
     std::printf("slack cable changes       %8d (plant), FK agreed on the slack cable %.1f %% "
                 "(of %ld states with one slack cable)\n",
                 slack_changes_, 100.0 * slack_agree_ / std::max<long>(1, single_slack_states_),
@@ -144,6 +147,8 @@ public:
     add("slack_agreement_fraction",
         static_cast<double>(slack_agree_) / std::max<long>(1, single_slack_states_));
     add("fk_time_mean_us", fk_time_sum_us_ / n);
+    add("fk_cpu_time_mean_us", fk_cpu_sum_us_ / n);
+    add("fk_cpu_time_max_us", fk_cpu_max_us_);
     add("slack_changes", slack_changes_);
     add("skipped_commands", static_cast<double>(skipped_));
     result_pub_.publish(status);
@@ -251,13 +256,17 @@ private:
       l0[i] = truth.free_length_m[i];
     }
     const auto fk_start = std::chrono::steady_clock::now();
+    const double fk_cpu_start_us = core::threadCpuNowUs();
     const core::FkResult fk = have_fk_state_
                                   ? core::solveFk(model_, l0, truth.load_mass_kg, fk_state_)
                                   : core::solveFkFromPose(model_, l0, truth.load_mass_kg, b_truth);
     const double fk_us =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - fk_start)
             .count();
+    const double fk_cpu_us = core::threadCpuNowUs() - fk_cpu_start_us;
     ++cycles_;
+    fk_cpu_sum_us_ += fk_cpu_us;
+    fk_cpu_max_us_ = std::max(fk_cpu_max_us_, fk_cpu_us);
     fk_time_sum_us_ += fk_us;
     fk_time_max_us_ = std::max(fk_time_max_us_, fk_us);
     const double fk_error = (fk.state.b_m - b_truth).norm();
@@ -456,6 +465,7 @@ private:
   bool have_fk_state_ = false;
 
   long cycles_ = 0, tracked_cycles_ = 0, commands_ = 0, skipped_ = 0, fk_certified_ = 0;
+  double fk_cpu_sum_us_ = 0.0, fk_cpu_max_us_ = 0.0;
   double fk_time_sum_us_ = 0.0, fk_time_max_us_ = 0.0, fk_error_sum_ = 0.0, fk_error_max_ = 0.0;
   double fk_radius_max_ = 0.0, sq_error_sum_ = 0.0, max_error_m_ = 0.0, path_length_m_ = 0.0;
   double sim_elapsed_s_ = 0.0, wall_elapsed_s_ = 0.0;

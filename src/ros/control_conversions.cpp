@@ -186,6 +186,7 @@ control::EstimateSample toEstimateSample(const CdprState& msg)
   e.slack_cable = msg.slack_cable;
   e.fk_certified = msg.fk_certified;
   e.fk_time_us = msg.fk_time_us;
+  e.fk_cpu_time_us = msg.fk_cpu_time_us;
   return e;
 }
 

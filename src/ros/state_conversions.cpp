@@ -139,6 +139,7 @@ void toMsg(const estimation::EstimatedState& s, const std::string& frame_id, Cdp
   msg->fk_certified = s.fk_certified;
   msg->fk_radius_m = s.fk_radius_m;
   msg->fk_time_us = s.fk_time_us;
+  msg->fk_cpu_time_us = s.fk_cpu_time_us;
   msg->fk_uncertified_count = s.fk_uncertified_count;
   msg->lidar_fix_age_s = s.lidar_fix_age_s;
   msg->height_fix_age_s = s.height_fix_age_s;

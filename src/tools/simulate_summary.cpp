@@ -94,6 +94,8 @@ void addMeasurements(const closed_loop::ClosedLoop& loop, json* out)
              {"p999_us", number(s.fkTimeQuantiles_us().quantile(0.999), fk)},
              {"max_us", number(s.fkTime_us().maxAbs(), fk)},
              {"mean_us", number(s.fkTime_us().mean(), fk)},
+             {"cpu_max_us", number(s.fkCpuTime_us().maxAbs(), fk)},
+             {"cpu_mean_us", number(s.fkCpuTime_us().mean(), fk)},
              {"states", s.states()}};
   j["stops"] = json::object();
   for (const auto& stop : s.stops())

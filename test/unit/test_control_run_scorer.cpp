@@ -158,3 +158,30 @@ TEST(RunScorer, AFailNamesTheGoalsMissed)
   EXPECT_EQ(scorer.layerTracking(2).count(), 0);
   EXPECT_FALSE(scorer.passed());
 }
+
+TEST(RunScorer, TheFkIsReportedOnTheWallAndOnTheThreadCpuClock)
+{
+  control::RunScorer scorer(core::KinematicsModel::fromGeometry(test::referenceGeometry()),
+                            curve(), 0.03);
+  control::EstimateSample e;
+  e.valid = true;
+  e.fk_certified = true;
+  e.fk_time_us = 100.0;
+  e.fk_cpu_time_us = 40.0;
+  scorer.addEstimate(e);
+  e.fk_time_us = 5000.0;  // preempted: the wall clock ran on, the CPU clock did not
+  e.fk_cpu_time_us = 60.0;
+  scorer.addEstimate(e);
+  EXPECT_EQ(scorer.fkTime_us().maxAbs(), 5000.0);
+  EXPECT_EQ(scorer.fkCpuTime_us().maxAbs(), 60.0);
+  EXPECT_EQ(scorer.fkCpuTime_us().mean(), 50.0);
+  double cpu_max = -1.0;
+  for (const auto& kv : scorer.values())
+  {
+    cpu_max = kv.first == "fk_cpu_time_max_us" ? kv.second : cpu_max;
+  }
+  EXPECT_EQ(cpu_max, 60.0);
+  EXPECT_NE(scorer.summary(1.0, 1.0).find("FK on the thread's CPU           50.0 us mean, 60.0 us max"),
+            std::string::npos)
+      << scorer.summary(1.0, 1.0);
+}

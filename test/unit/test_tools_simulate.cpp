@@ -203,6 +203,9 @@ TEST(CdprSimulate, TheJsonSummaryOfAFinishedLayer)
   EXPECT_GT(j["fk"]["certified_fraction"].get<double>(), 0.9);
   EXPECT_GT(j["fk"]["p999_us"].get<double>(), 0.0);
   EXPECT_LE(j["fk"]["p999_us"].get<double>(), j["fk"]["max_us"].get<double>());
+  // The FK on the thread's CPU clock: measured, and never more than its wall time.
+  EXPECT_GT(j["fk"]["cpu_mean_us"].get<double>(), 0.0);
+  EXPECT_LE(j["fk"]["cpu_mean_us"].get<double>(), j["fk"]["mean_us"].get<double>() * 1.01 + 1.0);
   EXPECT_TRUE(j["stops"].is_object());
   EXPECT_EQ(j["light_barrier_crossings"], 0);
   EXPECT_GT(j["rss_mb"]["peak"].get<double>(), 10.0);

@@ -76,6 +76,7 @@ struct EstimateSample
   int slack_cable = -1;
   bool fk_certified = false;
   double fk_time_us = 0.0;
+  double fk_cpu_time_us = 0.0;  // the same on the thread's CPU clock
 };
 
 /// The goals every run is judged by (DESIGN.md and the controller's goals).
@@ -128,6 +129,7 @@ public:
   long states() const { return states_; }
   long certifiedStates() const { return certified_; }
   const Statistic& fkTime_us() const { return fk_time_us_; }
+  const Statistic& fkCpuTime_us() const { return fk_cpu_time_us_; }
   const QuantileHistogram& fkTimeQuantiles_us() const { return fk_quantiles_us_; }
   /// Stops by reason (a reason counts again once it has cleared).
   const std::map<std::string, int>& stops() const { return stops_; }
@@ -162,6 +164,7 @@ private:
   Statistic speed_windows_;
   double window_distance_m_ = 0.0, window_time_s_ = 0.0;
   Statistic slack_extra_;
+  Statistic fk_cpu_time_us_;
   Statistic estimate_error_, radius_error_, fk_time_us_, localisation_, yaw_error_, height_;
   // Where the worst estimate, lidar fix and height fix were (stamp, s), to look there.
   double estimate_worst_t_s_ = 0.0, localisation_worst_t_s_ = 0.0, height_worst_t_s_ = 0.0;

@@ -215,6 +215,8 @@ struct EstimatedState
   bool fk_certified = false;
   double fk_radius_m = 0.0;
   double fk_time_us = 0.0;
+  /// The same on the thread's CPU clock (preemption excluded).
+  double fk_cpu_time_us = 0.0;
   int fk_iterations = 0;
   std::uint32_t fk_uncertified_count = 0;
   double lidar_fix_age_s = 0.0;
