@@ -69,7 +69,7 @@ public:
     // free_run_after wall seconds, it steps on its own at `speedup`.
     stepper_ = std::make_unique<sim::SyncStepper>(
         *machine_, cros::boolParam(pnh, "step_on_sync", true),
-        cros::doubleParam(pnh, "free_run_after", 0.5, 0.01, 60.0));
+        cros::doubleParam(pnh, "free_run_after", 5.0, 0.01, 60.0));
     const std::string bus_url = cros::stringParam(pnh, "bus", "unix:///tmp/cdpr_can.sock");
     bus_ = openBusWhenReady(bus_url, cros::doubleParam(pnh, "bus_wait", 10.0, 0.0, 300.0));
 
