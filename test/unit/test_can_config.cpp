@@ -108,6 +108,25 @@ TEST(WinchDriverConfig, TimeScaleOnlyAgainstTheSimulatorBus)
   EXPECT_THROW(can::validateWinchDriverConfig(c), core::ConfigError);
 }
 
+TEST(WinchDriverConfig, PacedOnlyAgainstTheSimulatorBus)
+{
+  // A machine clock that waits for its consumers is the simulator's: refused on can0.
+  const std::string error =
+      errorOf(replaced("  bus:", "  bus: socketcan://can0") + "\n  paced: true\n");
+  EXPECT_NE(error.find("winch_driver.paced"), std::string::npos) << error;
+  EXPECT_NE(error.find("unix://"), std::string::npos) << error;
+  EXPECT_EQ(errorOf(shipped() + "  paced: true\n  pace_max_wait: 0.5\n"), "");
+  EXPECT_NE(errorOf(shipped() + "  pace_max_wait: 0\n").find("winch_driver.pace_max_wait"),
+            std::string::npos);
+  can::WinchDriverConfig c =
+      can::loadWinchDriverConfig(CDPR_CONFIG_DIR "/winch_driver.yaml", geometry());
+  EXPECT_FALSE(c.paced);  // the real machine's default
+  c.paced = true;
+  can::validateWinchDriverConfig(c);
+  c.bus_url = "socketcan://can0";
+  EXPECT_THROW(can::validateWinchDriverConfig(c), core::ConfigError);
+}
+
 TEST(WinchDriverConfig, CommandChecksAndStopEscalation)
 {
   const can::WinchDriverConfig c =
