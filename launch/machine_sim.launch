@@ -1,7 +1,10 @@
 <!-- The simulated machine alone on the virtual CAN bus: cdpr_can_hub (the bus), winch_sim (plant,
      drives, drum sensors, /clock) and winch_driver (the CANopen master), on simulated time.
-     The master runs `speedup` times faster than the wall clock and winch_sim advances one
-     10 ms step per SYNC, so every node sees the same machine time.
+     winch_sim advances one 10 ms step per SYNC and publishes /clock after it; the driver
+     (paced on simulated time) sends the next SYNC at most `speedup` times faster than the
+     wall clock and only once the drives, /clock, the kinematics state and the controller's
+     commands have caught up, so a busy computer slows machine time down instead of firing
+     its watchdogs.
      roslaunch cdpr_printer machine_sim.launch [speedup:=5] [bus_path:=/tmp/cdpr_sim.sock] -->
 <launch>
   <arg name="speedup" default="1.0"/>

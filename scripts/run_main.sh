@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds, and runs the full ROS graph on the
-# simulated machine, headless (can hub, winch_sim, winch_driver, sim_demo), 5x faster than
-# real time. sim_demo traces a circle at the printing speed, checks the certified FK against
-# the plant's ground truth and prints a summary; the exit status is 0 when it says PASS.
-# Extra arguments go to roslaunch (e.g. speedup:=10 laps:=2).
+# The main job: installs what is missing, builds, and runs the whole printer on the
+# simulated machine, headless (demo.launch), at most 5x faster than real time (slower on a
+# busy computer: the machine clock waits for its consumers). sim_score scores the print
+# against the plant's ground truth and prints a summary (with the achieved real-time
+# factor); the exit status is 0 when it says PASS. The run fails if machine time stands
+# still for stall_timeout (120 s) of wall clock. Extra arguments go to roslaunch
+# (e.g. layers:=2 speedup:=10); one that demo.launch does not declare is refused (exit 2).
 set -euo pipefail
 top=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${CDPR_BUILD_DIR:-$top/build}
