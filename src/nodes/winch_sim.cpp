@@ -64,9 +64,9 @@ public:
     structure_min_height_m_ = cros::doubleParam(pnh, "structure_min_height", 0.0005, 0.0, 1.0);
     duration_s_ = cros::doubleParam(pnh, "duration", 0.0, 0.0, 1e9);
     structure_file_ = cros::stringParam(pnh, "structure_file", "");
-    // With a master on the bus, the machine advances one step per SYNC: its time is the
-    // master's (run time_scale times faster than the wall clock). Without SYNCs for
-    // free_run_after wall seconds, it steps on its own at `speedup`.
+    // With a master on the bus, the machine advances one step per SYNC: the master sets the
+    // pace (a paced driver waits for its consumers). Without SYNCs for free_run_after wall
+    // seconds (longer than a paced driver's pace_max_wait) it steps on its own at `speedup`.
     stepper_ = std::make_unique<sim::SyncStepper>(
         *machine_, cros::boolParam(pnh, "step_on_sync", true),
         cros::doubleParam(pnh, "free_run_after", 5.0, 0.01, 60.0));
