@@ -25,7 +25,7 @@ bool SyncStepper::isSync(const can::Frame& frame)
          frame.dlc <= 1;
 }
 
-bool SyncStepper::onFrame(const can::Frame& frame, const can::FrameSink& sink, double* drives_time_s)
+bool SyncStepper::onFrame(const can::Frame& frame, const can::FrameSink& sink)
 {
   const bool step = step_on_sync_ && isSync(frame);
   DriveSample sample;
@@ -42,10 +42,6 @@ bool SyncStepper::onFrame(const can::Frame& frame, const can::FrameSink& sink, d
   if (!step)
   {
     return false;
-  }
-  if (drives_time_s != nullptr)
-  {
-    *drives_time_s = sample.time_s;
   }
   last_sync_wall_s_ = wallNowS();
   {

@@ -26,9 +26,8 @@ public:
   /// `step_on_sync` false: the machine always steps on its own (free run).
   SyncStepper(MachineSimulator& machine, bool step_on_sync, double free_run_after_s);
 
-  /// Bus thread: one received frame. Returns true if it was a SYNC that queued a sample;
-  /// then `drives_time_s` (if given) is the drives' time after their step.
-  bool onFrame(const can::Frame& frame, const can::FrameSink& sink, double* drives_time_s = nullptr);
+  /// Bus thread: one received frame. Returns true if it was a SYNC that queued a sample.
+  bool onFrame(const can::Frame& frame, const can::FrameSink& sink);
 
   /// Stepping thread: SYNCs came within free_run_after (the master sets the pace).
   bool synced() const;
