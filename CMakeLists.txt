@@ -49,7 +49,7 @@ endif()
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES cdpr_core cdpr_can cdpr_sim cdpr_estimation cdpr_control
+  LIBRARIES cdpr_core cdpr_can cdpr_sim cdpr_estimation cdpr_control cdpr_referee
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs nav_msgs visualization_msgs
                  diagnostic_msgs std_srvs diagnostic_updater tf2_ros message_runtime
   DEPENDS EIGEN3)
@@ -72,6 +72,7 @@ include(cmake/can.cmake OPTIONAL)
 include(cmake/sim.cmake OPTIONAL)
 include(cmake/estimation.cmake)
 include(cmake/control.cmake)
+include(cmake/referee.cmake)
 include(cmake/closed_loop.cmake)
 include(cmake/ros.cmake)
 include(cmake/tools.cmake)

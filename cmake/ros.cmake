@@ -4,7 +4,7 @@
 #  - test/rostest/<name>.test with test/rostest/<name>.cpp -> rostest with a gtest node
 #  - test/rostest/<name>.test alone                        -> plain rostest
 set(CDPR_AREA_LIBS cdpr_core)
-foreach(lib cdpr_can cdpr_sim cdpr_estimation cdpr_control)
+foreach(lib cdpr_can cdpr_sim cdpr_estimation cdpr_control cdpr_referee)
   if(TARGET ${lib})
     list(APPEND CDPR_AREA_LIBS ${lib})
   endif()

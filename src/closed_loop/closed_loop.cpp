@@ -611,7 +611,7 @@ void ClosedLoop::onSensors(const sim::MachineStepResult& r)
   {
     publish(controller_->onTick(t));  // zero speed now
   }
-  const control::TruthSample truth = toTruthSample(*machine_, t);
+  const referee::TruthSample truth = toTruthSample(*machine_, t);
   if (observer_)
   {
     observer_->onTruth(*machine_, t);
@@ -748,10 +748,10 @@ est::SlackInput toSlackInput(const est::SlackEstimate& e)
   return in;
 }
 
-control::TruthSample toTruthSample(const sim::MachineSimulator& machine, double stamp_s)
+referee::TruthSample toTruthSample(const sim::MachineSimulator& machine, double stamp_s)
 {
   const sim::Plant& plant = machine.plant();
-  control::TruthSample t;
+  referee::TruthSample t;
   t.stamp_s = stamp_s;
   t.b_m = plant.position();
   const Eigen::Vector3d x_axis = plant.drumAttitude().normalized() * Eigen::Vector3d::UnitX();
@@ -767,9 +767,9 @@ control::TruthSample toTruthSample(const sim::MachineSimulator& machine, double 
   return t;
 }
 
-control::EstimateSample toEstimateSample(const est::EstimatedState& s)
+referee::EstimateSample toEstimateSample(const est::EstimatedState& s)
 {
-  control::EstimateSample e;
+  referee::EstimateSample e;
   e.stamp_s = s.stamp_s;
   e.valid = s.valid();
   e.b_m = s.robot.b_m;

@@ -84,7 +84,7 @@ std::string ClosedLoop::summary(double wall_s) const
 {
   const double sim_s = first_truth_s_ >= 0.0 ? last_truth_s_ - first_truth_s_ : 0.0;
   std::string text =
-      control::mainJobHeader(trajectory_name_, layers_requested_, trajectory_config_.layers) +
+      referee::mainJobHeader(trajectory_name_, layers_requested_, trajectory_config_.layers) +
       "ablation                    " + ablationName(options_.ablations) + "\n" +
       scorer_.summary(sim_s, wall_s);
   if (!finished_)

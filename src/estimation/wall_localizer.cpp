@@ -1,5 +1,7 @@
 #include "cdpr_printer/estimation/wall_localizer.h"
 
+#include "cdpr_printer/core/angles.h"
+
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <Eigen/Geometry>
@@ -14,11 +16,6 @@ namespace estimation
 {
 namespace
 {
-double wrapAngle(double a)
-{
-  return std::remainder(a, 2.0 * M_PI);
-}
-
 Eigen::Vector2d rotate(double angle, const Eigen::Vector2d& v)
 {
   const double c = std::cos(angle), s = std::sin(angle);
@@ -81,7 +78,7 @@ WallLocalizer::WallLocalizer(const core::Geometry& geometry, const LidarModelCon
 
 bool WallLocalizer::inYawRange(double yaw, const Eigen::Vector2d& range) const
 {
-  const double y = wrapAngle(yaw);
+  const double y = core::wrapAngle(yaw);
   return y >= range[0] && y <= range[1];
 }
 
@@ -330,7 +327,7 @@ WallLocalizer::RefineResult WallLocalizer::refine(const PlanarPose& initial,
     const Eigen::Vector4d step = -ldlt.solve(g);
     pose.x += step.x();
     pose.y += step.y();
-    pose.yaw = wrapAngle(pose.yaw + step.z());
+    pose.yaw = core::wrapAngle(pose.yaw + step.z());
     rate += step.w();
     if (iteration >= 2 && step.head<2>().norm() < 1e-6 && std::abs(step.z()) < 1e-7)
     {
@@ -363,7 +360,7 @@ LocalizeResult WallLocalizer::localize(const std::vector<ScanInput>& scans,
   {
     // The line's normal points from the lidar to the wall, the wall's into the room.
     const Eigen::Vector2d& n = walls_[static_cast<int>(wall)].normal;
-    return wrapAngle(std::atan2(-n.y(), -n.x()) - std::atan2(line.normal.y(), line.normal.x()));
+    return core::wrapAngle(std::atan2(-n.y(), -n.x()) - std::atan2(line.normal.y(), line.normal.x()));
   };
   auto weight = [](const LineFit& line)
   {
@@ -416,13 +413,13 @@ LocalizeResult WallLocalizer::localize(const std::vector<ScanInput>& scans,
         for (Wall wall : {Wall::kWest, Wall::kEast})
         {
           const double yaw_d = yaw_for(ld, wall);
-          const double mismatch = wrapAngle(yaw_d - yaw_c);
+          const double mismatch = core::wrapAngle(yaw_d - yaw_c);
           if (std::abs(mismatch) > config_.max_yaw_mismatch_rad)
           {
             continue;
           }
           const double wc = weight(lc), wd = weight(ld);
-          const double yaw = wrapAngle(yaw_c + wd / (wc + wd) * mismatch);
+          const double yaw = core::wrapAngle(yaw_c + wd / (wc + wd) * mismatch);
           RawCandidate rc;
           rc.candidate.c = constraint(lc, Wall::kNorth, yaw);
           rc.candidate.d = constraint(ld, wall, yaw);
@@ -448,7 +445,7 @@ LocalizeResult WallLocalizer::localize(const std::vector<ScanInput>& scans,
                    [](const RawCandidate& a, const RawCandidate& b) { return a.score < b.score; });
 
   auto same_pose = [](const PlanarPose& a, const PlanarPose& b, double dist, double yaw)
-  { return std::hypot(a.x - b.x, a.y - b.y) < dist && std::abs(wrapAngle(a.yaw - b.yaw)) < yaw; };
+  { return std::hypot(a.x - b.x, a.y - b.y) < dist && std::abs(core::wrapAngle(a.yaw - b.yaw)) < yaw; };
 
   std::vector<Candidate> refined;
   std::vector<PlanarPose> tried;
@@ -547,7 +544,7 @@ Fix WallLocalizer::track(const std::vector<ScanInput>& scans, const PlanarPose& 
     return fix;
   }
   const double jump = std::hypot(r.pose.x - predicted.x, r.pose.y - predicted.y);
-  const double yaw_jump = std::abs(wrapAngle(r.pose.yaw - predicted.yaw));
+  const double yaw_jump = std::abs(core::wrapAngle(r.pose.yaw - predicted.yaw));
   if (jump > config_.max_jump_m || yaw_jump > config_.max_yaw_jump_rad)
   {
     fix.message = message + format("fix refused: %.3f m and %.2f deg from the prediction", jump,

@@ -1,5 +1,5 @@
 // sim_score: the main job's referee on the simulated machine. It scores the print against the
-// simulator's ground truth (control::RunScorer), ends the run when the controller has finished
+// simulator's ground truth (referee::RunScorer), ends the run when the controller has finished
 // (or at the wall-clock limit), prints the summary and exits 0 on PASS. It steers nothing.
 #include <cdpr_printer/CdprState.h>
 #include <cdpr_printer/ControllerStatus.h>
@@ -13,7 +13,7 @@
 #include <cstdio>
 #include <mutex>
 
-#include "cdpr_printer/control/run_scorer.h"
+#include "cdpr_printer/referee/run_scorer.h"
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/ros/control_conversions.h"
 #include "cdpr_printer/ros/parameters.h"
@@ -56,7 +56,7 @@ public:
     std::lock_guard<std::mutex> lock(mutex_);
     const double sim_s = t0_ >= 0.0 ? last_s_ - t0_ : 0.0;
     std::printf("\n%s%s",
-                control::mainJobHeader(trajectory_config_.name, layers_, trajectory_config_.layers).c_str(),
+                referee::mainJobHeader(trajectory_config_.name, layers_, trajectory_config_.layers).c_str(),
                 scorer_.summary(sim_s, (::ros::WallTime::now() - wall0_).toSec()).c_str());
     if (!finished_)
     {
@@ -139,7 +139,7 @@ private:
   core::Geometry geometry_;
   control::TrajectoryConfig trajectory_config_;
   control::Trajectory trajectory_;
-  control::RunScorer scorer_;
+  referee::RunScorer scorer_;
   std::mutex mutex_;
   std::vector<::ros::Subscriber> subs_;
   ::ros::Publisher result_pub_;

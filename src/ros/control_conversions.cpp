@@ -156,9 +156,9 @@ double drumYaw(const geometry_msgs::Quaternion& q)
   return std::atan2(x_axis.y(), x_axis.x());
 }
 
-control::TruthSample toTruthSample(const SimTruth& msg)
+referee::TruthSample toTruthSample(const SimTruth& msg)
 {
-  control::TruthSample t;
+  referee::TruthSample t;
   t.stamp_s = msg.header.stamp.toSec();
   t.b_m = Eigen::Vector3d(msg.b.x, msg.b.y, msg.b.z);
   t.yaw_rad = drumYaw(msg.drum_orientation);
@@ -173,9 +173,9 @@ control::TruthSample toTruthSample(const SimTruth& msg)
   return t;
 }
 
-control::EstimateSample toEstimateSample(const CdprState& msg)
+referee::EstimateSample toEstimateSample(const CdprState& msg)
 {
-  control::EstimateSample e;
+  referee::EstimateSample e;
   e.stamp_s = msg.header.stamp.toSec();
   e.valid = msg.valid && msg.status != CdprState::STATUS_INVALID;
   e.b_m = Eigen::Vector3d(msg.b.x, msg.b.y, msg.b.z);

@@ -245,7 +245,7 @@ void printReport(const closed_loop::ClosedLoop& loop, const tools::SimulateRunFa
   std::printf("%-28s%8.1f MB after set-up, %.1f MB at the end (peak %.1f MB)\n", "memory (RSS)",
               facts.rss_after_setup_mb, facts.rss_end_mb, facts.rss_peak_mb);
   std::printf("%-28s%8ld\n", "light-barrier crossings", loop.lightBarrierCrossings());
-  const control::Statistic& extra = loop.scorer().slackExtraLength();
+  const core::RunningStatistics& extra = loop.scorer().slackExtraLength();
   std::printf("%-28s%8.2f mm mean, %.2f mm std, %.2f mm max (truth, while printing)\n",
               "slack cable extra length", 1e3 * extra.mean(), 1e3 * extra.stddev(),
               1e3 * extra.maxAbs());

@@ -34,7 +34,7 @@ json layersJson(const closed_loop::ClosedLoop& loop, const SimulateRunFacts& fac
   json layers = json::array();
   for (const closed_loop::LayerEstimateError& e : loop.layerErrors())
   {
-    const control::Statistic tracking = loop.scorer().layerTracking(e.layer);
+    const core::RunningStatistics tracking = loop.scorer().layerTracking(e.layer);
     const bool tracked = tracking.count() > 0, estimated = e.states > 0;
     const bool cleared = e.clearance_error_m.count() > 0;
     const std::size_t k = static_cast<std::size_t>(std::max(0, e.layer - 1));
@@ -61,7 +61,7 @@ json layersJson(const closed_loop::ClosedLoop& loop, const SimulateRunFacts& fac
 }
 
 /// The scorer's numbers (RunScorer::values) by name.
-std::map<std::string, double> scorerValues(const control::RunScorer& scorer)
+std::map<std::string, double> scorerValues(const referee::RunScorer& scorer)
 {
   std::map<std::string, double> v;
   for (const auto& kv : scorer.values())
@@ -74,7 +74,7 @@ std::map<std::string, double> scorerValues(const control::RunScorer& scorer)
 void addMeasurements(const closed_loop::ClosedLoop& loop, json* out)
 {
   json& j = *out;
-  const control::RunScorer& s = loop.scorer();
+  const referee::RunScorer& s = loop.scorer();
   std::map<std::string, double> v = scorerValues(s);
   const bool printed = s.tracking().count() > 0, at_speed = s.meanSpeed_m_s() > 0.0;
   const bool estimated = s.estimateError().count() > 0, fk = s.states() > 0;

@@ -34,7 +34,7 @@ Outcome run(const closed_loop::ClosedLoopOptions& o)
 {
   closed_loop::ClosedLoop loop(o);
   loop.run();
-  const control::RunScorer& s = loop.scorer();
+  const referee::RunScorer& s = loop.scorer();
   return Outcome{s.tracking().mean(),      s.tracking().maxAbs(),
                  s.estimateError().mean(), s.estimateError().maxAbs(),
                  s.slackRate(),            s.estimateError().count(),
@@ -47,7 +47,7 @@ TEST(ClosedLoop, TracksTheCircleAndIdentifiesTheSlackCable)
   closed_loop::ClosedLoop loop(circle(60.0));
   loop.run();
   EXPECT_NEAR(loop.machineTime(), 60.0, 0.02);
-  const control::RunScorer& s = loop.scorer();
+  const referee::RunScorer& s = loop.scorer();
   // Printing started after the unattended start and the move to the start point.
   ASSERT_GT(s.tracking().count(), 3000);
   EXPECT_LT(std::abs(s.tracking().mean()), 0.002);

@@ -2,7 +2,7 @@
 // (plant, sensors, CiA 402 drives), the real CANopen master of the winch driver talking to the
 // drives over an in-process bus (the machine's clock drives SYNC), the four estimators (wall
 // localiser with its unattended start, height, slack, the state estimator with its drum
-// radii), the print controller, and the referee (control::RunScorer). Each 10 ms step runs
+// radii), the print controller, and the referee (referee::RunScorer). Each 10 ms step runs
 // what the ROS graph runs after a SYNC, in the order of its 10 ms chain, with the same cores
 // and the same data (what the nodes' messages carry, field for field).
 //
@@ -23,7 +23,7 @@
 #include "cdpr_printer/can/memory_can_bus.h"
 #include "cdpr_printer/closed_loop/structure_score.h"
 #include "cdpr_printer/control/print_controller.h"
-#include "cdpr_printer/control/run_scorer.h"
+#include "cdpr_printer/referee/run_scorer.h"
 #include "cdpr_printer/estimation/height_session.h"
 #include "cdpr_printer/estimation/slack_detector.h"
 #include "cdpr_printer/estimation/state_estimator.h"
@@ -130,7 +130,7 @@ struct LayerEstimateError
   Eigen::Vector3d mean_error_m = Eigen::Vector3d::Zero();
   /// B's height above the powder under the valve, estimated (B's z minus the fictive height)
   /// minus true (B's z minus the deposited powder at the valve's x-y), states while printing.
-  control::Statistic clearance_error_m;
+  core::RunningStatistics clearance_error_m;
   /// The structure model's layer against the deposited powder when the layer ended (NaN
   /// while the layer runs).
   StructureScore structure;
@@ -160,7 +160,7 @@ public:
   double endTime() const { return end_time_s_; }
   /// The main job's summary (sim_score's lines), with the wall time given.
   std::string summary(double wall_s) const;
-  const control::RunScorer& scorer() const { return scorer_; }
+  const referee::RunScorer& scorer() const { return scorer_; }
   const std::vector<LayerEstimateError>& layerErrors() const { return layer_errors_; }
   const control::PrintController& controller() const { return *controller_; }
   const estimation::StateEstimator& estimator() const { return *estimator_; }
@@ -221,7 +221,7 @@ private:
 
   control::TrajectoryConfig trajectory_config_;
   std::unique_ptr<control::Trajectory> score_trajectory_;
-  control::RunScorer scorer_;
+  referee::RunScorer scorer_;
   std::string last_stop_;
   std::string trajectory_name_;
   int layers_requested_ = 0;
@@ -277,9 +277,9 @@ control::StateSample toStateSample(const estimation::EstimatedState& s);
 /// The slack answer as the state estimator reads it from /cdpr/slack.
 estimation::SlackInput toSlackInput(const estimation::SlackEstimate& e);
 /// The ground truth as the referee reads it from /sim/truth.
-control::TruthSample toTruthSample(const sim::MachineSimulator& machine, double stamp_s);
+referee::TruthSample toTruthSample(const sim::MachineSimulator& machine, double stamp_s);
 /// The estimate as the referee reads it from /cdpr/state.
-control::EstimateSample toEstimateSample(const estimation::EstimatedState& s);
+referee::EstimateSample toEstimateSample(const estimation::EstimatedState& s);
 /// The drives' state as the state estimator reads it from /winch/state.
 bool toWinchSample(const can::CycleState& cycle, double stamp_s, estimation::WinchSample* out);
 /// A simulated scan as the estimators read it from lidar_*/scan (clockwise RPLIDAR).

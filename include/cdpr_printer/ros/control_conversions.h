@@ -13,7 +13,7 @@
 #include <ros/time.h>
 
 #include "cdpr_printer/control/print_controller.h"
-#include "cdpr_printer/control/run_scorer.h"
+#include "cdpr_printer/referee/run_scorer.h"
 #include "cdpr_printer/control/timing_statistics.h"
 
 #include <functional>
@@ -53,8 +53,8 @@ void addTimingDiagnostics(const control::ControllerTiming& timing,
 void toMessage(const control::ControllerCommand& command, WinchCommand& msg);
 
 /// For scoring only: the simulator's truth and the estimate, as the run scorer takes them.
-control::TruthSample toTruthSample(const SimTruth& msg);
-control::EstimateSample toEstimateSample(const CdprState& msg);
+referee::TruthSample toTruthSample(const SimTruth& msg);
+referee::EstimateSample toEstimateSample(const CdprState& msg);
 /// Yaw of a drum orientation: angle about world z from world x to the horizontal
 /// projection of the drum's x axis.
 double drumYaw(const geometry_msgs::Quaternion& q);

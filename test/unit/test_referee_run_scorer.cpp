@@ -1,5 +1,5 @@
 // The run scorer on synthetic runs whose answers are known.
-#include "cdpr_printer/control/run_scorer.h"
+#include "cdpr_printer/referee/run_scorer.h"
 
 #include "test_support.h"
 
@@ -19,9 +19,9 @@ const control::Trajectory& curve()
   return c;
 }
 
-control::TruthSample truthAt(double t, double speed, double offset_m)
+referee::TruthSample truthAt(double t, double speed, double offset_m)
 {
-  control::TruthSample s;
+  referee::TruthSample s;
   s.stamp_s = t;
   const double arc = speed * t;
   const Eigen::Vector2d p = curve().point(arc);
@@ -37,17 +37,17 @@ control::TruthSample truthAt(double t, double speed, double offset_m)
 
 TEST(RunScorer, MeasuresTrackingSpeedAndEstimatesAgainstTruth)
 {
-  control::RunScorer scorer(core::KinematicsModel::fromGeometry(test::referenceGeometry()),
+  referee::RunScorer scorer(core::KinematicsModel::fromGeometry(test::referenceGeometry()),
                             curve(), 0.03);
   scorer.addTruth(truthAt(0.0, 0.03, 0.0));
   scorer.setPrinting(true, true);
   for (int k = 1; k <= 6000; ++k)  // 60 s at 100 Hz, 3 mm to the left, 2.97 cm/s
   {
     const double t = 0.01 * k;
-    const control::TruthSample truth = truthAt(t, 0.0297, 0.003);
+    const referee::TruthSample truth = truthAt(t, 0.0297, 0.003);
     scorer.addTruth(truth);
     scorer.addTruth(truth);  // a repeat: ignored
-    control::EstimateSample e;
+    referee::EstimateSample e;
     e.stamp_s = t - 0.005;  // between two truth samples
     e.valid = true;
     e.fk_certified = true;
@@ -92,7 +92,7 @@ TEST(RunScorer, MeasuresTrackingSpeedAndEstimatesAgainstTruth)
 
 TEST(RunScorer, OnTheCurveAtTheSetSpeedPasses)
 {
-  control::RunScorer scorer(core::KinematicsModel::fromGeometry(test::referenceGeometry()),
+  referee::RunScorer scorer(core::KinematicsModel::fromGeometry(test::referenceGeometry()),
                             curve(), 0.03);
   scorer.addTruth(truthAt(0.0, 0.03, 0.0));
   scorer.setPrinting(true, true);
@@ -108,7 +108,7 @@ TEST(RunScorer, OnTheCurveAtTheSetSpeedPasses)
 
 TEST(RunScorer, QuantilesOfAWholeRunInFixedMemory)
 {
-  control::QuantileHistogram h(0.1, 1e6);
+  referee::QuantileHistogram h(0.1, 1e6);
   EXPECT_EQ(h.quantile(0.999), 0.0);  // empty
   // 1..10000 us: the p99.9 is 9990 us, within the bins' 1 %; the maximum exact.
   for (int k = 1; k <= 10000; ++k)
@@ -128,7 +128,7 @@ TEST(RunScorer, QuantilesOfAWholeRunInFixedMemory)
 
 TEST(RunScorer, AFailNamesTheGoalsMissed)
 {
-  control::RunScorer scorer(core::KinematicsModel::fromGeometry(test::referenceGeometry()),
+  referee::RunScorer scorer(core::KinematicsModel::fromGeometry(test::referenceGeometry()),
                             curve(), 0.03);
   scorer.setLayers(0, 2);
   // Nothing printed: said so, no invented distance.

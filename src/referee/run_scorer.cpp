@@ -1,5 +1,6 @@
-#include "cdpr_printer/control/run_scorer.h"
+#include "cdpr_printer/referee/run_scorer.h"
 
+#include "cdpr_printer/core/angles.h"
 #include "cdpr_printer/core/ik.h"
 
 #include <algorithm>
@@ -8,7 +9,7 @@
 
 namespace cdpr_printer
 {
-namespace control
+namespace referee
 {
 namespace
 {
@@ -16,65 +17,9 @@ constexpr double kTruthHistoryS = 10.0;
 constexpr double kMaxSlackExtraM = 0.3;
 constexpr double kSpeedWindowS = 1.0;
 
-double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 }  // namespace
 
-void Statistic::add(double value)
-{
-  ++n_;
-  const double delta = value - mean_;
-  mean_ += delta / n_;
-  m2_ += delta * (value - mean_);
-  sum_sq_ += value * value;
-  max_abs_ = std::max(max_abs_, std::abs(value));
-}
-
-double Statistic::stddev() const { return n_ > 1 ? std::sqrt(m2_ / (n_ - 1)) : 0.0; }
-
-double Statistic::rms() const { return n_ ? std::sqrt(sum_sq_ / n_) : 0.0; }
-
-QuantileHistogram::QuantileHistogram(double min_value, double max_value)
-  : log_min_(std::log(min_value)), log_step_(std::log(1.01))
-{
-  bins_.assign(static_cast<std::size_t>(std::ceil((std::log(max_value) - log_min_) / log_step_)) + 2, 0);
-}
-
-void QuantileHistogram::add(double value)
-{
-  if (!std::isfinite(value))
-  {
-    return;
-  }
-  const double x = value > 0.0 ? (std::log(value) - log_min_) / log_step_ : -1.0;
-  const long last = static_cast<long>(bins_.size()) - 1;
-  const long bin = x <= 0.0 ? 0 : std::min(last, static_cast<long>(std::ceil(x)));
-  ++bins_[static_cast<std::size_t>(bin)];
-  max_ = n_ == 0 ? value : std::max(max_, value);
-  ++n_;
-}
-
-double QuantileHistogram::quantile(double q) const
-{
-  if (n_ == 0)
-  {
-    return 0.0;
-  }
-  const long rank = std::max(1L, static_cast<long>(std::ceil(std::min(1.0, std::max(0.0, q)) * n_)));
-  long seen = 0;
-  for (std::size_t i = 0; i < bins_.size(); ++i)
-  {
-    seen += bins_[i];
-    if (seen >= rank)
-    {
-      // The last bin holds everything beyond the range: its edge says nothing, the maximum does.
-      return i + 1 == bins_.size() ? max_
-                                   : std::min(max_, std::exp(log_min_ + static_cast<double>(i) * log_step_));
-    }
-  }
-  return max_;
-}
-
-RunScorer::RunScorer(const core::KinematicsModel& model, const Trajectory& trajectory,
+RunScorer::RunScorer(const core::KinematicsModel& model, const control::Trajectory& trajectory,
                      double speed_m_s, const ScoreGoals& goals)
   : model_(model)
   , trajectory_(trajectory)
@@ -175,7 +120,7 @@ bool RunScorer::truthAt(double stamp_s, TruthSample* out) const
       *out = w < 0.5 ? a : b;
       out->stamp_s = stamp_s;
       out->b_m = (1.0 - w) * a.b_m + w * b.b_m;
-      out->yaw_rad = a.yaw_rad + w * wrapAngle(b.yaw_rad - a.yaw_rad);
+      out->yaw_rad = a.yaw_rad + w * core::wrapAngle(b.yaw_rad - a.yaw_rad);
       return true;
     }
   }
@@ -252,7 +197,7 @@ void RunScorer::addLidarFix(double stamp_s, double x_m, double y_m, double yaw_r
     const double error = std::hypot(x_m - truth.b_m.x(), y_m - truth.b_m.y());
     localisation_worst_t_s_ = error > localisation_.maxAbs() ? stamp_s : localisation_worst_t_s_;
     localisation_.add(error);
-    yaw_error_.add(wrapAngle(yaw_rad - truth.yaw_rad));
+    yaw_error_.add(core::wrapAngle(yaw_rad - truth.yaw_rad));
   }
 }
 
@@ -275,11 +220,11 @@ void RunScorer::setLayers(int printed, int requested)
   layers_requested_ = requested;
 }
 
-Statistic RunScorer::layerTracking(int layer) const
+core::RunningStatistics RunScorer::layerTracking(int layer) const
 {
   return layer >= 1 && static_cast<std::size_t>(layer) <= layer_tracking_.size()
              ? layer_tracking_[static_cast<std::size_t>(layer - 1)]
-             : Statistic();
+             : core::RunningStatistics();
 }
 
 double RunScorer::meanSpeed_m_s() const
@@ -442,5 +387,5 @@ std::string mainJobHeader(const std::string& trajectory_name, int layers, int fi
   return text + " on the simulated machine ===\n";
 }
 
-}  // namespace control
+}  // namespace referee
 }  // namespace cdpr_printer

@@ -1,11 +1,13 @@
 // Scores a print on the simulated machine against its ground truth: the numbers of the main
 // job's summary (and of the exhibition report). Truth is only ever read here, to score: no
 // part that steers sees it. ROS-free; fed sample by sample, paired by stamp.
-#ifndef CDPR_PRINTER_CONTROL_RUN_SCORER_H
-#define CDPR_PRINTER_CONTROL_RUN_SCORER_H
+#ifndef CDPR_PRINTER_REFEREE_RUN_SCORER_H
+#define CDPR_PRINTER_REFEREE_RUN_SCORER_H
 
 #include "cdpr_printer/control/trajectory.h"
 #include "cdpr_printer/core/kinematics.h"
+#include "cdpr_printer/core/running_statistics.h"
+#include "cdpr_printer/referee/quantile_histogram.h"
 
 #include <Eigen/Core>
 
@@ -17,44 +19,8 @@
 
 namespace cdpr_printer
 {
-namespace control
+namespace referee
 {
-/// Running mean, standard deviation, RMS and extremes of one quantity.
-class Statistic
-{
-public:
-  void add(double value);
-  long count() const { return n_; }
-  double mean() const { return n_ ? mean_ : 0.0; }
-  double stddev() const;
-  double rms() const;
-  double maxAbs() const { return max_abs_; }
-
-private:
-  long n_ = 0;
-  double mean_ = 0.0, m2_ = 0.0, sum_sq_ = 0.0, max_abs_ = 0.0;
-};
-
-/// Quantiles of a positive quantity over a whole run in fixed memory: bins 1 % wide on a log
-/// scale from `min_value` to `max_value` (beyond: the largest bin; the maximum is kept exact).
-class QuantileHistogram
-{
-public:
-  QuantileHistogram(double min_value, double max_value);
-  /// Non-finite values are not counted.
-  void add(double value);
-  long count() const { return n_; }
-  /// The nearest-rank q-quantile (q in [0, 1]), as the upper edge of its bin (at most 1 % over,
-  /// never above the largest value); 0 when empty.
-  double quantile(double q) const;
-
-private:
-  double log_min_, log_step_;
-  std::vector<long> bins_;
-  long n_ = 0;
-  double max_ = 0.0;
-};
-
 struct TruthSample
 {
   double stamp_s = 0.0;
@@ -95,7 +61,7 @@ struct ScoreGoals
 class RunScorer
 {
 public:
-  RunScorer(const core::KinematicsModel& model, const Trajectory& trajectory, double speed_m_s,
+  RunScorer(const core::KinematicsModel& model, const control::Trajectory& trajectory, double speed_m_s,
             const ScoreGoals& goals = ScoreGoals());
 
   void addTruth(const TruthSample& truth);
@@ -118,25 +84,25 @@ public:
   /// Key / value pairs of the summary (for a latched diagnostic).
   std::vector<std::pair<std::string, double>> values() const;
 
-  const Statistic& tracking() const { return tracking_; }
+  const core::RunningStatistics& tracking() const { return tracking_; }
   /// Tracking of layer k (1-based) while printing; an empty statistic when not printed.
-  Statistic layerTracking(int layer) const;
+  core::RunningStatistics layerTracking(int layer) const;
   /// Mean speed along the curve at full speed (m/s; 0 before any).
   double meanSpeed_m_s() const;
   double speedSet_m_s() const { return speed_m_s_; }
   /// FK: states scored, certified ones, time per FK (us).
   long states() const { return states_; }
   long certifiedStates() const { return certified_; }
-  const Statistic& fkTime_us() const { return fk_time_us_; }
+  const core::RunningStatistics& fkTime_us() const { return fk_time_us_; }
   const QuantileHistogram& fkTimeQuantiles_us() const { return fk_quantiles_us_; }
   /// Stops by reason (a reason counts again once it has cleared).
   const std::map<std::string, int>& stops() const { return stops_; }
   int layersPrinted() const { return layers_printed_; }
   int layersRequested() const { return layers_requested_; }
-  const Statistic& estimateError() const { return estimate_error_; }
+  const core::RunningStatistics& estimateError() const { return estimate_error_; }
   /// True extra length of the slack cable over its taut length (m), states while printing
   /// (within 0.3 m: beyond, the IK answered for another branch).
-  const Statistic& slackExtraLength() const { return slack_extra_; }
+  const core::RunningStatistics& slackExtraLength() const { return slack_extra_; }
   double slackRate() const { return slack_checked_ ? double(slack_right_) / slack_checked_ : 1.0; }
 
 private:
@@ -146,23 +112,23 @@ private:
   double slackExtra(const TruthSample& truth) const;
 
   core::KinematicsModel model_;
-  const Trajectory& trajectory_;
+  const control::Trajectory& trajectory_;
   double speed_m_s_;
   ScoreGoals goals_;
   std::deque<TruthSample> truth_;
-  ClosestPointTracker tracker_;
+  control::ClosestPointTracker tracker_;
   bool tracker_started_ = false;
   bool printing_ = false, full_speed_ = false;
   double last_truth_s_ = -1.0, last_track_s_ = 0.0;
 
-  Statistic tracking_;
+  core::RunningStatistics tracking_;
   double worst_at_s_m_ = 0.0;
   Eigen::Vector2d worst_at_xy_ = Eigen::Vector2d::Zero();
   double printed_distance_m_ = 0.0, printed_time_s_ = 0.0;
-  Statistic speed_windows_;
+  core::RunningStatistics speed_windows_;
   double window_distance_m_ = 0.0, window_time_s_ = 0.0;
-  Statistic slack_extra_;
-  Statistic estimate_error_, radius_error_, fk_time_us_, localisation_, yaw_error_, height_;
+  core::RunningStatistics slack_extra_;
+  core::RunningStatistics estimate_error_, radius_error_, fk_time_us_, localisation_, yaw_error_, height_;
   // Where the worst estimate, lidar fix and height fix were (stamp, s), to look there.
   double estimate_worst_t_s_ = 0.0, localisation_worst_t_s_ = 0.0, height_worst_t_s_ = 0.0;
   Eigen::Vector3d estimate_worst_m_ = Eigen::Vector3d::Zero();
@@ -172,7 +138,7 @@ private:
   std::map<std::string, int> stops_;
   int layers_printed_ = 0, layers_requested_ = 0;
   int layer_ = 0;
-  std::vector<Statistic> layer_tracking_;
+  std::vector<core::RunningStatistics> layer_tracking_;
   QuantileHistogram fk_quantiles_us_{0.1, 1e6};
 };
 
@@ -180,7 +146,7 @@ private:
 /// and the layers to print, with the file's count when the run asks for another.
 std::string mainJobHeader(const std::string& trajectory_name, int layers, int file_layers);
 
-}  // namespace control
+}  // namespace referee
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_CONTROL_RUN_SCORER_H
+#endif  // CDPR_PRINTER_REFEREE_RUN_SCORER_H
