@@ -13,7 +13,7 @@
 #include <string>
 
 #include "cdpr_printer/core/config.h"
-#include "cdpr_printer/estimation/state_estimator_clock.h"
+#include "cdpr_printer/estimation/sync_clock.h"
 #include "cdpr_printer/ros/parameters.h"
 #include "cdpr_printer/ros/state_conversions.h"
 

@@ -11,7 +11,7 @@
 #include <ros/ros.h>
 
 #include "cdpr_printer/ros/single_publisher.h"
-#include "cdpr_printer/estimation/wall_localizer_session.h"
+#include "cdpr_printer/estimation/localization_session.h"
 #include "cdpr_printer/ros/estimation_conversions.h"
 #include "cdpr_printer/ros/parameters.h"
 

@@ -5,6 +5,7 @@
 // agrees with the truth's (no branch jump at the crossing).
 #include "controller_fixture.h"
 
+#include "cdpr_printer/control/closest_point_tracker.h"
 #include "cdpr_printer/control/trajectory.h"
 #include "cdpr_printer/core/config.h"
 

@@ -1,6 +1,6 @@
 // The controller's timing statistics: nearest-rank percentiles over a sliding window, and the
 // /winch/state -> /winch/command latency and period jitter built on them.
-#include "cdpr_printer/control/timing_statistics.h"
+#include "cdpr_printer/control/controller_timing.h"
 
 #include <gtest/gtest.h>
 

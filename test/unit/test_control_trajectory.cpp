@@ -1,5 +1,6 @@
 // The printed curve: the spline against scipy's, arc length, closest-point tracking at the
 // self-intersections, and the validation of trajectory files.
+#include "cdpr_printer/control/closest_point_tracker.h"
 #include "cdpr_printer/control/trajectory.h"
 
 #include "test_support.h"

@@ -1,7 +1,7 @@
 // Wall localisation on simulated scans of the reference room (truth known): the ranked
 // candidates at start-up, tilt, the EAST window, people, moving drum, tracking, confirmation.
 #include "cdpr_printer/estimation/wall_localizer.h"
-#include "cdpr_printer/estimation/wall_localizer_session.h"
+#include "cdpr_printer/estimation/localization_session.h"
 
 #include <gtest/gtest.h>
 

@@ -3,7 +3,8 @@
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/estimation/estimation_config.h"
 #include "cdpr_printer/estimation/scan.h"
-#include "cdpr_printer/estimation/scan_history.h"
+#include "cdpr_printer/estimation/gravity_history.h"
+#include "cdpr_printer/estimation/motion_history.h"
 
 #include <gtest/gtest.h>
 

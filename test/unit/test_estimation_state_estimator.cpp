@@ -4,7 +4,7 @@
 #include "cdpr_printer/core/ik.h"
 #include "cdpr_printer/estimation/slack_detector.h"
 #include "cdpr_printer/estimation/state_estimator.h"
-#include "cdpr_printer/estimation/state_estimator_clock.h"
+#include "cdpr_printer/estimation/sync_clock.h"
 #include "cdpr_printer/sim/cable_accel_sim.h"
 #include "cdpr_printer/sim/plant.h"
 #include "cdpr_printer/sim/sensors_config.h"

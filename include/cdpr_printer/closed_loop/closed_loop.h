@@ -27,8 +27,8 @@
 #include "cdpr_printer/estimation/height_session.h"
 #include "cdpr_printer/estimation/slack_detector.h"
 #include "cdpr_printer/estimation/state_estimator.h"
-#include "cdpr_printer/estimation/state_estimator_clock.h"
-#include "cdpr_printer/estimation/wall_localizer_session.h"
+#include "cdpr_printer/estimation/sync_clock.h"
+#include "cdpr_printer/estimation/localization_session.h"
 #include "cdpr_printer/sim/machine_simulator.h"
 #include "cdpr_printer/sim/sync_stepper.h"
 

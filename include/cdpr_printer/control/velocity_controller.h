@@ -7,6 +7,7 @@
 #ifndef CDPR_PRINTER_CONTROL_VELOCITY_CONTROLLER_H
 #define CDPR_PRINTER_CONTROL_VELOCITY_CONTROLLER_H
 
+#include "cdpr_printer/control/closest_point_tracker.h"
 #include "cdpr_printer/control/trajectory.h"
 #include "cdpr_printer/core/config.h"
 #include "cdpr_printer/core/kinematics.h"

@@ -11,7 +11,8 @@
 
 #include "cdpr_printer/estimation/estimation_config.h"
 #include "cdpr_printer/estimation/height_estimator.h"
-#include "cdpr_printer/estimation/scan_history.h"
+#include "cdpr_printer/estimation/gravity_history.h"
+#include "cdpr_printer/estimation/motion_history.h"
 #include "cdpr_printer/estimation/structure_model.h"
 
 namespace cdpr_printer

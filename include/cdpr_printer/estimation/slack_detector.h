@@ -14,7 +14,7 @@
 
 #include "cdpr_printer/core/kinematics.h"
 #include "cdpr_printer/core/yaml_reader.h"
-#include "cdpr_printer/estimation/vibration_features.h"
+#include "cdpr_printer/estimation/vibration_analyzer.h"
 
 #include <Eigen/Core>
 

@@ -4,6 +4,7 @@
 #ifndef CDPR_PRINTER_REFEREE_RUN_SCORER_H
 #define CDPR_PRINTER_REFEREE_RUN_SCORER_H
 
+#include "cdpr_printer/control/closest_point_tracker.h"
 #include "cdpr_printer/control/trajectory.h"
 #include "cdpr_printer/core/kinematics.h"
 #include "cdpr_printer/core/running_statistics.h"

@@ -14,7 +14,7 @@
 
 #include "cdpr_printer/control/print_controller.h"
 #include "cdpr_printer/referee/run_scorer.h"
-#include "cdpr_printer/control/timing_statistics.h"
+#include "cdpr_printer/control/controller_timing.h"
 
 #include <functional>
 #include <string>

@@ -1,4 +1,4 @@
-#include "cdpr_printer/estimation/vibration_features.h"
+#include "cdpr_printer/estimation/vibration_analyzer.h"
 
 #include <cmath>
 

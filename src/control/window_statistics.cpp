@@ -1,4 +1,4 @@
-#include "cdpr_printer/control/timing_statistics.h"
+#include "cdpr_printer/control/window_statistics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -71,58 +71,6 @@ WindowStatistics::Summary WindowStatistics::summary() const
   s.max = scratch_[count_ - 1];
   s.mean = sum / static_cast<double>(count_);
   return s;
-}
-
-ControllerTiming::ControllerTiming(double nominal_period_s, std::size_t window,
-                                   double max_gap_periods)
-  : nominal_period_s_(nominal_period_s)
-  , max_gap_s_(max_gap_periods * nominal_period_s)
-  , latency_(window)
-  , jitter_(window)
-{
-  if (!(nominal_period_s > 0.0) || !(max_gap_periods >= 1.0))
-  {
-    throw std::invalid_argument(
-        "ControllerTiming: the nominal period must be > 0 and the gap >= 1 period");
-  }
-  used_.fill(true);
-}
-
-void ControllerTiming::winchStateReceived(uint64_t sync_sequence, double t_s)
-{
-  next_ = (next_ + 1) % kPending;
-  sequences_[next_] = sync_sequence;
-  received_s_[next_] = t_s;
-  used_[next_] = false;
-}
-
-double ControllerTiming::commandSent(uint64_t sync_sequence, double t_s)
-{
-  if (have_last_command_)
-  {
-    const double period_s = t_s - last_command_s_;
-    if (period_s >= 0.0 && period_s <= max_gap_s_)
-    {
-      jitter_.add(std::fabs(period_s - nominal_period_s_));
-    }
-  }
-  have_last_command_ = true;
-  last_command_s_ = t_s;
-
-  for (std::size_t i = 0; i < kPending; ++i)
-  {
-    if (!used_[i] && sequences_[i] == sync_sequence)
-    {
-      // One latency per /winch/state: a second command from the same state is not a new sample.
-      used_[i] = true;
-      last_latency_s_ = t_s - received_s_[i];
-      max_latency_s_ = std::max(max_latency_s_, last_latency_s_);
-      latency_.add(last_latency_s_);
-      return last_latency_s_;
-    }
-  }
-  ++unmatched_;
-  return -1.0;
 }
 
 }  // namespace control

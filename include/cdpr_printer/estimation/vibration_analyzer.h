@@ -2,8 +2,8 @@
 // the specific force (what is left after a first-order low-pass), its RMS and its dominant
 // frequency over fixed windows. The DFT runs once per full window over a fixed buffer, so a
 // sample costs a few operations and nothing is allocated. ROS-free.
-#ifndef CDPR_PRINTER_ESTIMATION_VIBRATION_FEATURES_H
-#define CDPR_PRINTER_ESTIMATION_VIBRATION_FEATURES_H
+#ifndef CDPR_PRINTER_ESTIMATION_VIBRATION_ANALYZER_H
+#define CDPR_PRINTER_ESTIMATION_VIBRATION_ANALYZER_H
 
 #include <Eigen/Core>
 
@@ -58,4 +58,4 @@ private:
 }  // namespace estimation
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_ESTIMATION_VIBRATION_FEATURES_H
+#endif  // CDPR_PRINTER_ESTIMATION_VIBRATION_ANALYZER_H

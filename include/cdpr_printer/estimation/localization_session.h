@@ -3,10 +3,11 @@
 // start-up (ranked candidates from scans_per_fix scans per lidar, no pose until one is
 // confirmed by the operator's measurement or by the unattended start), then tracking.
 // ROS-free; the wall_localizer node only wires it to topics.
-#ifndef CDPR_PRINTER_ESTIMATION_WALL_LOCALIZER_SESSION_H
-#define CDPR_PRINTER_ESTIMATION_WALL_LOCALIZER_SESSION_H
+#ifndef CDPR_PRINTER_ESTIMATION_LOCALIZATION_SESSION_H
+#define CDPR_PRINTER_ESTIMATION_LOCALIZATION_SESSION_H
 
-#include "cdpr_printer/estimation/scan_history.h"
+#include "cdpr_printer/estimation/gravity_history.h"
+#include "cdpr_printer/estimation/motion_history.h"
 #include "cdpr_printer/estimation/wall_localizer.h"
 
 #include <deque>
@@ -118,4 +119,4 @@ private:
 }  // namespace estimation
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_ESTIMATION_WALL_LOCALIZER_SESSION_H
+#endif  // CDPR_PRINTER_ESTIMATION_LOCALIZATION_SESSION_H

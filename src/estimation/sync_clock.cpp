@@ -1,4 +1,4 @@
-#include "cdpr_printer/estimation/state_estimator_clock.h"
+#include "cdpr_printer/estimation/sync_clock.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,10 +1,7 @@
-// Short histories the lidar estimators read at each ray's time: the gravity direction from
-// the IMU (averaged over a scan) and B from the state between fixes (interpolated). Fixed
-// capacity ring buffers: no allocation after construction.
-#ifndef CDPR_PRINTER_ESTIMATION_SCAN_HISTORY_H
-#define CDPR_PRINTER_ESTIMATION_SCAN_HISTORY_H
-
-#include "cdpr_printer/estimation/scan.h"
+// The gravity direction from the IMU, averaged over a scan, that the lidar estimators read at each
+// ray's time. Fixed capacity: no allocation after construction.
+#ifndef CDPR_PRINTER_ESTIMATION_GRAVITY_HISTORY_H
+#define CDPR_PRINTER_ESTIMATION_GRAVITY_HISTORY_H
 
 #include <Eigen/Core>
 
@@ -53,36 +50,7 @@ private:
   Eigen::Matrix3d levelling_ = Eigen::Matrix3d::Identity();
 };
 
-/// B in the world from the state between fixes, linearly interpolated in time.
-class MotionHistory
-{
-public:
-  explicit MotionHistory(std::size_t capacity = 1024);
-  /// Samples come in time order: a repeated or slightly older one is ignored (false). One
-  /// older than the newest by more than kTimelineReset_s starts the history anew: a state
-  /// stamped far ahead (a second publisher, a clock jump) must not lock out every later one.
-  bool add(double t_s, const Eigen::Vector3d& b_world);
-  static constexpr double kTimelineReset_s = 10.0;
-  /// Times the history started anew.
-  long resets() const { return resets_; }
-  /// B at t (interpolated; beyond the newest sample extrapolated with the recent velocity,
-  /// before the oldest held, for at most max_extrapolation_s). False outside, or when empty.
-  bool at(double t_s, DrumMotionSample* out) const;
-  void setMaxExtrapolation(double s) { max_extrapolation_s_ = s; }
-  std::size_t size() const { return count_; }
-  double latestTime() const;
-  void clear() { head_ = count_ = 0; }
-
-private:
-  std::size_t index(std::size_t k) const { return (head_ + k) % t_.size(); }
-  std::vector<double> t_;
-  std::vector<Eigen::Vector3d> b_;
-  std::size_t head_ = 0, count_ = 0;
-  double max_extrapolation_s_ = 0.5;
-  long resets_ = 0;
-};
-
 }  // namespace estimation
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_ESTIMATION_SCAN_HISTORY_H
+#endif  // CDPR_PRINTER_ESTIMATION_GRAVITY_HISTORY_H

@@ -6,8 +6,8 @@
 // stamp - sequence x period over a sliding window: outliers on either side do not move it,
 // a clock frozen at start is forgotten, a slow drift between counter and clock is followed.
 // A counter that goes back (driver restart) restarts the clock. Fixed-size, no allocation.
-#ifndef CDPR_PRINTER_ESTIMATION_STATE_ESTIMATOR_CLOCK_H
-#define CDPR_PRINTER_ESTIMATION_STATE_ESTIMATOR_CLOCK_H
+#ifndef CDPR_PRINTER_ESTIMATION_SYNC_CLOCK_H
+#define CDPR_PRINTER_ESTIMATION_SYNC_CLOCK_H
 
 #include <array>
 #include <cstdint>
@@ -45,4 +45,4 @@ private:
 }  // namespace estimation
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_ESTIMATION_STATE_ESTIMATOR_CLOCK_H
+#endif  // CDPR_PRINTER_ESTIMATION_SYNC_CLOCK_H

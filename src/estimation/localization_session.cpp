@@ -1,4 +1,4 @@
-#include "cdpr_printer/estimation/wall_localizer_session.h"
+#include "cdpr_printer/estimation/localization_session.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,10 +1,10 @@
-// The controller's own timing: percentiles of a quantity over a sliding window of samples
-// (WindowStatistics), and the two the controller reports (ControllerTiming): its period
-// jitter and the /winch/state -> /winch/command latency. ROS-free; times are plain seconds
-// of whichever clock the caller uses (the node uses the wall clock). Memory is taken at
-// construction only: adding samples and summarising allocate nothing.
-#ifndef CDPR_PRINTER_CONTROL_TIMING_STATISTICS_H
-#define CDPR_PRINTER_CONTROL_TIMING_STATISTICS_H
+// The controller's own timing: its period jitter and the /winch/state -> /winch/command latency.
+// ROS-free; times are plain seconds of whichever clock the caller uses (the node uses the wall
+// clock). Memory is taken at construction only.
+#ifndef CDPR_PRINTER_CONTROL_CONTROLLER_TIMING_H
+#define CDPR_PRINTER_CONTROL_CONTROLLER_TIMING_H
+
+#include "cdpr_printer/control/window_statistics.h"
 
 #include <array>
 #include <cstddef>
@@ -15,44 +15,6 @@ namespace cdpr_printer
 {
 namespace control
 {
-/// p50 / p99 / max of the last `window` samples (nearest-rank percentiles: the p-th
-/// percentile is the smallest sample with at least p % of the window at or below it).
-class WindowStatistics
-{
-public:
-  struct Summary
-  {
-    std::size_t count = 0;  // samples in the window
-    double p50 = 0.0;
-    double p99 = 0.0;
-    double max = 0.0;
-    double mean = 0.0;
-  };
-
-  /// `window` >= 1 (std::invalid_argument otherwise).
-  explicit WindowStatistics(std::size_t window);
-
-  /// A non-finite sample is not added (counted in rejected()).
-  void add(double value);
-  void clear();
-  /// All zero when the window is empty.
-  Summary summary() const;
-
-  std::size_t window() const { return samples_.size(); }
-  std::size_t count() const { return count_; }
-  /// Samples added since construction or clear(), including those the window dropped.
-  uint64_t total() const { return total_; }
-  uint64_t rejected() const { return rejected_; }
-
-private:
-  std::vector<double> samples_;
-  mutable std::vector<double> scratch_;  // summary() sorts a copy here
-  std::size_t next_ = 0;
-  std::size_t count_ = 0;
-  uint64_t total_ = 0;
-  uint64_t rejected_ = 0;
-};
-
 /// Timing of the controller's periods. A command's latency runs from the reception of the
 /// /winch/state whose SYNC the command's state was computed from to the command's
 /// publication; its period is the time since the previous command computed from a state,
@@ -101,4 +63,4 @@ private:
 }  // namespace control
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_CONTROL_TIMING_STATISTICS_H
+#endif  // CDPR_PRINTER_CONTROL_CONTROLLER_TIMING_H
