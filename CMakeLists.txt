@@ -64,7 +64,14 @@ if(NOT EXISTS ${CDPR_REFERENCE_DIR}/kinematics_vectors.jsonl)
   set(CDPR_REFERENCE_DIR ${PROJECT_SOURCE_DIR}/test/data/reference)
 endif()
 
-include_directories(include ${EIGEN3_INCLUDE_DIR} ${catkin_INCLUDE_DIRS})
+# No directory-wide include path: each library states its own (target_include_directories),
+# so that a ROS-free library (core, can, sim, estimation, control, referee, closed_loop) cannot
+# see ROS or the generated messages; only cdpr_ros carries them, to the nodes and tools that
+# link it. gencpp adds the generated messages' directory to the whole directory: taken back.
+# test/python/test_layering.py checks the include lines themselves (Debian's ROS headers live
+# in /usr/include, where no include path can hide them).
+set_property(DIRECTORY PROPERTY INCLUDE_DIRECTORIES "")
+set(CDPR_ROS_INCLUDE_DIRS ${CATKIN_DEVEL_PREFIX}/include ${catkin_INCLUDE_DIRS})
 
 # One fragment per area; each owns its targets and tests.
 include(cmake/core.cmake)
