@@ -20,15 +20,11 @@ ControllerTiming::ControllerTiming(double nominal_period_s, std::size_t window,
     throw std::invalid_argument(
         "ControllerTiming: the nominal period must be > 0 and the gap >= 1 period");
   }
-  used_.fill(true);
 }
 
 void ControllerTiming::winchStateReceived(uint64_t sync_sequence, double t_s)
 {
-  next_ = (next_ + 1) % kPending;
-  sequences_[next_] = sync_sequence;
-  received_s_[next_] = t_s;
-  used_[next_] = false;
+  pending_.push(Pending{sync_sequence, t_s, false});
 }
 
 double ControllerTiming::commandSent(uint64_t sync_sequence, double t_s)
@@ -44,13 +40,14 @@ double ControllerTiming::commandSent(uint64_t sync_sequence, double t_s)
   have_last_command_ = true;
   last_command_s_ = t_s;
 
-  for (std::size_t i = 0; i < kPending; ++i)
+  for (std::size_t i = 0; i < pending_.size(); ++i)
   {
-    if (!used_[i] && sequences_[i] == sync_sequence)
+    Pending& p = pending_[i];
+    if (!p.used && p.sequence == sync_sequence)
     {
       // One latency per /winch/state: a second command from the same state is not a new sample.
-      used_[i] = true;
-      last_latency_s_ = t_s - received_s_[i];
+      p.used = true;
+      last_latency_s_ = t_s - p.received_s;
       max_latency_s_ = std::max(max_latency_s_, last_latency_s_);
       latency_.add(last_latency_s_);
       return last_latency_s_;

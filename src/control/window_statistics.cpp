@@ -8,14 +8,21 @@ namespace cdpr_printer
 {
 namespace control
 {
-WindowStatistics::WindowStatistics(std::size_t window)
+namespace
+{
+std::size_t checkedWindow(std::size_t window)
 {
   if (window == 0)
   {
     throw std::invalid_argument("WindowStatistics: the window must hold at least one sample");
   }
-  samples_.assign(window, 0.0);
-  scratch_.assign(window, 0.0);
+  return window;
+}
+}  // namespace
+
+WindowStatistics::WindowStatistics(std::size_t window)
+  : samples_(checkedWindow(window)), scratch_(window, 0.0)
+{
 }
 
 void WindowStatistics::add(double value)
@@ -25,16 +32,13 @@ void WindowStatistics::add(double value)
     ++rejected_;
     return;
   }
-  samples_[next_] = value;
-  next_ = (next_ + 1) % samples_.size();
-  count_ = std::min(count_ + 1, samples_.size());
+  samples_.push(value);
   ++total_;
 }
 
 void WindowStatistics::clear()
 {
-  next_ = 0;
-  count_ = 0;
+  samples_.clear();
   total_ = 0;
   rejected_ = 0;
 }
@@ -42,34 +46,31 @@ void WindowStatistics::clear()
 WindowStatistics::Summary WindowStatistics::summary() const
 {
   Summary s;
-  s.count = count_;
-  if (count_ == 0)
+  const std::size_t count = samples_.size();
+  s.count = count;
+  if (count == 0)
   {
     return s;
   }
-  // The newest count_ samples end just before next_; while the window is not full they are
-  // the first count_ slots.
-  const std::size_t n = samples_.size();
-  const std::size_t first = count_ < n ? 0 : next_;
   double sum = 0.0;
-  for (std::size_t i = 0; i < count_; ++i)
+  for (std::size_t i = 0; i < count; ++i)
   {
-    scratch_[i] = samples_[(first + i) % n];
+    scratch_[i] = samples_[i];
     sum += scratch_[i];
   }
   const auto begin = scratch_.begin();
-  const auto end = begin + static_cast<std::ptrdiff_t>(count_);
+  const auto end = begin + static_cast<std::ptrdiff_t>(count);
   std::sort(begin, end);
-  const auto rank = [this](double p)
+  const auto rank = [count](double p)
   {
     // Nearest rank: ceil(p * count) as a 1-based index, at least 1.
-    const auto k = static_cast<std::size_t>(std::ceil(p * static_cast<double>(count_) - 1e-9));
-    return std::max<std::size_t>(1, std::min(k, count_)) - 1;
+    const auto k = static_cast<std::size_t>(std::ceil(p * static_cast<double>(count) - 1e-9));
+    return std::max<std::size_t>(1, std::min(k, count)) - 1;
   };
   s.p50 = scratch_[rank(0.50)];
   s.p99 = scratch_[rank(0.99)];
-  s.max = scratch_[count_ - 1];
-  s.mean = sum / static_cast<double>(count_);
+  s.max = scratch_[count - 1];
+  s.mean = sum / static_cast<double>(count);
   return s;
 }
 

@@ -11,7 +11,7 @@ namespace cdpr_printer
 namespace estimation
 {
 GravityHistory::GravityHistory(std::size_t capacity)
-  : t_(std::max<std::size_t>(capacity, 2)), g_(std::max<std::size_t>(capacity, 2))
+  : samples_(std::max<std::size_t>(capacity, 2))
 {
 }
 
@@ -22,7 +22,7 @@ bool GravityHistory::add(double t_s, const Eigen::Vector3d& gravity_drum)
   {
     return false;
   }
-  if (count_ > 0 && t_s < t_[(head_ + count_ - 1) % t_.size()])
+  if (!samples_.empty() && t_s < samples_.newest().t_s)
   {
     return false;
   }
@@ -56,17 +56,7 @@ bool GravityHistory::add(double t_s, const Eigen::Vector3d& gravity_drum)
                      .toRotationMatrix();
     levelled_tilt_rad_ = std::acos(std::min(1.0, std::max(-1.0, -level_sum_.z())));
   }
-  const std::size_t slot = (head_ + count_) % t_.size();
-  t_[slot] = t_s;
-  g_[slot] = levelled_ ? Eigen::Vector3d(levelling_ * unit) : unit;
-  if (count_ < t_.size())
-  {
-    ++count_;
-  }
-  else
-  {
-    head_ = (head_ + 1) % t_.size();
-  }
+  samples_.push(Sample{t_s, levelled_ ? Eigen::Vector3d(levelling_ * unit) : unit});
   return true;
 }
 
@@ -85,18 +75,18 @@ bool GravityHistory::mean(double t0_s, double t1_s, Eigen::Vector3d* gravity_dru
 {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int n = 0;
-  int latest_before = -1;
-  for (std::size_t k = 0; k < count_; ++k)
+  const Sample* latest_before = nullptr;
+  for (std::size_t k = 0; k < samples_.size(); ++k)
   {
-    const std::size_t i = (head_ + k) % t_.size();
-    if (t_[i] >= t0_s && t_[i] <= t1_s)
+    const Sample& s = samples_[k];
+    if (s.t_s >= t0_s && s.t_s <= t1_s)
     {
-      sum += g_[i];
+      sum += s.gravity_drum;
       ++n;
     }
-    if (t_[i] <= t1_s)
+    if (s.t_s <= t1_s)
     {
-      latest_before = static_cast<int>(i);
+      latest_before = &s;
     }
   }
   if (n > 0)
@@ -104,9 +94,9 @@ bool GravityHistory::mean(double t0_s, double t1_s, Eigen::Vector3d* gravity_dru
     *gravity_drum = sum.normalized();
     return true;
   }
-  if (latest_before >= 0)
+  if (latest_before)
   {
-    *gravity_drum = g_[latest_before];
+    *gravity_drum = latest_before->gravity_drum;
     return true;
   }
   return false;

@@ -11,7 +11,7 @@ namespace cdpr_printer
 namespace estimation
 {
 MotionHistory::MotionHistory(std::size_t capacity)
-  : t_(std::max<std::size_t>(capacity, 2)), b_(std::max<std::size_t>(capacity, 2))
+  : samples_(std::max<std::size_t>(capacity, 2))
 {
 }
 
@@ -21,40 +21,31 @@ bool MotionHistory::add(double t_s, const Eigen::Vector3d& b_world)
   {
     return false;
   }
-  if (count_ > 0 && t_s <= t_[index(count_ - 1)])
+  if (!samples_.empty() && t_s <= samples_.newest().t_s)
   {
-    if (t_[index(count_ - 1)] - t_s <= kTimelineReset_s)
+    if (samples_.newest().t_s - t_s <= kTimelineReset_s)
     {
       return false;
     }
     clear();
     ++resets_;
   }
-  t_[index(count_ < t_.size() ? count_ : 0)] = t_s;
-  b_[index(count_ < t_.size() ? count_ : 0)] = b_world;
-  if (count_ < t_.size())
-  {
-    ++count_;
-  }
-  else
-  {
-    head_ = (head_ + 1) % t_.size();
-  }
+  samples_.push(Sample{t_s, b_world});
   return true;
 }
 
 double MotionHistory::latestTime() const
 {
-  return count_ ? t_[index(count_ - 1)] : -std::numeric_limits<double>::infinity();
+  return !samples_.empty() ? samples_.newest().t_s : -std::numeric_limits<double>::infinity();
 }
 
 bool MotionHistory::at(double t_s, DrumMotionSample* out) const
 {
-  if (count_ == 0 || !std::isfinite(t_s))
+  if (samples_.empty() || !std::isfinite(t_s))
   {
     return false;
   }
-  const double first = t_[index(0)], last = t_[index(count_ - 1)];
+  const double first = samples_[0].t_s, last = samples_.newest().t_s;
   if (t_s < first - max_extrapolation_s_ || t_s > last + max_extrapolation_s_)
   {
     return false;
@@ -62,22 +53,22 @@ bool MotionHistory::at(double t_s, DrumMotionSample* out) const
   out->yaw_rad = 0.0;
   if (t_s <= first)
   {
-    out->b_world = b_[index(0)];
+    out->b_world = samples_[0].b_world;
     return true;
   }
   if (t_s >= last)
   {
     // Beyond the newest state (a scan handled before the latest states): extrapolated with
     // the velocity over the last 0.1 s or more.
-    out->b_world = b_[index(count_ - 1)];
-    for (std::size_t k = count_ - 1; k-- > 0;)
+    out->b_world = samples_.newest().b_world;
+    for (std::size_t k = samples_.size() - 1; k-- > 0;)
     {
-      const double span = last - t_[index(k)];
+      const double span = last - samples_[k].t_s;
       if (span >= 0.1 || k == 0)
       {
         if (span > 0.0)
         {
-          out->b_world += (t_s - last) / span * (b_[index(count_ - 1)] - b_[index(k)]);
+          out->b_world += (t_s - last) / span * (samples_.newest().b_world - samples_[k].b_world);
         }
         break;
       }
@@ -85,11 +76,11 @@ bool MotionHistory::at(double t_s, DrumMotionSample* out) const
     return true;
   }
   // Binary search over the ring: the first sample after t.
-  std::size_t lo = 0, hi = count_ - 1;
+  std::size_t lo = 0, hi = samples_.size() - 1;
   while (hi - lo > 1)
   {
     const std::size_t mid = (lo + hi) / 2;
-    if (t_[index(mid)] <= t_s)
+    if (samples_[mid].t_s <= t_s)
     {
       lo = mid;
     }
@@ -98,9 +89,9 @@ bool MotionHistory::at(double t_s, DrumMotionSample* out) const
       hi = mid;
     }
   }
-  const double ta = t_[index(lo)], tb = t_[index(hi)];
+  const double ta = samples_[lo].t_s, tb = samples_[hi].t_s;
   const double s = (t_s - ta) / (tb - ta);
-  out->b_world = b_[index(lo)] + s * (b_[index(hi)] - b_[index(lo)]);
+  out->b_world = samples_[lo].b_world + s * (samples_[hi].b_world - samples_[lo].b_world);
   return true;
 }
 

@@ -244,26 +244,23 @@ void StateEstimator::onSlack(const SlackInput& slack)
   }
   slack_ = slack;
   have_slack_ = true;
-  slack_history_[slack_head_] = slack;
-  slack_head_ = (slack_head_ + 1) % kSlackHistory;
-  slack_size_ = std::min(slack_size_ + 1, kSlackHistory);
+  slack_history_.push(slack);
 }
 
 // ---------------------------------------------------------------------------------------
 bool StateEstimator::historyAt(double t, HistoryEntry* out) const
 {
-  if (history_size_ == 0 || !std::isfinite(t))
+  if (history_.empty() || !std::isfinite(t))
   {
     return false;
   }
-  auto at = [this](int back) -> const HistoryEntry&
-  { return history_[(history_head_ - 1 - back + kHistory) % kHistory]; };
+  auto at = [this](std::size_t back) -> const HistoryEntry& { return history_.newest(back); };
   if (t >= at(0).t)
   {
     *out = at(0);
     return true;
   }
-  for (int back = 1; back < history_size_; ++back)
+  for (std::size_t back = 1; back < history_.size(); ++back)
   {
     const HistoryEntry& older = at(back);
     if (older.t <= t)
@@ -286,9 +283,9 @@ bool StateEstimator::historyAt(double t, HistoryEntry* out) const
 
 void StateEstimator::shiftHistory(const Eigen::Vector3d& delta)
 {
-  for (int i = 0; i < history_size_; ++i)
+  for (std::size_t i = 0; i < history_.size(); ++i)
   {
-    HistoryEntry& e = history_[(history_head_ - 1 - i + kHistory) % kHistory];
+    HistoryEntry& e = history_.newest(i);
     if (e.has_b)
     {
       e.b += delta;
@@ -301,9 +298,9 @@ const SlackInput* StateEstimator::slackAt(double t) const
   // The detector's angles are low-passed: its answer describes the cables a lag earlier.
   const double target = t + config_.slack_lag_s;
   const SlackInput* best = nullptr;
-  for (int i = 0; i < slack_size_; ++i)
+  for (std::size_t i = 0; i < slack_history_.size(); ++i)
   {
-    const SlackInput& s = slack_history_[(slack_head_ - 1 - i + kSlackHistory) % kSlackHistory];
+    const SlackInput& s = slack_history_.newest(i);
     if (!best || std::abs(s.stamp_s - target) < std::abs(best->stamp_s - target))
     {
       best = &s;
@@ -570,9 +567,9 @@ void StateEstimator::tryFirstAnchor(FixResult* result)
   drift_z_m_.fill(0.0);
   state_.robot = fk_state_;
   // The history before the anchor had no B: from here on it has.
-  for (int i = 0; i < history_size_; ++i)
+  for (std::size_t i = 0; i < history_.size(); ++i)
   {
-    HistoryEntry& e = history_[(history_head_ - 1 - i + kHistory) % kHistory];
+    HistoryEntry& e = history_.newest(i);
     e.has_b = false;
   }
   if (config_.estimate_radius)
@@ -908,13 +905,11 @@ const EstimatedState& StateEstimator::onWinchState(const WinchSample& sample)
     }
     st.drum_radius_m = radius_.radii();
 
-    HistoryEntry& e = history_[history_head_];
+    HistoryEntry& e = history_.pushSlot();
     e.t = sample.stamp_s;
     e.turns = turns_;
     e.b = st.robot.b_m;
     e.has_b = anchored_;
-    history_head_ = (history_head_ + 1) % kHistory;
-    history_size_ = std::min(history_size_ + 1, kHistory);
   }
   updateCovariance(st.stamp_s);
   stale_states_ = stale ? stale_states_ + 1 : 0;

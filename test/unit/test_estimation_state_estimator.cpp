@@ -677,6 +677,20 @@ TEST(SyncClock, JitteredAndOutlyingStampsDoNotMoveTheSyncTime)
   EXPECT_NEAR(clock.time(6, NAN), 100.01, 1e-9);
 }
 
+TEST(SyncClock, ARestartForgetsTheOldCounterWhereverItsWindowStood)
+{
+  // 150 samples into a window of 200 (not full, not at its start): the counter goes back, and
+  // the new counter's offset alone must give the time, none of the old counter's samples.
+  SyncClock clock(0.01, 200);
+  for (std::uint64_t k = 1000; k < 1150; ++k)
+  {
+    clock.time(k, 0.01 * k);
+  }
+  EXPECT_NEAR(clock.time(5, 100.0), 100.0, 1e-12);
+  EXPECT_NEAR(clock.time(6, 100.01), 100.01, 1e-12);
+  EXPECT_NEAR(clock.time(7, NAN), 100.02, 1e-9);
+}
+
 TEST(StateEstimator, AFixMovesTheStateByItsGainTimesTheInnovation)
 {
   // The correction a fix asks for (gain x innovation) is where the next state is: the

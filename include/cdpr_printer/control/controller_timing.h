@@ -5,8 +5,8 @@
 #define CDPR_PRINTER_CONTROL_CONTROLLER_TIMING_H
 
 #include "cdpr_printer/control/window_statistics.h"
+#include "cdpr_printer/core/ring_buffer.h"
 
-#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -47,10 +47,13 @@ private:
   static constexpr std::size_t kPending = 32;  // /winch/states remembered (0.32 s at 100 Hz)
   double nominal_period_s_;
   double max_gap_s_;
-  std::array<uint64_t, kPending> sequences_{};
-  std::array<double, kPending> received_s_{};
-  std::array<bool, kPending> used_{};
-  std::size_t next_ = 0;
+  struct Pending
+  {
+    uint64_t sequence;
+    double received_s;
+    bool used;
+  };
+  core::RingBuffer<Pending> pending_{kPending};
   WindowStatistics latency_;
   WindowStatistics jitter_;
   bool have_last_command_ = false;

@@ -3,6 +3,8 @@
 #ifndef CDPR_PRINTER_CONTROL_WINDOW_STATISTICS_H
 #define CDPR_PRINTER_CONTROL_WINDOW_STATISTICS_H
 
+#include "cdpr_printer/core/ring_buffer.h"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -35,17 +37,15 @@ public:
   /// All zero when the window is empty.
   Summary summary() const;
 
-  std::size_t window() const { return samples_.size(); }
-  std::size_t count() const { return count_; }
+  std::size_t window() const { return samples_.capacity(); }
+  std::size_t count() const { return samples_.size(); }
   /// Samples added since construction or clear(), including those the window dropped.
   uint64_t total() const { return total_; }
   uint64_t rejected() const { return rejected_; }
 
 private:
-  std::vector<double> samples_;
+  core::RingBuffer<double> samples_;
   mutable std::vector<double> scratch_;  // summary() sorts a copy here
-  std::size_t next_ = 0;
-  std::size_t count_ = 0;
   uint64_t total_ = 0;
   uint64_t rejected_ = 0;
 };

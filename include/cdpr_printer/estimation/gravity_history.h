@@ -3,10 +3,11 @@
 #ifndef CDPR_PRINTER_ESTIMATION_GRAVITY_HISTORY_H
 #define CDPR_PRINTER_ESTIMATION_GRAVITY_HISTORY_H
 
+#include "cdpr_printer/core/ring_buffer.h"
+
 #include <Eigen/Core>
 
 #include <cstddef>
-#include <vector>
 
 namespace cdpr_printer
 {
@@ -23,7 +24,7 @@ public:
   /// Mean direction of the samples in [t0, t1]; the latest sample before t1 when none falls
   /// inside. False when there is no sample at or before t1.
   bool mean(double t0_s, double t1_s, Eigen::Vector3d* gravity_drum) const;
-  std::size_t size() const { return count_; }
+  std::size_t size() const { return samples_.size(); }
 
   /// Levels the IMU at rest: the drum hangs plumb from B (its centre of mass on its axis), so
   /// the mean direction of the samples of the first duration_s is the drum axis, whatever the
@@ -39,9 +40,12 @@ public:
   double levelledTilt() const { return levelled_tilt_rad_; }
 
 private:
-  std::vector<double> t_;
-  std::vector<Eigen::Vector3d> g_;
-  std::size_t head_ = 0, count_ = 0;
+  struct Sample
+  {
+    double t_s;
+    Eigen::Vector3d gravity_drum;
+  };
+  core::RingBuffer<Sample> samples_;
   double level_duration_s_ = 0.0, level_start_s_ = 0.0, levelled_tilt_rad_ = 0.0;
   double level_time_constant_s_ = 0.0, level_last_s_ = 0.0;
   Eigen::Vector3d level_sum_ = Eigen::Vector3d::Zero();

@@ -3,12 +3,12 @@
 #ifndef CDPR_PRINTER_ESTIMATION_MOTION_HISTORY_H
 #define CDPR_PRINTER_ESTIMATION_MOTION_HISTORY_H
 
+#include "cdpr_printer/core/ring_buffer.h"
 #include "cdpr_printer/estimation/scan.h"
 
 #include <Eigen/Core>
 
 #include <cstddef>
-#include <vector>
 
 namespace cdpr_printer
 {
@@ -30,15 +30,17 @@ public:
   /// before the oldest held, for at most max_extrapolation_s). False outside, or when empty.
   bool at(double t_s, DrumMotionSample* out) const;
   void setMaxExtrapolation(double s) { max_extrapolation_s_ = s; }
-  std::size_t size() const { return count_; }
+  std::size_t size() const { return samples_.size(); }
   double latestTime() const;
-  void clear() { head_ = count_ = 0; }
+  void clear() { samples_.clear(); }
 
 private:
-  std::size_t index(std::size_t k) const { return (head_ + k) % t_.size(); }
-  std::vector<double> t_;
-  std::vector<Eigen::Vector3d> b_;
-  std::size_t head_ = 0, count_ = 0;
+  struct Sample
+  {
+    double t_s;
+    Eigen::Vector3d b_world;
+  };
+  core::RingBuffer<Sample> samples_;
   double max_extrapolation_s_ = 0.5;
   long resets_ = 0;
 };

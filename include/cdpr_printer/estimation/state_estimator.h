@@ -19,6 +19,7 @@
 
 #include "cdpr_printer/core/fk.h"
 #include "cdpr_printer/core/kinematics.h"
+#include "cdpr_printer/core/ring_buffer.h"
 #include "cdpr_printer/core/yaml_reader.h"
 #include "cdpr_printer/estimation/drum_radius_estimator.h"
 
@@ -346,18 +347,14 @@ private:
   SlackInput slack_;
   bool have_slack_ = false;
   static constexpr int kSlackHistory = 256;
-  std::array<SlackInput, kSlackHistory> slack_history_;
-  int slack_head_ = 0;
-  int slack_size_ = 0;
+  core::RingBuffer<SlackInput> slack_history_{kSlackHistory};
   // Mass.
   double mass_kg_;
   double valve_opening_ = 0.0;
   double valve_t_ = 0.0;
   bool have_valve_ = false;
   // History of states for fixes stamped in the past.
-  std::array<HistoryEntry, kHistory> history_;
-  int history_head_ = 0;  // next slot
-  int history_size_ = 0;
+  core::RingBuffer<HistoryEntry> history_{kHistory};
 };
 
 }  // namespace estimation

@@ -9,7 +9,8 @@
 #ifndef CDPR_PRINTER_ESTIMATION_SYNC_CLOCK_H
 #define CDPR_PRINTER_ESTIMATION_SYNC_CLOCK_H
 
-#include <array>
+#include "cdpr_printer/core/ring_buffer.h"
+
 #include <cstdint>
 
 namespace cdpr_printer
@@ -32,10 +33,7 @@ public:
 
 private:
   double period_s_;
-  int window_;
-  std::array<double, kMaxWindow> candidates_{};
-  int head_ = 0;
-  int size_ = 0;
+  core::RingBuffer<double> candidates_;  // stamp - sequence x period, the last `window`
   double offset_s_ = 0.0;
   bool have_ = false;
   std::uint64_t last_sequence_ = 0;
