@@ -1,5 +1,7 @@
 #include "cdpr_printer/control/closest_point_tracker.h"
 
+#include "cdpr_printer/core/plane.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -8,6 +10,8 @@ namespace cdpr_printer
 {
 namespace control
 {
+using core::cross2;
+
 ClosestPointTracker::ClosestPointTracker(const Trajectory& trajectory, double window_m)
   : trajectory_(trajectory), window_m_(window_m)
 {

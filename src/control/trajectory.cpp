@@ -1,5 +1,7 @@
 #include "cdpr_printer/control/trajectory.h"
 
+#include "cdpr_printer/core/plane.h"
+
 #include "cdpr_printer/core/yaml_reader.h"
 
 #include <Eigen/Core>
@@ -13,6 +15,8 @@ namespace cdpr_printer
 {
 namespace control
 {
+using core::cross2;
+
 namespace
 {
 // 3-point Gauss-Legendre on [0, 1]: exact enough for the arc length between table entries a
@@ -206,18 +210,10 @@ std::string flow(const YAML::Node& node)
 
 namespace
 {
-TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geometry& geometry,
-                                const TrajectoryChecks& checks)
+/// `trajectory.points`: 4 to kMaxTrajectoryPoints [x, y], successive ones at least 1 mm apart.
+void readPoints(const core::YamlReader& root, const core::YamlReader& t, TrajectoryConfig* out)
 {
-  const core::YamlReader t = root.child("trajectory");
-  TrajectoryConfig c;
-  c.source = root.file();
-  c.name = t.text("name");
-  c.speed_m_s = t.inRange("speed", checks.min_speed_m_s, checks.max_speed_m_s);
-  c.layers = static_cast<int>(t.integer("layers", 1, checks.max_layers));
-  c.first_layer_height_m = t.number("first_layer_height");
-  c.layer_rise_m = t.inRange("layer_rise", 0.0, 0.1);
-
+  TrajectoryConfig& c = *out;
   const YAML::Node points = t.child("points").node();
   const std::string points_key = t.keyPath("points");
   if (!points.IsSequence() || points.size() < 4)
@@ -257,7 +253,14 @@ TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geomet
                                   " (successive points must be at least 1 mm apart)");
     }
   }
+}
 
+/// The curve against the machine: inside the workspace with its margin, no cusp, enough
+/// self-intersections, every layer's height in reach.
+void checkCurve(const core::YamlReader& root, const core::YamlReader& t, const TrajectoryConfig& c,
+                const core::Geometry& geometry, const TrajectoryChecks& checks)
+{
+  const std::string points_key = t.keyPath("points");
   const Trajectory curve(c.points);
   const core::WorkspaceConfig& ws = geometry.workspace;
   const double margin = checks.workspace_margin_m;
@@ -309,8 +312,24 @@ TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geomet
                                   core::formatNumber(ws.max_m.z()) + "]");
     }
   }
+}
+
+TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geometry& geometry,
+                                const TrajectoryChecks& checks)
+{
+  const core::YamlReader t = root.child("trajectory");
+  TrajectoryConfig c;
+  c.source = root.file();
+  c.name = t.text("name");
+  c.speed_m_s = t.inRange("speed", checks.min_speed_m_s, checks.max_speed_m_s);
+  c.layers = static_cast<int>(t.integer("layers", 1, checks.max_layers));
+  c.first_layer_height_m = t.number("first_layer_height");
+  c.layer_rise_m = t.inRange("layer_rise", 0.0, 0.1);
+  readPoints(root, t, &c);
+  checkCurve(root, t, c, geometry, checks);
   return c;
 }
+
 }  // namespace
 
 TrajectoryConfig loadTrajectoryFile(const std::string& path, const core::Geometry& geometry,

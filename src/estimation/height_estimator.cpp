@@ -108,23 +108,7 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
   // the floor up. When the cone lies along or across the track few remain (a fix on a dozen
   // returns has twice the noise), and the floor is looked for beside the track out to a wider
   // cone, whose returns have about the same vertical noise (the range's, times cos).
-  auto select_cone = [&](double half_angle_rad) {
-    cone_.clear();
-    excluded_.clear();
-    int near_track = 0;
-    for (int k = 0; k < static_cast<int>(points_.size()); ++k)
-    {
-      if (points_[k].off_axis_rad <= half_angle_rad)
-      {
-        const bool near = near_structure && near_structure(points_[k]);
-        cone_.push_back(k);
-        excluded_.push_back(near ? 1 : 0);
-        near_track += near ? 1 : 0;
-      }
-    }
-    return near_track;
-  };
-  int near_track = select_cone(wide ? config_.wide_cone_half_angle_rad : config_.cone_half_angle_rad);
+  int near_track = selectCone(near_structure, wide ? config_.wide_cone_half_angle_rad : config_.cone_half_angle_rad);
   result.wide_cone = wide;
   result.cone_points = static_cast<int>(cone_.size());
   const int support =
@@ -140,7 +124,7 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
                    std::max(support, config_.min_cone_floor_points))
   {
     result.wide_cone = true;
-    near_track = select_cone(config_.wide_cone_half_angle_rad);
+    near_track = selectCone(near_structure, config_.wide_cone_half_angle_rad);
     if (static_cast<int>(cone_.size()) - near_track < support)
     {
       result.message = "floor hidden by the laid track: " +
@@ -153,6 +137,79 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
     }
   }
   result.excluded_points = near_track;
+  double sigma_typ = 0.0;
+  const double level = floorLevel(support, &sigma_typ);
+  if (!std::isfinite(level))
+  {
+    result.message = "floor not found: no level holds " + std::to_string(support) + " returns";
+    return result;
+  }
+  FloorLine floor;
+  if (!fitFloor(level, &floor))
+  {
+    result.floor_points_short = true;
+    result.message = "floor not found: " + std::to_string(floor.used) + " returns near the floor level";
+    return result;
+  }
+  const double a = floor.a, b = floor.b;
+  const int used = floor.used;
+  const Eigen::Matrix2d& cov = floor.covariance;
+  result.time_s = floor.timed > 0 ? floor.mean_time_s : scan.stamp_s;
+  result.floor_points = used;
+  result.floor_slope = b;
+  // Under B (x = 0 of the levelled frame) the floor is at z = a below B.
+  result.z_m = config_.floor_z_m - a;
+  result.variance_m2 = cov(0, 0);
+  result.ok = true;
+  measureStructure(floor, sigma_typ, &result);
+  result.message = std::to_string(used) + " floor points of " + std::to_string(cone_.size()) +
+                   " in the cone (" + std::to_string(result.excluded_points) +
+                   " beside the laid track left out" +
+                   (result.wide_cone ? ", the cone along it: the wide cone's" : "") + "), " +
+                   std::to_string(result.structure_points) +
+                   " structure points";
+  return result;
+}
+
+double HeightEstimator::squaredNoiseBelow(double a, double b, double lo, int* count) const
+{
+  double below_sq = 0.0;
+  int below = 0;
+  for (std::size_t m = 0; m < cone_.size(); ++m)
+  {
+    const SpacePoint& pt = points_[cone_[m]];
+    const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
+    const double r = pt.p.z() - (a + b * pt.p.x());
+    if (!excluded_[m] && r < 0.0 && r >= -lo * sz)
+    {
+      below_sq += (r / sz) * (r / sz);
+      ++below;
+    }
+  }
+  *count = below;
+  return below_sq;
+}
+
+int HeightEstimator::selectCone(const NearKnownStructure& near_structure, double half_angle_rad)
+{
+  cone_.clear();
+  excluded_.clear();
+  int near_track = 0;
+  for (int k = 0; k < static_cast<int>(points_.size()); ++k)
+  {
+    if (points_[k].off_axis_rad <= half_angle_rad)
+    {
+      const bool near = near_structure && near_structure(points_[k]);
+      cone_.push_back(k);
+      excluded_.push_back(near ? 1 : 0);
+      near_track += near ? 1 : 0;
+    }
+  }
+  return near_track;
+}
+
+double HeightEstimator::floorLevel(int support, double* sigma_typ_out)
+{
   // The lowest level with enough support: slide a window of the noise's width up the
   // sorted heights.
   sorted_.clear();
@@ -168,6 +225,7 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
   }
   std::sort(sorted_.begin(), sorted_.end());
   const double sigma_typ = sigma_sum / std::max<std::size_t>(1, sorted_.size());
+  *sigma_typ_out = sigma_typ;
   const double width = 2.0 * config_.floor_inlier_sigma * sigma_typ;
   double level = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t i = 0, j = 0; i < sorted_.size(); ++i)
@@ -183,11 +241,11 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
       break;
     }
   }
-  if (!std::isfinite(level))
-  {
-    result.message = "floor not found: no level holds " + std::to_string(support) + " returns";
-    return result;
-  }
+  return level;
+}
+
+bool HeightEstimator::fitFloor(double level, FloorLine* out)
+{
   // Weighted line z = a + b x through the floor points, refitted with the points near it.
   // The band is narrower above the line than below: what lies above may be a heap's flank.
   // The mean of the noise kept in [-lo, hi] sigmas is c sigma, removed from every point;
@@ -210,19 +268,8 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
     Eigen::Vector2d g = Eigen::Vector2d::Zero();
     double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
     used = 0;
-    double below_sq = 0.0;
     int below = 0;
-    for (std::size_t m = 0; m < cone_.size(); ++m)
-    {
-      const SpacePoint& pt = points_[cone_[m]];
-      const double sz = pt.sigma_m * std::cos(pt.off_axis_rad);
-      const double r = pt.p.z() - (a + b * pt.p.x());
-      if (!excluded_[m] && r < 0.0 && r >= -lo * sz)
-      {
-        below_sq += (r / sz) * (r / sz);
-        ++below;
-      }
-    }
+    const double below_sq = squaredNoiseBelow(a, b, lo, &below);
     if (iteration > 0 && below >= 3)
     {
       kappa = std::min(3.0, std::sqrt(below_sq / below / lower_second_moment));
@@ -248,9 +295,8 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
     }
     if (used < config_.min_floor_points)
     {
-      result.floor_points_short = true;
-      result.message = "floor not found: " + std::to_string(used) + " returns near the floor level";
-      return result;
+      out->used = used;
+      return false;
     }
     const double a_old = a, b_old = b;
     if (config_.extrapolate_under_b && x_max - x_min >= kMinSpanForSlope_m)
@@ -286,15 +332,20 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
       ++timed;
     }
   }
-  result.time_s = timed > 0 ? time_sum / timed : scan.stamp_s;
-  const Eigen::Matrix2d cov = h.inverse() * std::max(1.0, chi2 / std::max(1, used - 2));
-  result.floor_points = used;
-  result.floor_slope = b;
-  // Under B (x = 0 of the levelled frame) the floor is at z = a below B.
-  result.z_m = config_.floor_z_m - a;
-  result.variance_m2 = cov(0, 0);
-  result.ok = true;
+  out->a = a;
+  out->b = b;
+  out->used = used;
+  out->timed = timed;
+  out->mean_time_s = timed > 0 ? time_sum / timed : 0.0;
+  out->covariance = h.inverse() * std::max(1.0, chi2 / std::max(1, used - 2));
+  return true;
+}
 
+void HeightEstimator::measureStructure(const FloorLine& floor, double sigma_typ,
+                                       HeightResult* result)
+{
+  const double a = floor.a, b = floor.b;
+  const Eigen::Matrix2d& cov = floor.covariance;
   // Structure near B's vertical projection.
   sorted_.clear();
   for (const SpacePoint& pt : points_)
@@ -312,28 +363,21 @@ HeightResult HeightEstimator::estimateInCone(const LaserScan& scan,
       sorted_.push_back(height);
     }
   }
-  result.structure_points = static_cast<int>(sorted_.size());
-  if (result.structure_points >= config_.min_structure_points)
+  result->structure_points = static_cast<int>(sorted_.size());
+  if (result->structure_points >= config_.min_structure_points)
   {
     // The top of what is seen: the median of its highest quarter (at least 3 points).
     std::sort(sorted_.begin(), sorted_.end());
     const std::size_t top = std::max<std::size_t>(3, sorted_.size() / 4);
     const std::size_t first = sorted_.size() - std::min(top, sorted_.size());
-    result.fictive_height_m = sorted_[first + (sorted_.size() - first) / 2];
-    result.fictive_variance_m2 = sigma_typ * sigma_typ / (sorted_.size() - first) + cov(0, 0);
+    result->fictive_height_m = sorted_[first + (sorted_.size() - first) / 2];
+    result->fictive_variance_m2 = sigma_typ * sigma_typ / (sorted_.size() - first) + cov(0, 0);
   }
   else
   {
-    result.fictive_height_m = 0.0;
-    result.fictive_variance_m2 = cov(0, 0);
+    result->fictive_height_m = 0.0;
+    result->fictive_variance_m2 = cov(0, 0);
   }
-  result.message = std::to_string(used) + " floor points of " + std::to_string(cone_.size()) +
-                   " in the cone (" + std::to_string(result.excluded_points) +
-                   " beside the laid track left out" +
-                   (result.wide_cone ? ", the cone along it: the wide cone's" : "") + "), " +
-                   std::to_string(result.structure_points) +
-                   " structure points";
-  return result;
 }
 
 }  // namespace estimation

@@ -1,5 +1,7 @@
 #include "cdpr_printer/estimation/lines.h"
 
+#include "cdpr_printer/core/plane.h"
+
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -11,10 +13,7 @@ namespace estimation
 {
 namespace
 {
-double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b)
-{
-  return a.x() * b.y() - a.y() * b.x();
-}
+using core::cross2;
 
 /// Rays without a return between two kept points (negative: the same direction, as the
 /// first and last rays of an rplidar revolution are).
@@ -41,6 +40,95 @@ bool breakBetween(const PlanarPoint& a, const PlanarPoint& b, int missing,
   const double threshold = c.max_gap_m + c.gap_sigma * std::hypot(a.sigma_m, b.sigma_m) + spacing;
   return (b.q - a.q).squaredNorm() > threshold * threshold;
 }
+/// Splits the proximity runs of a scan's points at corners into clusters. Indices are in the
+/// rotated order: j is the point (start + j) mod n.
+class RunSplitter
+{
+public:
+  // The stride of the alignment test is an angle: with a fixed count of points the three
+  // points drew closer on denser scans until the noise hid every corner (above ~1750 rays a
+  // turn).
+  RunSplitter(const std::vector<PlanarPoint>& points, int start, double da,
+              const WallLocalizerConfig& config, std::vector<Cluster>* clusters)
+    : points_(points)
+    , start_(start)
+    , n_(static_cast<int>(points.size()))
+    , stride_(std::max(1, static_cast<int>(std::lround(config.alignment_angle_rad / da))))
+    , config_(config)
+    , clusters_(clusters)
+  {
+  }
+
+  /// The run [b, e] (inclusive), split where the points stop being aligned.
+  void splitRun(int b, int e) const
+  {
+    int seg_begin = b;
+    int j = b + stride_;
+    while (j <= e - stride_)
+    {
+      if (deviation(j) <= threshold(j))
+      {
+        ++j;
+        continue;
+      }
+      // A run of misaligned points: the corner is where the deviation peaks.
+      int best = j;
+      double best_dev = deviation(j);
+      int k = j + 1;
+      while (k <= e - stride_ && deviation(k) > threshold(k))
+      {
+        const double d = deviation(k);
+        if (d > best_dev)
+        {
+          best_dev = d;
+          best = k;
+        }
+        ++k;
+      }
+      emit(seg_begin, best - 1);
+      seg_begin = best + 1;
+      j = std::max(k, seg_begin + stride_);
+    }
+    emit(seg_begin, e);
+  }
+
+private:
+  const PlanarPoint& at(int j) const { return points_[(start_ + j) % n_]; }
+
+  double deviation(int m) const
+  {
+    const Eigen::Vector2d chord = at(m + stride_).q - at(m - stride_).q;
+    const double len = chord.norm();
+    return len > 1e-9 ? std::abs(cross2(chord, at(m).q - at(m - stride_).q)) / len : 0.0;
+  }
+
+  double threshold(int m) const
+  {
+    const double s = at(m).sigma_m;
+    const double sa = at(m - stride_).sigma_m, sb = at(m + stride_).sigma_m;
+    return config_.alignment_sigma * std::sqrt(s * s + 0.25 * (sa * sa + sb * sb));
+  }
+
+  void emit(int b, int e) const  // inclusive
+  {
+    const int count = e - b + 1;
+    if (count < config_.min_cluster_points)
+    {
+      return;
+    }
+    const double length = (at(e).q - at(b).q).norm();
+    if (length < config_.min_cluster_length_m)
+    {
+      return;
+    }
+    clusters_->push_back(Cluster{(start_ + b) % n_, count});
+  }
+
+  const std::vector<PlanarPoint>& points_;
+  int start_, n_, stride_;
+  const WallLocalizerConfig& config_;
+  std::vector<Cluster>* clusters_;
+};
 }  // namespace
 
 Eigen::Matrix2d Moments2::covariance() const
@@ -110,78 +198,15 @@ void clusterPoints(const std::vector<PlanarPoint>& points, double angle_incremen
       break;
     }
   }
-  auto at = [&](int j) -> const PlanarPoint& { return points[(start + j) % n]; };
-
-  // Proximity runs [run_begin, j] in the rotated order; each one split at corners. The
-  // stride of the alignment test is an angle: with a fixed count of points the three points
-  // drew closer on denser scans until the noise hid every corner (above ~1750 rays a turn).
-  const int stride =
-      std::max(1, static_cast<int>(std::lround(config.alignment_angle_rad / da)));
-  auto emit = [&](int b, int e)  // inclusive, rotated order
-  {
-    const int count = e - b + 1;
-    if (count < config.min_cluster_points)
-    {
-      return;
-    }
-    const double length = (at(e).q - at(b).q).norm();
-    if (length < config.min_cluster_length_m)
-    {
-      return;
-    }
-    clusters->push_back(Cluster{(start + b) % n, count});
-  };
-  auto split_run = [&](int b, int e)
-  {
-    int seg_begin = b;
-    int j = b + stride;
-    while (j <= e - stride)
-    {
-      auto deviation = [&](int m)
-      {
-        const Eigen::Vector2d chord = at(m + stride).q - at(m - stride).q;
-        const double len = chord.norm();
-        return len > 1e-9 ? std::abs(cross2(chord, at(m).q - at(m - stride).q)) / len : 0.0;
-      };
-      auto threshold = [&](int m)
-      {
-        const double s = at(m).sigma_m;
-        const double sa = at(m - stride).sigma_m, sb = at(m + stride).sigma_m;
-        return config.alignment_sigma * std::sqrt(s * s + 0.25 * (sa * sa + sb * sb));
-      };
-      if (deviation(j) <= threshold(j))
-      {
-        ++j;
-        continue;
-      }
-      // A run of misaligned points: the corner is where the deviation peaks.
-      int best = j;
-      double best_dev = deviation(j);
-      int k = j + 1;
-      while (k <= e - stride && deviation(k) > threshold(k))
-      {
-        const double d = deviation(k);
-        if (d > best_dev)
-        {
-          best_dev = d;
-          best = k;
-        }
-        ++k;
-      }
-      emit(seg_begin, best - 1);
-      seg_begin = best + 1;
-      j = std::max(k, seg_begin + stride);
-    }
-    emit(seg_begin, e);
-  };
-
+  // Proximity runs [run_begin, j] in the rotated order; each one split at corners.
+  RunSplitter splitter(points, start, da, config, clusters);
   int run_begin = 0;
   for (int j = 0; j < n; ++j)
   {
     const int k = (start + j) % n;
     if (j == n - 1 || breaks_after(k))
     {
-      split_run(run_begin, j);
+      splitter.splitRun(run_begin, j);
       run_begin = j + 1;
     }
   }

@@ -342,21 +342,7 @@ const SlackEstimate& SlackDetector::evaluate(double now_s)
 {
   SlackEstimate& e = estimate_;
   e.stamp_s = now_s;
-  int ok_count = 0;
-  for (int c = 0; c < kNumCables; ++c)
-  {
-    Sensor& s = sensors_[c];
-    if (s.status != SensorStatus::kNoData && now_s - s.last_sample_s > config_.sensor_timeout_s)
-    {
-      s.status = SensorStatus::kSilent;
-      s.primed = false;
-    }
-    e.sensor_status[c] = s.status;
-    e.sensor_ok[c] = s.status == SensorStatus::kOk;
-    e.gamma_m_rad[c] = e.sensor_ok[c] ? gammaMeasured(s.low_pass.x(), s.magnitude) : kNaN;
-    e.vibration[c] = s.vibration.features();
-    ok_count += e.sensor_ok[c] ? 1 : 0;
-  }
+  const int ok_count = readSensors(now_s);
 
   const bool state_usable =
       have_state_ && state_valid_ && std::abs(now_s - state_stamp_s_) <= config_.max_state_age_s;
@@ -378,6 +364,45 @@ const SlackEstimate& SlackDetector::evaluate(double now_s)
   }
 
   const TautCableModel m = tautCableModel(model_, b_, mass_kg_);
+  int usable = 0;
+  bool clear = false;
+  const int candidate = slackCandidate(m, &usable, &clear);
+  decide(m, candidate, clear, usable, ok_count);
+
+  ++decisions_;
+  for (int c = 0; c < kNumCables; ++c)
+  {
+    taut_count_[c] += (c != e.slack_cable) ? 1 : 0;
+    e.taut_fraction[c] = static_cast<double>(taut_count_[c]) / decisions_;
+  }
+  e.evaluations = decisions_;
+  return e;
+}
+
+int SlackDetector::readSensors(double now_s)
+{
+  SlackEstimate& e = estimate_;
+  int ok_count = 0;
+  for (int c = 0; c < kNumCables; ++c)
+  {
+    Sensor& s = sensors_[c];
+    if (s.status != SensorStatus::kNoData && now_s - s.last_sample_s > config_.sensor_timeout_s)
+    {
+      s.status = SensorStatus::kSilent;
+      s.primed = false;
+    }
+    e.sensor_status[c] = s.status;
+    e.sensor_ok[c] = s.status == SensorStatus::kOk;
+    e.gamma_m_rad[c] = e.sensor_ok[c] ? gammaMeasured(s.low_pass.x(), s.magnitude) : kNaN;
+    e.vibration[c] = s.vibration.features();
+    ok_count += e.sensor_ok[c] ? 1 : 0;
+  }
+  return ok_count;
+}
+
+int SlackDetector::slackCandidate(const TautCableModel& m, int* usable_out, bool* clear_out)
+{
+  SlackEstimate& e = estimate_;
   int best = -1;
   for (int c = 0; c < kNumCables; ++c)
   {
@@ -416,7 +441,15 @@ const SlackEstimate& SlackDetector::evaluate(double now_s)
     candidate = held_slack_;
     clear = err_held > config_.enter_threshold_rad;
   }
+  *usable_out = usable;
+  *clear_out = clear;
+  return candidate;
+}
 
+void SlackDetector::decide(const TautCableModel& m, int candidate, bool clear, int usable,
+                           int ok_count)
+{
+  SlackEstimate& e = estimate_;
   if (m.ok && usable == kNumCables)
   {
     e.source = SlackSource::kAccelerometers;
@@ -449,7 +482,6 @@ const SlackEstimate& SlackDetector::evaluate(double now_s)
     e.text = ok_count < kNumCables
                  ? "cable sensor failed: slack cable from the FK forces (least loaded)"
                  : "no taut-cable model for some cable: slack cable from the FK forces";
-    candidate = -1;
   }
   held_slack_ = e.source == SlackSource::kAccelerometers ? e.slack_cable : -1;
 
@@ -467,15 +499,6 @@ const SlackEstimate& SlackDetector::evaluate(double now_s)
       e.text = "slack cable from the accelerometers, extra length not solvable";
     }
   }
-
-  ++decisions_;
-  for (int c = 0; c < kNumCables; ++c)
-  {
-    taut_count_[c] += (c != e.slack_cable) ? 1 : 0;
-    e.taut_fraction[c] = static_cast<double>(taut_count_[c]) / decisions_;
-  }
-  e.evaluations = decisions_;
-  return e;
 }
 
 }  // namespace estimation

@@ -77,6 +77,21 @@ public:
   /// Advances 10 ms: controller, plant, sensors, estimator.
   void step()
   {
+    const int slack = plant_.slackestCable();
+    stepPlant(slack);
+    if (::testing::Test::HasFatalFailure())
+    {
+      return;
+    }
+    feedAccelerometers(slack);
+    feedEncoders();
+    feedFixes();
+    score();
+  }
+
+  /// The test controller on truth, then the plant, 10 ms.
+  void stepPlant(int slack)
+  {
     const double dt = 0.01;
     const double t = plant_.time();
     // Test controller on truth: velocity along the circle + correction, L0dot = J^-1 V.
@@ -88,7 +103,6 @@ public:
     ASSERT_GT(ik.count, 0);
     core::RobotState rs;
     rs.b_m = plant_.position();
-    const int slack = plant_.slackestCable();
     const core::TripletIkSolution* sol = &ik.solutions[0];
     for (int s = 0; s < ik.count; ++s)
     {
@@ -121,8 +135,12 @@ public:
     {
       truth_.pop_front();
     }
+  }
 
-    // Accelerometers -> slack detector (at the estimated state) -> estimator.
+  /// Accelerometers -> slack detector (at the estimated state) -> estimator; `slack`: the
+  /// plant's slack cable before the step.
+  void feedAccelerometers(int slack)
+  {
     sim::DrumKinematics kin;
     plant_.fillDrumKinematics(&kin);
     kin.time_s = plant_.time();
@@ -151,8 +169,11 @@ public:
         slack_right_ += e.slack_cable == slack ? 1 : 0;
       }
     }
+  }
 
-    // Encoders: the driver's angle from 4096 counts per motor turn.
+  /// Encoders: the driver's angle from 4096 counts per motor turn.
+  void feedEncoders()
+  {
     WinchSample w;
     w.stamp_s = plant_.time();
     w.sequence = ++sequence_;
@@ -170,8 +191,11 @@ public:
     }
     held_angles_ = w.motor_angle_rad;
     last_state_ = estimator_.onWinchState(w);
+  }
 
-    // Lidar fixes, 2 mm, 1 Hz each, x-y and z out of phase, from 0.3 s / 0.2 s ago.
+  /// Lidar fixes, 2 mm, 1 Hz each, x-y and z out of phase, from 0.3 s / 0.2 s ago.
+  void feedFixes()
+  {
     const long ms = std::lround(plant_.time() * 1000.0);
     if (lidar_on_ && ms % 1000 == 0)
     {
@@ -198,6 +222,10 @@ public:
       h.z_m = truthAt(h.stamp_s).z() + noise_(rng_);
       last_fix_ = estimator_.onHeightFix(h);
     }
+  }
+
+  void score()
+  {
     if (last_state_.valid())
     {
       const double e = (last_state_.robot.b_m - plant_.position()).norm();

@@ -47,12 +47,6 @@ private:
   double bucket_width_ = 1.0;
 };
 
-/// z of the cross product of two plane vectors (positive: b is to the left of a).
-inline double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b)
-{
-  return a.x() * b.y() - a.y() * b.x();
-}
-
 }  // namespace control
 }  // namespace cdpr_printer
 

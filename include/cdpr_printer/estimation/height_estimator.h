@@ -77,6 +77,29 @@ private:
   /// The floor in the cone, or in the wide cone (`wide`).
   HeightResult estimateInCone(const LaserScan& scan, const Eigen::Vector3d& gravity_drum,
                               const NearKnownStructure& near_structure, bool wide);
+  /// The floor line z = a + b x (levelled frame) fitted to the cone's returns.
+  struct FloorLine
+  {
+    double a = 0.0, b = 0.0;
+    Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();
+    int used = 0;   // returns on the line
+    int timed = 0;  // of which the mean time is taken
+    double mean_time_s = 0.0;
+  };
+  /// The steps of estimateInCone. The cone's returns (cone_, excluded_: on or beside the laid
+  /// track); returns how many are excluded.
+  int selectCone(const NearKnownStructure& near_structure, double half_angle_rad);
+  /// The lowest level with `support` returns within the noise's width (NaN: none), and the
+  /// returns' typical sigma.
+  double floorLevel(int support, double* sigma_typ);
+  /// The weighted line through the floor returns from `level`, refitted with the returns near
+  /// it; false when too few remain (out->used says how many).
+  bool fitFloor(double level, FloorLine* out);
+  /// Sum of (residual / sigma)^2 of the returns within `lo` sigmas below the line a + b x
+  /// (pure floor: what measures the noise), and their count.
+  double squaredNoiseBelow(double a, double b, double lo, int* count) const;
+  /// The structure near B's vertical projection, above the floor line.
+  void measureStructure(const FloorLine& floor, double sigma_typ, HeightResult* result);
   /// Flags the cone's returns on a heap's flank (runs standing above the floor line).
   void markFlanks(double a, double b, bool active);
 

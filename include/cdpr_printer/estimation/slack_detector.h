@@ -163,6 +163,17 @@ public:
   const SlackDetectorConfig& config() const { return config_; }
 
 private:
+  /// The steps of evaluate. Each sensor's status, measured angle and vibration (a silent one
+  /// marked); returns how many are OK.
+  int readSensors(double now_s);
+  /// The cable that looks slack (largest gamma_t - gamma_m, with hysteresis; -1: none), how
+  /// many cables have both a model angle and a sensor, and whether a reading above the enter
+  /// threshold decided it.
+  int slackCandidate(const TautCableModel& m, int* usable, bool* clear);
+  /// Who answers (the accelerometers, or the FK forces when they cannot tell), and the slack
+  /// cable's extra length.
+  void decide(const TautCableModel& m, int candidate, bool clear, int usable, int ok_count);
+
   struct Sensor
   {
     Eigen::Vector3d low_pass = Eigen::Vector3d::Zero();

@@ -195,8 +195,23 @@ private:
     double rms = 0.0;
   };
 
+  /// A pair of lines' pose before refinement, and its score (lower: better lines).
+  struct RawCandidate
+  {
+    Candidate candidate;
+    double score;
+  };
+
+  /// The reference time of a set of scans: the options' one, else the latest ray's (0: none).
+  static double referenceTime(const std::vector<ScanInput>& scans, const LocalizeOptions& options);
   bool prepare(const std::vector<ScanInput>& scans, const LocalizeOptions& options, bool lines,
                ScanStatistics* stats, double* reference_time, std::string* message);
+  /// The global search's steps: a pose from each (NORTH, WEST/EAST) pair of lines whose yaws
+  /// agree and fall in `range`, best first; then each refined, implausible ones last, the
+  /// duplicates merged, at most max_candidates.
+  std::vector<RawCandidate> pairCandidates(const Eigen::Vector2d& range) const;
+  std::vector<Candidate> refineCandidates(const std::vector<RawCandidate>& raw,
+                                          const LocalizeOptions& options) const;
   RefineResult refine(const PlanarPose& initial, double b_height_m) const;
   /// Residual of a world point against the wall it is nearest to; false when no wall, or
   /// two walls (a corner), within the gate, or the point is at the EAST window's edge.
