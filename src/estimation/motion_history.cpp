@@ -46,7 +46,7 @@ bool MotionHistory::at(double t_s, DrumMotionSample* out) const
     return false;
   }
   const double first = samples_[0].t_s, last = samples_.newest().t_s;
-  if (t_s < first - max_extrapolation_s_ || t_s > last + max_extrapolation_s_)
+  if (t_s < first - kMaxExtrapolation_s || t_s > last + kMaxExtrapolation_s)
   {
     return false;
   }

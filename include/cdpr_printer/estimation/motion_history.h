@@ -27,9 +27,8 @@ public:
   /// Times the history started anew.
   long resets() const { return resets_; }
   /// B at t (interpolated; beyond the newest sample extrapolated with the recent velocity,
-  /// before the oldest held, for at most max_extrapolation_s). False outside, or when empty.
+  /// before the oldest held, for at most kMaxExtrapolation_s). False outside, or when empty.
   bool at(double t_s, DrumMotionSample* out) const;
-  void setMaxExtrapolation(double s) { max_extrapolation_s_ = s; }
   std::size_t size() const { return samples_.size(); }
   double latestTime() const;
   void clear() { samples_.clear(); }
@@ -41,7 +40,7 @@ private:
     Eigen::Vector3d b_world;
   };
   core::RingBuffer<Sample> samples_;
-  double max_extrapolation_s_ = 0.5;
+  static constexpr double kMaxExtrapolation_s = 0.5;
   long resets_ = 0;
 };
 

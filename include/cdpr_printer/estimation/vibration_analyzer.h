@@ -38,7 +38,6 @@ public:
   void add(const Eigen::Vector3d& specific_force);
   void reset();
   const VibrationFeatures& features() const { return features_; }
-  double sampleRate() const { return rate_hz_; }
 
 private:
   void analyse();

@@ -172,7 +172,6 @@ public:
     Eigen::Vector2d normal;
     double offset;
   };
-  const WallLine& wallLine(Wall wall) const { return walls_[static_cast<int>(wall)]; }
 
 private:
   struct Prepared
