@@ -49,7 +49,7 @@ endif()
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES cdpr_core cdpr_can cdpr_sim cdpr_estimation cdpr_control
+  LIBRARIES cdpr_core cdpr_can cdpr_sim cdpr_estimation cdpr_control cdpr_referee
   CATKIN_DEPENDS roscpp std_msgs geometry_msgs sensor_msgs nav_msgs visualization_msgs
                  diagnostic_msgs std_srvs diagnostic_updater tf2_ros message_runtime
   DEPENDS EIGEN3)
@@ -64,7 +64,14 @@ if(NOT EXISTS ${CDPR_REFERENCE_DIR}/kinematics_vectors.jsonl)
   set(CDPR_REFERENCE_DIR ${PROJECT_SOURCE_DIR}/test/data/reference)
 endif()
 
-include_directories(include ${EIGEN3_INCLUDE_DIR} ${catkin_INCLUDE_DIRS})
+# No directory-wide include path: each library states its own (target_include_directories),
+# so that a ROS-free library (core, can, sim, estimation, control, referee, closed_loop) cannot
+# see ROS or the generated messages; only cdpr_ros carries them, to the nodes and tools that
+# link it. gencpp adds the generated messages' directory to the whole directory: taken back.
+# test/python/test_layering.py checks the include lines themselves (Debian's ROS headers live
+# in /usr/include, where no include path can hide them).
+set_property(DIRECTORY PROPERTY INCLUDE_DIRECTORIES "")
+set(CDPR_ROS_INCLUDE_DIRS ${CATKIN_DEVEL_PREFIX}/include ${catkin_INCLUDE_DIRS})
 
 # One fragment per area; each owns its targets and tests.
 include(cmake/core.cmake)
@@ -72,6 +79,7 @@ include(cmake/can.cmake OPTIONAL)
 include(cmake/sim.cmake OPTIONAL)
 include(cmake/estimation.cmake)
 include(cmake/control.cmake)
+include(cmake/referee.cmake)
 include(cmake/closed_loop.cmake)
 include(cmake/ros.cmake)
 include(cmake/tools.cmake)

@@ -4,7 +4,7 @@
 #  - test/rostest/<name>.test with test/rostest/<name>.cpp -> rostest with a gtest node
 #  - test/rostest/<name>.test alone                        -> plain rostest
 set(CDPR_AREA_LIBS cdpr_core)
-foreach(lib cdpr_can cdpr_sim cdpr_estimation cdpr_control)
+foreach(lib cdpr_can cdpr_sim cdpr_estimation cdpr_control cdpr_referee)
   if(TARGET ${lib})
     list(APPEND CDPR_AREA_LIBS ${lib})
   endif()
@@ -13,6 +13,9 @@ endforeach()
 file(GLOB CDPR_ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
 if(CDPR_ROS_SOURCES)
   add_library(cdpr_ros ${CDPR_ROS_SOURCES})
+  # The only library that sees ROS and the generated messages; it passes them on.
+  target_include_directories(cdpr_ros PUBLIC ${PROJECT_SOURCE_DIR}/include)
+  target_include_directories(cdpr_ros SYSTEM PUBLIC ${CDPR_ROS_INCLUDE_DIRS})
   target_link_libraries(cdpr_ros PUBLIC ${CDPR_AREA_LIBS} ${catkin_LIBRARIES})
   add_dependencies(cdpr_ros ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
   list(APPEND CDPR_AREA_LIBS cdpr_ros)

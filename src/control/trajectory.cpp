@@ -1,5 +1,7 @@
 #include "cdpr_printer/control/trajectory.h"
 
+#include "cdpr_printer/core/plane.h"
+
 #include "cdpr_printer/core/yaml_reader.h"
 
 #include <Eigen/Core>
@@ -13,6 +15,8 @@ namespace cdpr_printer
 {
 namespace control
 {
+using core::cross2;
+
 namespace
 {
 // 3-point Gauss-Legendre on [0, 1]: exact enough for the arc length between table entries a
@@ -21,11 +25,6 @@ constexpr double kGaussNodes[3] = {0.5 - 0.3872983346207417, 0.5, 0.5 + 0.387298
 constexpr double kGaussWeights[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
 // Table entries per spline segment.
 constexpr int kTablePerSegment = 32;
-
-double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b)
-{
-  return a.x() * b.y() - a.y() * b.x();
-}
 
 bool segmentsCross(const Eigen::Vector2d& p, const Eigen::Vector2d& p2, const Eigen::Vector2d& q,
                    const Eigen::Vector2d& q2)
@@ -199,104 +198,6 @@ double Trajectory::minParametricSpeed() const
   return lowest;
 }
 
-ClosestPointTracker::ClosestPointTracker(const Trajectory& trajectory, double window_m)
-  : trajectory_(trajectory), window_m_(window_m)
-{
-}
-
-void ClosestPointTracker::reset(double s_m)
-{
-  s_unwrapped_m_ = s_m;
-  lateral_error_m_ = 0.0;
-}
-
-void ClosestPointTracker::resetGlobal(const Eigen::Vector2d& p)
-{
-  const double step = 0.01;
-  const int n = static_cast<int>(std::ceil(trajectory_.length_m() / step));
-  double best_s = 0.0;
-  double best_d = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < n; ++i)
-  {
-    const double s = trajectory_.length_m() * i / n;
-    const double d = (trajectory_.point(s) - p).squaredNorm();
-    if (d < best_d)
-    {
-      best_d = d;
-      best_s = s;
-    }
-  }
-  reset(best_s);
-  update(p);
-}
-
-double ClosestPointTracker::s_m() const
-{
-  const double l = trajectory_.length_m();
-  double w = std::fmod(s_unwrapped_m_, l);
-  return w < 0.0 ? w + l : w;
-}
-
-double ClosestPointTracker::distance_m() const { return std::abs(lateral_error_m_); }
-
-double ClosestPointTracker::update(const Eigen::Vector2d& p)
-{
-  // Coarse: samples of the window around the last arc length; fine: Newton on the spline
-  // parameter, kept inside the window. Never looks at the rest of the curve.
-  const PeriodicSpline& spline = trajectory_.spline();
-  const double t_last = trajectory_.parameterAt(s_m());
-  constexpr int kSamples = 24;
-  double best_t = t_last;
-  double best_d = (spline.position(t_last) - p).squaredNorm();
-  for (int i = -kSamples; i <= kSamples; ++i)
-  {
-    const double t = t_last + window_m_ * i / kSamples;
-    const double d = (spline.position(t) - p).squaredNorm();
-    if (d < best_d)
-    {
-      best_d = d;
-      best_t = t;
-    }
-  }
-  double t = best_t;
-  const double step = window_m_ / kSamples;
-  for (int iteration = 0; iteration < 6; ++iteration)
-  {
-    const Eigen::Vector2d r = spline.position(t) - p;
-    const Eigen::Vector2d d1 = spline.derivative(t);
-    const Eigen::Vector2d d2 = spline.secondDerivative(t);
-    const double g = r.dot(d1);
-    const double h = d1.squaredNorm() + r.dot(d2);
-    if (!(h > 1e-12))
-    {
-      break;
-    }
-    const double dt = std::max(-step, std::min(step, -g / h));
-    t += dt;
-    if (std::abs(dt) < 1e-10)
-    {
-      break;
-    }
-  }
-  t = std::max(t_last - window_m_, std::min(t_last + window_m_, t));
-  const double s_new = trajectory_.arcLength(t);
-  const double l = trajectory_.length_m();
-  double delta = s_new - s_m();
-  if (delta > 0.5 * l)
-  {
-    delta -= l;
-  }
-  else if (delta < -0.5 * l)
-  {
-    delta += l;
-  }
-  s_unwrapped_m_ += delta;
-  const Eigen::Vector2d foot = spline.position(t);
-  const Eigen::Vector2d tangent = spline.derivative(t).normalized();
-  lateral_error_m_ = cross2(tangent, p - foot);
-  return s_unwrapped_m_;
-}
-
 namespace
 {
 std::string flow(const YAML::Node& node)
@@ -309,18 +210,10 @@ std::string flow(const YAML::Node& node)
 
 namespace
 {
-TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geometry& geometry,
-                                const TrajectoryChecks& checks)
+/// `trajectory.points`: 4 to kMaxTrajectoryPoints [x, y], successive ones at least 1 mm apart.
+void readPoints(const core::YamlReader& root, const core::YamlReader& t, TrajectoryConfig* out)
 {
-  const core::YamlReader t = root.child("trajectory");
-  TrajectoryConfig c;
-  c.source = root.file();
-  c.name = t.text("name");
-  c.speed_m_s = t.inRange("speed", checks.min_speed_m_s, checks.max_speed_m_s);
-  c.layers = static_cast<int>(t.integer("layers", 1, checks.max_layers));
-  c.first_layer_height_m = t.number("first_layer_height");
-  c.layer_rise_m = t.inRange("layer_rise", 0.0, 0.1);
-
+  TrajectoryConfig& c = *out;
   const YAML::Node points = t.child("points").node();
   const std::string points_key = t.keyPath("points");
   if (!points.IsSequence() || points.size() < 4)
@@ -360,7 +253,14 @@ TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geomet
                                   " (successive points must be at least 1 mm apart)");
     }
   }
+}
 
+/// The curve against the machine: inside the workspace with its margin, no cusp, enough
+/// self-intersections, every layer's height in reach.
+void checkCurve(const core::YamlReader& root, const core::YamlReader& t, const TrajectoryConfig& c,
+                const core::Geometry& geometry, const TrajectoryChecks& checks)
+{
+  const std::string points_key = t.keyPath("points");
   const Trajectory curve(c.points);
   const core::WorkspaceConfig& ws = geometry.workspace;
   const double margin = checks.workspace_margin_m;
@@ -412,8 +312,24 @@ TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geomet
                                   core::formatNumber(ws.max_m.z()) + "]");
     }
   }
+}
+
+TrajectoryConfig readTrajectory(const core::YamlReader& root, const core::Geometry& geometry,
+                                const TrajectoryChecks& checks)
+{
+  const core::YamlReader t = root.child("trajectory");
+  TrajectoryConfig c;
+  c.source = root.file();
+  c.name = t.text("name");
+  c.speed_m_s = t.inRange("speed", checks.min_speed_m_s, checks.max_speed_m_s);
+  c.layers = static_cast<int>(t.integer("layers", 1, checks.max_layers));
+  c.first_layer_height_m = t.number("first_layer_height");
+  c.layer_rise_m = t.inRange("layer_rise", 0.0, 0.1);
+  readPoints(root, t, &c);
+  checkCurve(root, t, c, geometry, checks);
   return c;
 }
+
 }  // namespace
 
 TrajectoryConfig loadTrajectoryFile(const std::string& path, const core::Geometry& geometry,

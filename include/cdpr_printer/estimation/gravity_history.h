@@ -1,15 +1,13 @@
-// Short histories the lidar estimators read at each ray's time: the gravity direction from
-// the IMU (averaged over a scan) and B from the state between fixes (interpolated). Fixed
-// capacity ring buffers: no allocation after construction.
-#ifndef CDPR_PRINTER_ESTIMATION_SCAN_HISTORY_H
-#define CDPR_PRINTER_ESTIMATION_SCAN_HISTORY_H
+// The gravity direction from the IMU, averaged over a scan, that the lidar estimators read at each
+// ray's time. Fixed capacity: no allocation after construction.
+#ifndef CDPR_PRINTER_ESTIMATION_GRAVITY_HISTORY_H
+#define CDPR_PRINTER_ESTIMATION_GRAVITY_HISTORY_H
 
-#include "cdpr_printer/estimation/scan.h"
+#include "cdpr_printer/core/ring_buffer.h"
 
 #include <Eigen/Core>
 
 #include <cstddef>
-#include <vector>
 
 namespace cdpr_printer
 {
@@ -26,7 +24,7 @@ public:
   /// Mean direction of the samples in [t0, t1]; the latest sample before t1 when none falls
   /// inside. False when there is no sample at or before t1.
   bool mean(double t0_s, double t1_s, Eigen::Vector3d* gravity_drum) const;
-  std::size_t size() const { return count_; }
+  std::size_t size() const { return samples_.size(); }
 
   /// Levels the IMU at rest: the drum hangs plumb from B (its centre of mass on its axis), so
   /// the mean direction of the samples of the first duration_s is the drum axis, whatever the
@@ -42,9 +40,12 @@ public:
   double levelledTilt() const { return levelled_tilt_rad_; }
 
 private:
-  std::vector<double> t_;
-  std::vector<Eigen::Vector3d> g_;
-  std::size_t head_ = 0, count_ = 0;
+  struct Sample
+  {
+    double t_s;
+    Eigen::Vector3d gravity_drum;
+  };
+  core::RingBuffer<Sample> samples_;
   double level_duration_s_ = 0.0, level_start_s_ = 0.0, levelled_tilt_rad_ = 0.0;
   double level_time_constant_s_ = 0.0, level_last_s_ = 0.0;
   Eigen::Vector3d level_sum_ = Eigen::Vector3d::Zero();
@@ -53,36 +54,7 @@ private:
   Eigen::Matrix3d levelling_ = Eigen::Matrix3d::Identity();
 };
 
-/// B in the world from the state between fixes, linearly interpolated in time.
-class MotionHistory
-{
-public:
-  explicit MotionHistory(std::size_t capacity = 1024);
-  /// Samples come in time order: a repeated or slightly older one is ignored (false). One
-  /// older than the newest by more than kTimelineReset_s starts the history anew: a state
-  /// stamped far ahead (a second publisher, a clock jump) must not lock out every later one.
-  bool add(double t_s, const Eigen::Vector3d& b_world);
-  static constexpr double kTimelineReset_s = 10.0;
-  /// Times the history started anew.
-  long resets() const { return resets_; }
-  /// B at t (interpolated; beyond the newest sample extrapolated with the recent velocity,
-  /// before the oldest held, for at most max_extrapolation_s). False outside, or when empty.
-  bool at(double t_s, DrumMotionSample* out) const;
-  void setMaxExtrapolation(double s) { max_extrapolation_s_ = s; }
-  std::size_t size() const { return count_; }
-  double latestTime() const;
-  void clear() { head_ = count_ = 0; }
-
-private:
-  std::size_t index(std::size_t k) const { return (head_ + k) % t_.size(); }
-  std::vector<double> t_;
-  std::vector<Eigen::Vector3d> b_;
-  std::size_t head_ = 0, count_ = 0;
-  double max_extrapolation_s_ = 0.5;
-  long resets_ = 0;
-};
-
 }  // namespace estimation
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_ESTIMATION_SCAN_HISTORY_H
+#endif  // CDPR_PRINTER_ESTIMATION_GRAVITY_HISTORY_H

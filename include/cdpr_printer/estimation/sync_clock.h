@@ -6,10 +6,11 @@
 // stamp - sequence x period over a sliding window: outliers on either side do not move it,
 // a clock frozen at start is forgotten, a slow drift between counter and clock is followed.
 // A counter that goes back (driver restart) restarts the clock. Fixed-size, no allocation.
-#ifndef CDPR_PRINTER_ESTIMATION_STATE_ESTIMATOR_CLOCK_H
-#define CDPR_PRINTER_ESTIMATION_STATE_ESTIMATOR_CLOCK_H
+#ifndef CDPR_PRINTER_ESTIMATION_SYNC_CLOCK_H
+#define CDPR_PRINTER_ESTIMATION_SYNC_CLOCK_H
 
-#include <array>
+#include "cdpr_printer/core/ring_buffer.h"
+
 #include <cstdint>
 
 namespace cdpr_printer
@@ -32,10 +33,7 @@ public:
 
 private:
   double period_s_;
-  int window_;
-  std::array<double, kMaxWindow> candidates_{};
-  int head_ = 0;
-  int size_ = 0;
+  core::RingBuffer<double> candidates_;  // stamp - sequence x period, the last `window`
   double offset_s_ = 0.0;
   bool have_ = false;
   std::uint64_t last_sequence_ = 0;
@@ -45,4 +43,4 @@ private:
 }  // namespace estimation
 }  // namespace cdpr_printer
 
-#endif  // CDPR_PRINTER_ESTIMATION_STATE_ESTIMATOR_CLOCK_H
+#endif  // CDPR_PRINTER_ESTIMATION_SYNC_CLOCK_H
