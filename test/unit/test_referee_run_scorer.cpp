@@ -163,7 +163,7 @@ TEST(RunScorer, TheFkIsReportedOnTheWallAndOnTheThreadCpuClock)
 {
   referee::RunScorer scorer(core::KinematicsModel::fromGeometry(test::referenceGeometry()),
                             curve(), 0.03);
-  control::EstimateSample e;
+  referee::EstimateSample e;
   e.valid = true;
   e.fk_certified = true;
   e.fk_time_us = 100.0;
