@@ -150,16 +150,28 @@ def test_a_case_whose_worker_is_killed_runs_once_more(tmp_path):
     store = campaign_mod.Store(str(tmp_path))
     cluster, client = campaign_run.start_cluster(2)
     killed = {}
+    marker = tmp_path / "killed_tasks"
+
+    def kill_if_running(dask_worker=None):
+        # On the worker: dies only while a case runs there, after writing which one (a check
+        # from the client could see a case that ends before the kill arrives).
+        keys = [ts.key for ts in dask_worker.state.executing]
+        if keys:
+            marker.write_text("\n".join(keys))
+            os.kill(os.getpid(), signal.SIGKILL)
+        return keys
 
     def kill_one():
         while not killed:
-            processing = client.processing()
-            busy = [w for w, tasks in processing.items() if tasks]
+            busy = [w for w, tasks in client.processing().items() if tasks]
             if busy:
-                time.sleep(0.5)  # mid-case
-                pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
-                killed["tasks"] = set(client.processing()[busy[0]])
-                os.kill(pid, signal.SIGKILL)
+                time.sleep(0.2)  # mid-case
+                try:
+                    client.run(kill_if_running, workers=[busy[0]])
+                except Exception:  # the worker died answering: the kill went through
+                    pass
+                if marker.exists():
+                    killed["tasks"] = set(marker.read_text().split())
             time.sleep(0.05)
 
     killer = threading.Thread(target=kill_one, daemon=True)
